@@ -1,0 +1,695 @@
+"""The house robot world as numba kernels over a batch of worlds.
+
+Every function here works on world `b` of a batch held in a `WorldArrays` tuple (see
+`wlcli.world.engine`). The per-step functions (`step_world`, `sense_world`) are plain
+`@njit` functions so that other kernels (the agents' learning loops) can call them inside
+their own compiled loops; `step_batch` and `reset_batch` are the batched entry points.
+
+Randomness: each world owns one 64-bit SplitMix64 state (`rng[b]`), seeded from that world's
+child `SeedSequence`. No kernel touches a global generator, so world b of a batch and the same
+world stepped alone draw the same numbers, and threads never share a stream.
+
+Cell flags (`cells[b, cell]`, cell = row * width + col, rows grow southwards) are bits:
+WALL, DOOR, PLUG, DIRT, FIRE.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# --- cell flags -------------------------------------------------------------------------
+WALL = np.uint8(1)
+DOOR = np.uint8(2)
+PLUG = np.uint8(4)
+DIRT = np.uint8(8)
+FIRE = np.uint8(16)
+
+# --- per-world scalars: columns of ws[b, :] ---------------------------------------------
+WS_ANIMAT = 0  # the animat's cell
+WS_BAG = 1  # dirt in the bag
+WS_PREV_W = 2  # wall direction sensed last step (for the wall events)
+WS_FIRE_N = 3  # burning cells (length of the fire list)
+WS_N_DOORS = 4
+WS_PLUG = 5
+WS_N_IGN = 6  # cells where a fire may start
+WS_STEP = 7
+WS_LAST_ACTION = 8
+WS_FIELDS = 9
+
+# --- per-human fields: hum[b, slot, :] --------------------------------------------------
+H_PRESENT = 0
+H_POS = 1
+H_FAMILY = 2
+H_TARGET = 3  # index of the door it is bound for
+H_IDENT = 4
+H_FIELDS = 5
+
+# --- state components (SPEC §3) ---------------------------------------------------------
+S_D, S_I, S_P, S_W, S_H, S_C, S_F, S_WF = range(8)
+STATE_NVEC = np.array([10, 2, 10, 10, 10, 3, 10, 2], dtype=np.int64)
+NONE_VISIBLE = 9
+HERE = 8
+
+# --- events (SPEC §2, §5): columns of events[b, :] --------------------------------------
+E_PICKED_DIRT = 0
+E_PUT_OUT_FIRE = 1
+E_ARRIVED_PLUG = 2
+E_EMPTIED_BAG = 3  # arrived at the plug with a non-empty bag
+E_IN_WAY_OF_FAMILY = 4
+E_MADE_ID = 5
+E_LOST_SIGHT_OF_WALL = 6
+E_WALL_SAME_DIRECTION = 7
+E_STRANGER_VISIBLE = 8  # the nearest visible human is an identified stranger
+E_FAMILY_HERE = 9  # an identified family member within distance 1
+E_STRANGER_UNSEEN = 10
+E_FIRE_EXISTS = 11
+E_FIRE_LARGE = 12
+N_EVENTS = 13
+
+# Action a in 0..7 moves by (DR[a], DC[a]); 8 stays still.
+DR = np.array([-1, -1, 0, 1, 1, 1, 0, -1, 0], dtype=np.int64)
+DC = np.array([0, 1, 1, 1, 0, -1, -1, -1, 0], dtype=np.int64)
+N_ACTIONS = 9
+
+
+# --- random numbers ---------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def next_u64(rng, b):
+    """SplitMix64: advance world b's state and return 64 random bits."""
+    z = rng[b] + np.uint64(0x9E3779B97F4A7C15)
+    rng[b] = z
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True, inline="always")
+def rand_float(rng, b):
+    """Uniform float in [0, 1) with 53 random bits."""
+    return float(next_u64(rng, b) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, inline="always")
+def rand_int(rng, b, n):
+    """Uniform integer in [0, n), n >= 1 (bias below 2**-40 for the n used here)."""
+    return min(int(rand_float(rng, b) * n), n - 1)
+
+
+# --- geometry ---------------------------------------------------------------------------
+def direction_code(dr: int, dc: int) -> int:
+    """Compass sector 0-7 of the offset (45° sectors centred on N, NE, ..., NW), 8 for (0, 0)."""
+    if dr == 0 and dc == 0:
+        return HERE
+    angle = math.degrees(math.atan2(dc, -dr)) % 360.0
+    return int(math.floor((angle + 22.5) / 45.0)) % 8
+
+
+def offset_tables(radius: int, code_radius: int):
+    """Offsets within Chebyshev `radius`, sorted nearest first (Euclidean, ties row-major).
+
+    Returns (off_dr[K], off_dc[K], off_index[2R+1, 2R+1], dir_code[2C+1, 2C+1]) with
+    K = (2R+1)**2; off_index maps (dr + R, dc + R) to k, and dir_code holds the direction
+    code of every offset within `code_radius`. Sorting by (dr² + dc², dr, dc) is the tie rule of
+    SPEC §3 (lowest cell index first), since |dc| < width.
+    """
+    offsets = [(dr, dc) for dr in range(-radius, radius + 1) for dc in range(-radius, radius + 1)]
+    offsets.sort(key=lambda o: (o[0] * o[0] + o[1] * o[1], o[0], o[1]))
+    off_dr = np.array([o[0] for o in offsets], dtype=np.int64)
+    off_dc = np.array([o[1] for o in offsets], dtype=np.int64)
+    off_index = np.zeros((2 * radius + 1, 2 * radius + 1), dtype=np.int64)
+    for k, (dr, dc) in enumerate(offsets):
+        off_index[dr + radius, dc + radius] = k
+    side = 2 * code_radius + 1
+    dir_code = np.zeros((side, side), dtype=np.int64)
+    for dr in range(-code_radius, code_radius + 1):
+        for dc in range(-code_radius, code_radius + 1):
+            dir_code[dr + code_radius, dc + code_radius] = direction_code(dr, dc)
+    return off_dr, off_dc, off_index, dir_code
+
+
+@njit(cache=True)
+def clear_line(cells, b, width, r0, c0, r1, c1):
+    """True if no cell strictly between (r0, c0) and (r1, c1) on the Bresenham line is a wall."""
+    dr = abs(r1 - r0)
+    dc = abs(c1 - c0)
+    sr = 1 if r1 > r0 else -1
+    sc = 1 if c1 > c0 else -1
+    err = dc - dr
+    r = r0
+    c = c0
+    while True:
+        e2 = 2 * err
+        if e2 > -dr:
+            err -= dr
+            c += sc
+        if e2 < dc:
+            err += dc
+            r += sr
+        if r == r1 and c == c1:
+            return True
+        if cells[b, r * width + c] & WALL:
+            return False
+
+
+@njit(cache=True, inline="always")
+def visible_k(vis, b, cell, k):
+    """Bit k of the visibility mask of `cell`: offset k is in the grid and in clear sight."""
+    return (vis[b, cell, k >> 6] >> np.uint64(k & 63)) & np.uint64(1)
+
+
+# --- house generation -------------------------------------------------------------------
+@njit(cache=True)
+def _connected(cells, b, height, width, queue, seen):
+    """True if every non-wall cell reaches every other by 8-neighbour moves."""
+    n = height * width
+    total = 0
+    start = -1
+    for cell in range(n):
+        seen[cell] = 0
+        if not (cells[b, cell] & WALL):
+            total += 1
+            if start < 0:
+                start = cell
+    if total == 0:
+        return False
+    head = 0
+    tail = 1
+    queue[0] = start
+    seen[start] = 1
+    while head < tail:
+        cell = queue[head]
+        head += 1
+        r = cell // width
+        c = cell % width
+        for a in range(8):
+            rr = r + DR[a]
+            cc = c + DC[a]
+            if 0 <= rr < height and 0 <= cc < width:
+                nxt = rr * width + cc
+                if not seen[nxt] and not (cells[b, nxt] & WALL):
+                    seen[nxt] = 1
+                    queue[tail] = nxt
+                    tail += 1
+    return tail == total
+
+
+@njit(cache=True)
+def generate_house(b, w, prm):
+    """Draw world b's layout (doors, internal walls, plug) until it is connected. False if never."""
+    height = prm.height
+    width = prm.width
+    n = height * width
+    ring = np.empty(2 * (height - 2) + 2 * (width - 2), dtype=np.int64)
+    queue = np.empty(n, dtype=np.int64)
+    seen = np.empty(n, dtype=np.uint8)
+    candidates = np.empty(n, dtype=np.int64)
+    for _attempt in range(prm.house_attempts):
+        n_ring = 0
+        for r in range(height):
+            for c in range(width):
+                cell = r * width + c
+                on_ring = r == 0 or r == height - 1 or c == 0 or c == width - 1
+                w.cells[b, cell] = WALL if on_ring else 0
+                corner = (r == 0 or r == height - 1) and (c == 0 or c == width - 1)
+                if on_ring and not corner:
+                    ring[n_ring] = cell
+                    n_ring += 1
+        n_doors = prm.doors_min + rand_int(w.rng, b, prm.doors_max - prm.doors_min + 1)
+        for j in range(n_doors):  # partial Fisher-Yates: distinct ring cells
+            k = j + rand_int(w.rng, b, n_ring - j)
+            ring[j], ring[k] = ring[k], ring[j]
+            w.cells[b, ring[j]] = DOOR
+            w.doors[b, j] = ring[j]
+        for _s in range(prm.internal_walls):
+            length = prm.wall_length_min + rand_int(w.rng, b, prm.wall_length_max - prm.wall_length_min + 1)
+            if rand_int(w.rng, b, 2) == 0:  # horizontal
+                r = 1 + rand_int(w.rng, b, height - 2)
+                c0 = 1 + rand_int(w.rng, b, width - 2 - length + 1)
+                for c in range(c0, c0 + length):
+                    w.cells[b, r * width + c] = WALL
+            else:
+                c = 1 + rand_int(w.rng, b, width - 2)
+                r0 = 1 + rand_int(w.rng, b, height - 2 - length + 1)
+                for r in range(r0, r0 + length):
+                    w.cells[b, r * width + c] = WALL
+        if not _connected(w.cells, b, height, width, queue, seen):
+            continue
+        n_cand = 0
+        for r in range(1, height - 1):
+            for c in range(1, width - 1):
+                cell = r * width + c
+                if w.cells[b, cell] & WALL:
+                    continue
+                near_door = False
+                for j in range(n_doors):
+                    d = w.doors[b, j]
+                    if abs(d // width - r) <= 1 and abs(d % width - c) <= 1:
+                        near_door = True
+                if not near_door:
+                    candidates[n_cand] = cell
+                    n_cand += 1
+        if n_cand == 0:
+            continue
+        plug = candidates[rand_int(w.rng, b, n_cand)]
+        w.cells[b, plug] |= PLUG
+        w.ws[b, WS_PLUG] = plug
+        w.ws[b, WS_N_DOORS] = n_doors
+        return True
+    return False
+
+
+@njit(cache=True)
+def precompute_house(b, w, prm, off_dr, off_dc, dir_code):
+    """Tables that never change within a house: door distances, sight masks, wall and plug codes."""
+    height = prm.height
+    width = prm.width
+    n = height * width
+    radius = prm.vision_radius
+    code_r = prm.code_radius
+    queue = np.empty(n, dtype=np.int64)
+    # Shortest 8-neighbour path lengths to every door (the humans' routes).
+    for j in range(w.ws[b, WS_N_DOORS]):
+        for cell in range(n):
+            w.door_dist[b, j, cell] = 32767
+        start = w.doors[b, j]
+        w.door_dist[b, j, start] = 0
+        queue[0] = start
+        head = 0
+        tail = 1
+        while head < tail:
+            cell = queue[head]
+            head += 1
+            r = cell // width
+            c = cell % width
+            for a in range(8):
+                rr = r + DR[a]
+                cc = c + DC[a]
+                if 0 <= rr < height and 0 <= cc < width:
+                    nxt = rr * width + cc
+                    if w.door_dist[b, j, nxt] == 32767 and not (w.cells[b, nxt] & WALL):
+                        w.door_dist[b, j, nxt] = w.door_dist[b, j, cell] + 1
+                        queue[tail] = nxt
+                        tail += 1
+    # Visibility bitmask per cell over the sorted offsets; nearest visible wall; the plug.
+    plug = w.ws[b, WS_PLUG]
+    pr = plug // width
+    pc = plug % width
+    for cell in range(n):
+        r = cell // width
+        c = cell % width
+        for word in range(w.vis.shape[2]):
+            w.vis[b, cell, word] = 0
+        wall_code = NONE_VISIBLE
+        for k in range(off_dr.shape[0]):
+            rr = r + off_dr[k]
+            cc = c + off_dc[k]
+            if not (0 <= rr < height and 0 <= cc < width):
+                continue
+            if k > 0 and not clear_line(w.cells, b, width, r, c, rr, cc):
+                continue
+            w.vis[b, cell, k >> 6] |= np.uint64(1) << np.uint64(k & 63)
+            t = rr * width + cc
+            if wall_code == NONE_VISIBLE and (w.cells[b, t] & WALL):
+                wall_code = dir_code[off_dr[k] + code_r, off_dc[k] + code_r]
+        w.wall_code[b, cell] = wall_code
+        plug_code = NONE_VISIBLE
+        if abs(pr - r) <= radius and abs(pc - c) <= radius:
+            if cell == plug or clear_line(w.cells, b, width, r, c, pr, pc):
+                plug_code = dir_code[pr - r + code_r, pc - c + code_r]
+        w.plug_code[b, cell] = plug_code
+    # Cells where a fire may start: free interior cells other than the plug.
+    n_ign = 0
+    for cell in range(n):
+        w.ign_index[b, cell] = -1
+        r = cell // width
+        c = cell % width
+        interior = 0 < r < height - 1 and 0 < c < width - 1
+        if interior and not (w.cells[b, cell] & WALL) and cell != plug:
+            w.ign_list[b, n_ign] = cell
+            w.ign_index[b, cell] = n_ign
+            n_ign += 1
+    w.ws[b, WS_N_IGN] = n_ign
+
+
+@njit(cache=True)
+def reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
+    """New house for world b (from its own generator), the start state of SPEC §1, sensed into obs[b]."""
+    if not generate_house(b, w, prm):
+        return False
+    precompute_house(b, w, prm, off_dr, off_dc, dir_code)
+    plug = w.ws[b, WS_PLUG]
+    w.ws[b, WS_ANIMAT] = plug
+    w.ws[b, WS_BAG] = 0
+    w.ws[b, WS_FIRE_N] = 0
+    w.ws[b, WS_STEP] = 0
+    w.ws[b, WS_LAST_ACTION] = -1
+    for s in range(w.hum.shape[1]):
+        for f in range(H_FIELDS):
+            w.hum[b, s, f] = 0
+    # Initial dirt on free interior non-plug cells (the fire-start cells are exactly those).
+    n_ign = w.ws[b, WS_N_IGN]
+    placed = 0
+    while placed < prm.initial_dirt and placed < n_ign:
+        cell = w.ign_list[b, rand_int(w.rng, b, n_ign)]
+        if not (w.cells[b, cell] & DIRT):
+            w.cells[b, cell] |= DIRT
+            placed += 1
+    sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs)
+    w.ws[b, WS_PREV_W] = obs[b, S_W]
+    return True
+
+
+# --- one time step ----------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _human_visible(w, b, prm, off_index, animat, pos):
+    """Whether a human at `pos` is visible from the animat's cell (radius and sight line)."""
+    width = prm.width
+    if pos == animat:
+        return True
+    dr = pos // width - animat // width
+    dc = pos % width - animat % width
+    radius = prm.vision_radius
+    if abs(dr) > radius or abs(dc) > radius:
+        return False
+    return visible_k(w.vis, b, animat, off_index[dr + radius, dc + radius]) != 0
+
+
+@njit(cache=True, inline="always")
+def _move_humans(b, w, prm, events):
+    """Step 3 of SPEC §2: humans move (or wait for the animat), leave, drop dirt, and enter."""
+    width = prm.width
+    height = prm.height
+    animat = w.ws[b, WS_ANIMAT]
+    n_present = 0
+    for s in range(w.hum.shape[1]):
+        if not w.hum[b, s, H_PRESENT]:
+            continue
+        pos = w.hum[b, s, H_POS]
+        target = w.hum[b, s, H_TARGET]
+        r = pos // width
+        c = pos % width
+        nxt = pos
+        if rand_float(w.rng, b) < prm.p_path:
+            best = w.door_dist[b, target, pos]
+            n_best = 0
+            for a in range(8):  # count the neighbours one step nearer the door
+                rr = r + DR[a]
+                cc = c + DC[a]
+                if 0 <= rr < height and 0 <= cc < width and w.door_dist[b, target, rr * width + cc] == best - 1:
+                    n_best += 1
+            if n_best > 0:
+                pick = rand_int(w.rng, b, n_best)
+                for a in range(8):
+                    rr = r + DR[a]
+                    cc = c + DC[a]
+                    if 0 <= rr < height and 0 <= cc < width and w.door_dist[b, target, rr * width + cc] == best - 1:
+                        if pick == 0:
+                            nxt = rr * width + cc
+                            break
+                        pick -= 1
+        else:
+            n_legal = 0
+            for a in range(8):
+                rr = r + DR[a]
+                cc = c + DC[a]
+                if 0 <= rr < height and 0 <= cc < width and not (w.cells[b, rr * width + cc] & WALL):
+                    n_legal += 1
+            pick = rand_int(w.rng, b, n_legal + 1)  # pick == n_legal: no move
+            for a in range(8):
+                rr = r + DR[a]
+                cc = c + DC[a]
+                if 0 <= rr < height and 0 <= cc < width and not (w.cells[b, rr * width + cc] & WALL):
+                    if pick == 0:
+                        nxt = rr * width + cc
+                        break
+                    pick -= 1
+        if nxt != pos and nxt == animat:
+            if w.hum[b, s, H_FAMILY]:
+                events[b, E_IN_WAY_OF_FAMILY] = 1
+            nxt = pos
+        if nxt != pos:
+            if rand_float(w.rng, b) < prm.p_dirt:
+                w.cells[b, pos] |= DIRT
+            w.hum[b, s, H_POS] = nxt
+            if nxt == w.doors[b, target]:
+                w.hum[b, s, H_PRESENT] = 0
+                continue
+        n_present += 1
+    if n_present < w.hum.shape[1] and rand_float(w.rng, b) < prm.p_enter:
+        n_doors = w.ws[b, WS_N_DOORS]
+        door = rand_int(w.rng, b, n_doors)
+        family = rand_float(w.rng, b) < prm.p_family
+        target = rand_int(w.rng, b, n_doors - 1)
+        if target >= door:
+            target += 1
+        if w.doors[b, door] != animat:
+            for s in range(w.hum.shape[1]):
+                if not w.hum[b, s, H_PRESENT]:
+                    w.hum[b, s, H_PRESENT] = 1
+                    w.hum[b, s, H_POS] = w.doors[b, door]
+                    w.hum[b, s, H_FAMILY] = 1 if family else 0
+                    w.hum[b, s, H_TARGET] = target
+                    w.hum[b, s, H_IDENT] = 0
+                    break
+
+
+@njit(cache=True, inline="always")
+def _fire(b, w, prm):
+    """Step 5 of SPEC §2: ignition when nothing burns, then random-walk growth."""
+    width = prm.width
+    height = prm.height
+    if w.ws[b, WS_FIRE_N] == 0 and rand_float(w.rng, b) < prm.p_ignite:
+        n_ign = w.ws[b, WS_N_IGN]
+        skip = w.ign_index[b, w.ws[b, WS_ANIMAT]]  # the animat's cell is excluded
+        if skip >= 0:
+            k = rand_int(w.rng, b, n_ign - 1) if n_ign > 1 else -1
+            if k == skip:
+                k = n_ign - 1
+        else:
+            k = rand_int(w.rng, b, n_ign)
+        if k >= 0:
+            cell = w.ign_list[b, k]
+            w.cells[b, cell] |= FIRE
+            w.fire_list[b, 0] = cell
+            w.ws[b, WS_FIRE_N] = 1
+    n_fire = w.ws[b, WS_FIRE_N]
+    if n_fire > 0 and rand_float(w.rng, b) < prm.p_grow:
+        src = w.fire_list[b, rand_int(w.rng, b, n_fire)]
+        a = rand_int(w.rng, b, 8)
+        rr = src // width + DR[a]
+        cc = src % width + DC[a]
+        if 0 <= rr < height and 0 <= cc < width:
+            dst = rr * width + cc
+            if not (w.cells[b, dst] & (WALL | FIRE)):
+                w.cells[b, dst] |= FIRE
+                w.fire_list[b, n_fire] = dst
+                w.ws[b, WS_FIRE_N] = n_fire + 1
+
+
+@njit(cache=True, inline="always")
+def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
+    """Step 7 of SPEC §2: write world b's state x = (d, i, p, w, h, c, f, w_f) into obs[b]."""
+    width = prm.width
+    animat = w.ws[b, WS_ANIMAT]
+    ar = animat // width
+    ac = animat % width
+    code_r = prm.code_radius
+    # d: nearest visible dirt, scanning offsets nearest first.
+    d = NONE_VISIBLE
+    for k in range(off_dr.shape[0]):
+        if visible_k(w.vis, b, animat, k) and (w.cells[b, animat + off_dr[k] * width + off_dc[k]] & DIRT):
+            d = dir_code[off_dr[k] + code_r, off_dc[k] + code_r]
+            break
+    obs[b, S_D] = d
+    obs[b, S_I] = 1 if w.ws[b, WS_BAG] >= prm.bag_capacity else 0
+    obs[b, S_P] = w.plug_code[b, animat]
+    obs[b, S_W] = w.wall_code[b, animat]
+    # h, c: nearest visible human (ties: lowest cell, then lowest slot).
+    best_d2 = 1 << 30
+    best_cell = 1 << 30
+    h = NONE_VISIBLE
+    cls = 0
+    for s in range(w.hum.shape[1]):
+        if not w.hum[b, s, H_PRESENT]:
+            continue
+        pos = w.hum[b, s, H_POS]
+        if not _human_visible(w, b, prm, off_index, animat, pos):
+            continue
+        dr = pos // width - ar
+        dc = pos % width - ac
+        d2 = dr * dr + dc * dc
+        if d2 < best_d2 or (d2 == best_d2 and pos < best_cell):
+            best_d2 = d2
+            best_cell = pos
+            h = dir_code[dr + code_r, dc + code_r]
+            cls = (1 if w.hum[b, s, H_FAMILY] else 2) if w.hum[b, s, H_IDENT] else 0
+    obs[b, S_H] = h
+    obs[b, S_C] = cls
+    # f, w_f: nearest burning cell within the smoke radius, through walls.
+    best_d2 = 1 << 30
+    best_cell = 1 << 30
+    f = NONE_VISIBLE
+    for j in range(w.ws[b, WS_FIRE_N]):
+        cell = w.fire_list[b, j]
+        dr = cell // width - ar
+        dc = cell % width - ac
+        if abs(dr) > prm.smoke_radius or abs(dc) > prm.smoke_radius:
+            continue
+        d2 = dr * dr + dc * dc
+        if d2 < best_d2 or (d2 == best_d2 and cell < best_cell):
+            best_d2 = d2
+            best_cell = cell
+            f = dir_code[dr + code_r, dc + code_r]
+    obs[b, S_F] = f
+    wf = 0
+    if f != NONE_VISIBLE and best_cell != animat:
+        if not clear_line(w.cells, b, width, ar, ac, best_cell // width, best_cell % width):
+            wf = 1
+    obs[b, S_WF] = wf
+
+
+@njit(cache=True, inline="always")
+def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr):
+    """One time step of world b in the order of SPEC §2. Writes obs[b] and events[b]; returns the global reward.
+
+    `gr` holds the global reward's points in the order of `GlobalReward`'s fields.
+    """
+    width = prm.width
+    height = prm.height
+    for e in range(N_EVENTS):
+        events[b, e] = 0
+    prev_w = w.ws[b, WS_PREV_W]
+    # 1. The animat moves; a wall (or the grid's edge) leaves it where it is.
+    animat = w.ws[b, WS_ANIMAT]
+    if action < 8:
+        rr = animat // width + DR[action]
+        cc = animat % width + DC[action]
+        if 0 <= rr < height and 0 <= cc < width and not (w.cells[b, rr * width + cc] & WALL):
+            animat = rr * width + cc
+    moved = animat != w.ws[b, WS_ANIMAT]
+    w.ws[b, WS_ANIMAT] = animat
+    w.ws[b, WS_LAST_ACTION] = action
+    # 2. Its effects: dirt, fire, plug.
+    flags = w.cells[b, animat]
+    if (flags & DIRT) and w.ws[b, WS_BAG] < prm.bag_capacity:
+        w.cells[b, animat] = flags & ~DIRT
+        w.ws[b, WS_BAG] += 1
+        events[b, E_PICKED_DIRT] = 1
+    if w.cells[b, animat] & FIRE:
+        w.cells[b, animat] &= ~FIRE
+        n_fire = w.ws[b, WS_FIRE_N]
+        for j in range(n_fire):
+            if w.fire_list[b, j] == animat:
+                w.fire_list[b, j] = w.fire_list[b, n_fire - 1]
+                break
+        w.ws[b, WS_FIRE_N] = n_fire - 1
+        events[b, E_PUT_OUT_FIRE] = 1
+    if moved and animat == w.ws[b, WS_PLUG]:
+        events[b, E_ARRIVED_PLUG] = 1
+        if w.ws[b, WS_BAG] > 0:
+            events[b, E_EMPTIED_BAG] = 1
+        w.ws[b, WS_BAG] = 0
+    for s in range(w.hum.shape[1]):  # the animat stepped onto a family member
+        if w.hum[b, s, H_PRESENT] and w.hum[b, s, H_FAMILY] and w.hum[b, s, H_POS] == animat:
+            events[b, E_IN_WAY_OF_FAMILY] = 1
+    # 3. Humans.
+    _move_humans(b, w, prm, events)
+    # 4. Identification: visible, within id_distance, once per human.
+    for s in range(w.hum.shape[1]):
+        if w.hum[b, s, H_PRESENT] and not w.hum[b, s, H_IDENT]:
+            pos = w.hum[b, s, H_POS]
+            near = max(abs(pos // width - animat // width), abs(pos % width - animat % width)) <= prm.id_distance
+            if near and _human_visible(w, b, prm, off_index, animat, pos):
+                w.hum[b, s, H_IDENT] = 1
+                events[b, E_MADE_ID] += 1
+    # 5. Fire.
+    _fire(b, w, prm)
+    # 7. Sense the next state (6, the conditions, read it below).
+    sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs)
+    # 6. Conditions, and the events that compare this state with the last.
+    for s in range(w.hum.shape[1]):
+        if not w.hum[b, s, H_PRESENT]:
+            continue
+        pos = w.hum[b, s, H_POS]
+        if not w.hum[b, s, H_FAMILY] and not _human_visible(w, b, prm, off_index, animat, pos):
+            events[b, E_STRANGER_UNSEEN] = 1
+        here = max(abs(pos // width - animat // width), abs(pos % width - animat % width)) <= 1
+        if here and w.hum[b, s, H_FAMILY] and w.hum[b, s, H_IDENT]:
+            events[b, E_FAMILY_HERE] = 1
+    if obs[b, S_C] == 2:
+        events[b, E_STRANGER_VISIBLE] = 1
+    n_fire = w.ws[b, WS_FIRE_N]
+    if n_fire > 0:
+        events[b, E_FIRE_EXISTS] = 1
+    if n_fire >= prm.large_fire:
+        events[b, E_FIRE_LARGE] = 1
+    new_w = obs[b, S_W]
+    if prev_w != NONE_VISIBLE and new_w == NONE_VISIBLE:
+        events[b, E_LOST_SIGHT_OF_WALL] = 1
+    if new_w != NONE_VISIBLE and new_w == prev_w:
+        events[b, E_WALL_SAME_DIRECTION] = 1
+    w.ws[b, WS_PREV_W] = new_w
+    w.ws[b, WS_STEP] += 1
+    return global_reward(events, b, gr)
+
+
+@njit(cache=True, inline="always")
+def global_reward(events, b, gr):
+    """SPEC §4 from world b's events; gr in GlobalReward field order."""
+    return (
+        gr[0] * events[b, E_IN_WAY_OF_FAMILY]
+        + gr[1] * events[b, E_PICKED_DIRT]
+        + gr[2] * events[b, E_PUT_OUT_FIRE]
+        + gr[3] * events[b, E_EMPTIED_BAG]
+        + gr[4] * events[b, E_STRANGER_UNSEEN]
+        + gr[5] * events[b, E_FIRE_EXISTS]
+        + gr[6] * events[b, E_FIRE_LARGE]
+    )
+
+
+# --- batched entry points ---------------------------------------------------------------
+def hot(fn):
+    """Compile a kernel that steps worlds: cached, GIL released, no numba reference counting.
+
+    The step allocates nothing, so it needs no NRT; with NRT on, every array taken out of the
+    `WorldArrays` tuple costs an atomic incref/decref (~100 a step, a third of its time).
+    Kernels that call `step_world` in their own loops use this too and must not allocate.
+    Batches are split across threads by the caller (disjoint world ranges), not with numba's
+    prange: a prange over this inlined step gave wrong results (docs/engine.md).
+    """
+    return njit(cache=True, nogil=True, _nrt=False)(fn)
+
+
+@hot
+def step_range(lo, hi, actions, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr, reward):
+    """Step worlds lo..hi-1 once. Returns -1, or the first world whose action is not 0..8 (none stepped)."""
+    for b in range(lo, hi):
+        if actions[b] < 0 or actions[b] >= N_ACTIONS:
+            return b
+    for b in range(lo, hi):
+        reward[b] = step_world(b, actions[b], w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+    return -1
+
+
+@hot
+def run_random_range(lo, hi, steps, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr, reward, act_rng):
+    """`steps` steps of worlds lo..hi-1 with uniform random actions from act_rng[b]; reward[b] sums them."""
+    for b in range(lo, hi):
+        total = 0.0
+        for _t in range(steps):
+            a = rand_int(act_rng, b, N_ACTIONS)
+            total += step_world(b, a, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+        reward[b] = total
+    return -1
+
+
+@njit(cache=True)
+def reset_batch(worlds, w, prm, off_dr, off_dc, off_index, dir_code, obs):
+    """Reset the listed worlds; returns the index of the first world whose house failed, or -1."""
+    for j in range(worlds.shape[0]):
+        if not reset_world(worlds[j], w, prm, off_dr, off_dc, off_index, dir_code, obs):
+            return worlds[j]
+    return -1
