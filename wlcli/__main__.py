@@ -1,0 +1,3 @@
+from wlcli.cli import main
+
+main()

@@ -1,0 +1,41 @@
+"""The `wl` command line. Only this package imports typer and rich.
+
+Each command lives in its own module and registers itself on `app`; domain errors
+(`WlError`) become one clear line on stderr and exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from wlcli.errors import WlError
+
+app = typer.Typer(
+    name="wl",
+    help="Humphrys (1996), Action Selection methods using Reinforcement Learning: the house robot, runnable.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+
+@app.callback()
+def _root() -> None:
+    """Humphrys (1996) action selection, re-run: world, agents, methods, search, tables."""
+
+
+from wlcli.cli import bench as _bench  # noqa: E402,F401  (registers its command)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the `wl` script."""
+    try:
+        app(args=argv, standalone_mode=True)
+    except WlError as err:
+        from wlcli.cli.console import err_console
+
+        err_console.print(f"[bold red]error:[/] {err}")
+        sys.exit(2)

@@ -1,0 +1,42 @@
+"""`wl bench`: throughput of the world engine (and, as they land, of the methods)."""
+
+from __future__ import annotations
+
+import json
+
+import typer
+from rich.table import Table
+
+from wlcli.cli import app
+from wlcli.cli.console import console
+from wlcli.experiment import bench as core
+
+
+@app.command()
+def bench(
+    json_out: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
+    batches: str = typer.Option("1,64,1024", help="Comma-separated batch sizes."),
+    repeats: int = typer.Option(5, min=1, help="Repeats per measurement; the median is reported."),
+    budget: int = typer.Option(200_000, min=1000, help="World-steps per repeat."),
+) -> None:
+    """World-steps per second with random actions, full sensing and rewards, at several batch sizes."""
+    try:
+        sizes = tuple(int(b) for b in batches.split(","))
+        if any(b < 1 for b in sizes):
+            raise ValueError
+    except ValueError:
+        raise typer.BadParameter(f"{batches!r}: expected positive integers separated by commas") from None
+    rows = core.bench_world(batches=sizes, repeats=repeats, budget=budget)
+    if json_out:
+        out = {"world": [{"batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in rows], "machine": core.machine()}
+        typer.echo(json.dumps(out))
+        return
+    table = Table(title="World engine: steps per second (median)")
+    table.add_column("batch", justify="right")
+    table.add_column("threads", justify="right")
+    table.add_column("world-steps/s", justify="right")
+    for r in rows:
+        table.add_row(str(r.batch), str(r.threads), f"{r.steps_per_s:,.0f}")
+    console.print(table)
+    m = core.machine()
+    console.print(f"[dim]{m['cpus']} CPUs, {m['processor']}, Python {m['python']}, numpy {m['numpy']}[/]")

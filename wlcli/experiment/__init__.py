@@ -1,0 +1,1 @@
+"""Experiments: train, evaluate, evolve, benchmark. Return data; the CLI draws it."""

@@ -1,0 +1,76 @@
+"""Throughput benchmarks: world-steps per second, as `wl bench` prints them.
+
+Figures are medians over repeats on fresh worlds (a long random walk fills the house with dirt
+and makes sensing cheaper, so every repeat starts from new houses).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from wlcli.config import WorldConfig
+from wlcli.world.engine import N_ACTIONS, HouseBatch
+
+DEFAULT_BATCHES = (1, 64, 1024)
+
+
+@dataclass
+class BenchRow:
+    """One measurement: `steps_per_s` world-steps per second at batch size `batch`."""
+
+    batch: int
+    steps_per_s: float
+    threads: int
+    repeats: int
+
+
+def _steps_for(batch: int, budget: int) -> int:
+    """Time steps per repeat so each repeat does about `budget` world-steps."""
+    return max(50, budget // batch)
+
+
+def bench_world(
+    batches: tuple[int, ...] = DEFAULT_BATCHES,
+    budget: int = 200_000,
+    repeats: int = 5,
+    seed: int = 0,
+    config: WorldConfig | None = None,
+) -> list[BenchRow]:
+    """World-steps/s of `HouseBatch.step` with uniform random actions, sensing and rewards included.
+
+    Each repeat builds fresh houses (not timed), then times `steps` calls of `step`, each with
+    a new actions array [B] drawn beforehand. Returns one row per batch size.
+    """
+    config = config or WorldConfig()
+    rng = np.random.default_rng(seed)
+    rows = []
+    for batch in batches:
+        steps = _steps_for(batch, budget)
+        world = HouseBatch(config, batch=batch, seed=seed)
+        world.step(np.zeros(batch, np.int64))  # compile or load the kernels outside the timing
+        rates = []
+        for r in range(repeats):
+            world = HouseBatch(config, batch=batch, seed=seed + 1 + r)
+            actions = rng.integers(0, N_ACTIONS, size=(steps, batch))
+            start = time.perf_counter()
+            for t in range(steps):
+                world.step(actions[t])
+            rates.append(steps * batch / (time.perf_counter() - start))
+        rows.append(BenchRow(batch, statistics.median(rates), len(world.ranges), repeats))
+    return rows
+
+
+def machine() -> dict:
+    """What the figures were measured on."""
+    return {
+        "cpus": os.cpu_count(),
+        "processor": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+    }
