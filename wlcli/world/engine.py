@@ -29,7 +29,7 @@ from wlcli.world import kernels as K
 
 WorldArrays = namedtuple(
     "WorldArrays",
-    "cells ws hum fire_list doors door_dist vis wall_code plug_code ign_list ign_index rng",
+    "cells ws hum fire_list doors door_dist vis wall_code plug_code ign_list ign_index rng scratch",
 )
 """Structure of arrays for a batch; every array's first axis is the world b."""
 
@@ -195,6 +195,7 @@ class HouseBatch:
             ign_list=np.zeros((B, n), np.int32),
             ign_index=np.zeros((B, n), np.int32),
             rng=np.zeros(B, np.uint64),
+            scratch=np.zeros((B, 4, n), np.int64),
         )
         self.obs = np.zeros((B, 8), np.int64)
         self.reward = np.zeros(B, np.float64)
@@ -242,7 +243,9 @@ class HouseBatch:
             raise ValueError(f"actions must be {self.batch} integers in 0..{N_ACTIONS - 1}: {err}") from None
         if self._step_entry is None:
             self._step_entry = compiled_entry(K.step_range, (0, self.batch, *self._step_args))
-        bad = run_split(self._step_entry, self.ranges, self._step_args)
+        bad = -1 if len(self.ranges) == 1 else K.first_bad_action(self._actions)
+        if bad < 0:  # one thread checks inside the step; several check first, so none steps
+            bad = run_split(self._step_entry, self.ranges, self._step_args)
         if bad >= 0:
             raise ValueError(f"actions must lie in 0..{N_ACTIONS - 1}; world {bad} got {self._actions[bad]}")
         return self._result
@@ -263,7 +266,9 @@ class HouseBatch:
         return total
 
     @classmethod
-    def from_text(cls, rows: Sequence[str] | str, config: WorldConfig | None = None, seed: int = 0) -> HouseBatch:
+    def from_text(
+        cls, rows: Sequence[str] | str, config: WorldConfig | None = None, seed: int | np.random.SeedSequence = 0
+    ) -> HouseBatch:
         """A batch of one world with a hand-made house, for tests and examples.
 
         Characters: '#' wall, 'D' door, '.' free, 'P' plug, 'A' animat (on a free cell; on the
@@ -278,12 +283,15 @@ class HouseBatch:
             raise ConfigError("every row of a house map must have the same length")
         cells = [(r, c, ch) for r, row in enumerate(rows) for c, ch in enumerate(row)]
         n_doors = sum(ch == "D" for _, _, ch in cells)
+        if n_doors < 2:
+            raise ConfigError(f"house map: {n_doors} doors; allowed is at least 2 (a human leaves by another door)")
         base = config or WorldConfig()
         cfg = dataclasses.replace(
             base, height=height, width=width, doors_min=2, doors_max=max(2, n_doors),
             internal_walls=0, initial_dirt=0, wall_length_min=1, wall_length_max=1,
         )
-        batch = cls(cfg, seeds=[np.random.SeedSequence(seed)], _draw_houses=False)
+        seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        batch = cls(cfg, seeds=[seq], _draw_houses=False)
         w = batch.arrays
         w.rng[0] = batch.seeds[0].generate_state(1, np.uint64)[0]
         flags = {"#": K.WALL, "D": K.DOOR, "P": K.PLUG, "o": K.DIRT, "*": K.FIRE}

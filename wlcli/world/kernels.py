@@ -202,10 +202,10 @@ def generate_house(b, w, prm):
     height = prm.height
     width = prm.width
     n = height * width
-    ring = np.empty(2 * (height - 2) + 2 * (width - 2), dtype=np.int64)
-    queue = np.empty(n, dtype=np.int64)
-    seen = np.empty(n, dtype=np.uint8)
-    candidates = np.empty(n, dtype=np.int64)
+    ring = w.scratch[b, 0]  # preallocated, so that a hot kernel may draw new houses
+    queue = w.scratch[b, 1]
+    seen = w.scratch[b, 2]
+    candidates = w.scratch[b, 3]
     for _attempt in range(prm.house_attempts):
         n_ring = 0
         for r in range(height):
@@ -269,7 +269,7 @@ def precompute_house(b, w, prm, off_dr, off_dc, dir_code):
     n = height * width
     radius = prm.vision_radius
     code_r = prm.code_radius
-    queue = np.empty(n, dtype=np.int64)
+    queue = w.scratch[b, 1]
     # Shortest 8-neighbour path lengths to every door (the humans' routes).
     for j in range(w.ws[b, WS_N_DOORS]):
         for cell in range(n):
@@ -661,6 +661,15 @@ def hot(fn):
     prange: a prange over this inlined step gave wrong results (docs/engine.md).
     """
     return njit(cache=True, nogil=True, _nrt=False)(fn)
+
+
+@njit(cache=True)
+def first_bad_action(actions):
+    """Index of the first action outside 0..8, or -1."""
+    for b in range(actions.shape[0]):
+        if actions[b] < 0 or actions[b] >= N_ACTIONS:
+            return b
+    return -1
 
 
 @hot

@@ -1,0 +1,1 @@
+"""The eight agents of SPEC §5: what each senses, what rewards it, and their lookup tables."""

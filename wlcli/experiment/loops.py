@@ -1,0 +1,138 @@
+"""The compiled loops that learn and exploit collections, batched over worlds.
+
+Roles (STYLE.md): the agents own values and updates (`wlcli.agents.collection`), a selection
+method turns values into one action (`wlcli.selection.*`), and these loops step the world and
+own neither. World b of the batch runs collection `cid[b]` (learning: collection b).
+
+Counters, per world (int64 unless said):
+    counts[b, 0]  steps of the Q phase        counts[b, 1]  per-agent updates in it
+    counts[b, 2]  steps of the W phase        counts[b, 3]  per-agent updates in it
+"Per-agent updates" of a step is the most value writes any one agent made in it (the paper's
+"updates per timestep (per agent)").
+"""
+
+from __future__ import annotations
+
+from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
+from wlcli.selection import collective_happiness as ch
+from wlcli.selection import collective_unhappiness as cu
+from wlcli.selection import hand_coded, negotiated, random_policy, w_learning, wq
+from wlcli.selection.registry import (
+    COLLECTIVE_HAPPINESS,
+    COLLECTIVE_UNHAPPINESS,
+    HAND_CODED,
+    NEGOTIATED,
+    RANDOM,
+    W_LEARNING,
+    WQ,
+)
+from wlcli.world import kernels as K
+
+
+@K.hot
+def learn_range(
+    lo, hi, method, q_steps, w_steps, house_steps,
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr,
+    q, wt, r, alpha, beta, gamma, rng, xs, ys, signals, counts,
+):
+    """Worlds lo..hi-1 each learn their own collection b.
+
+    Q phase (q_steps): uniform random actions (a behaviour that ignores r); every agent updates
+    its Q. W phase (w_steps, W methods only): the method picks the winner from W, every agent
+    keeps updating Q, and the method updates W. A new house every house_steps steps.
+    Returns -1, or the world whose house could not be drawn.
+    """
+    learns_w = method == W_LEARNING or method == COLLECTIVE_UNHAPPINESS
+    total = q_steps + (w_steps if learns_w else 0)
+    for b in range(lo, hi):
+        for t in range(total):
+            if t > 0 and t % house_steps == 0:
+                if not K.reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
+                    return b
+            for i in range(N_AGENTS):
+                xs[b, i] = agent_state(i, obs, b)
+            in_w_phase = t >= q_steps
+            k = -1
+            if not in_w_phase:
+                action = K.rand_int(rng, b, K.N_ACTIONS)
+            else:
+                if method == W_LEARNING:
+                    k = w_learning.winner(wt, b, xs, b)
+                else:
+                    k = cu.winner(wt, b, xs, b)
+                action, _ = best_action(q, b, k, xs[b, k])
+            K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            for i in range(N_AGENTS):
+                ys[b, i] = agent_state(i, obs, b)
+                signals[b, i] = agent_signal(i, events, b)
+            n_w = 0
+            if in_w_phase:  # W first: it reads Q as it stood when x was seen
+                if method == W_LEARNING:
+                    n_w = w_learning.update(q, wt, b, xs, ys, b, k, r, signals, beta, gamma)
+                else:
+                    n_w = cu.update(q, wt, b, xs, ys, b, k, r, signals, beta, gamma)
+            for i in range(N_AGENTS):
+                q_update(q, b, i, xs[b, i], action, r[b, i] * signals[b, i], ys[b, i], alpha, gamma)
+            if not in_w_phase:
+                counts[b, 0] += 1
+                counts[b, 1] += 1
+            else:
+                counts[b, 2] += 1
+                if method == W_LEARNING:
+                    counts[b, 3] += 2 if n_w > 0 else 1  # a loser writes its Q and its W
+                else:
+                    counts[b, 3] += 1 + n_w  # the winner's Q and the others' n - 1 additions to W_k
+    return -1
+
+
+@K.hot
+def exploit_range(
+    lo, hi, method, steps,
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr,
+    q, wt, cid, rng, xs, totals, wins, switches, comp_hist, updates, trace_winner, trace_action,
+):
+    """Worlds lo..hi-1 run collection cid[b] with no learning for steps[b] steps.
+
+    Writes totals[b] (summed global reward), wins[b, i] (steps agent i was obeyed),
+    switches[b] (steps whose winner differs from the step before), comp_hist[b, L]
+    (negotiated: steps whose competition took L rounds), updates[b] (per-agent updates made).
+    If trace_winner has columns, world b's first columns' worth of winners and actions are kept.
+    """
+    n_trace = trace_winner.shape[1]
+    for b in range(lo, hi):
+        c = cid[b]
+        prev = -2
+        total = 0.0
+        for t in range(steps[b]):
+            for i in range(N_AGENTS):
+                xs[b, i] = agent_state(i, obs, b)
+            upd = 0
+            if method == RANDOM:
+                action, k = random_policy.choose(rng, b)
+            elif method == HAND_CODED:
+                action, k = hand_coded.choose(obs, b, rng)
+            elif method == W_LEARNING:
+                action, k = w_learning.choose(q, wt, c, xs, b)
+            elif method == WQ:
+                action, k = wq.choose(q, c, xs, b)
+                upd = 1
+            elif method == NEGOTIATED:
+                action, k, rounds = negotiated.choose(q, c, xs, b, rng)
+                comp_hist[b, rounds] += 1
+                upd = rounds
+            elif method == COLLECTIVE_HAPPINESS:
+                action, k = ch.choose(q, c, xs, b)
+            else:
+                action, k = cu.choose(q, wt, c, xs, b)
+            if k >= 0:
+                wins[b, k] += 1
+            if t > 0 and k != prev:
+                switches[b] += 1
+            prev = k
+            updates[b] += upd
+            if t < n_trace:
+                trace_winner[b, t] = k
+                trace_action[b, t] = action
+            total += K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+        totals[b] = total
+    return -1

@@ -1,0 +1,1 @@
+"""Action-selection methods: one module each, one registry of names (`registry.METHODS`)."""

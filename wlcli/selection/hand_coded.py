@@ -1,0 +1,57 @@
+"""`hand-coded`: the paper's strict hierarchy (§3.2), written by hand from the state alone.
+
+Fire first (head for the smoke); then humans, only when there is no fire (approach an
+unidentified one to identify it, follow a stranger, step away from family); then, only when
+there is neither, dirt, with the plug when the bag is full. With nothing to do it wanders
+(a uniform move) [ours].
+
+Being purely reactive, a program that always steps straight at its target sticks for good
+against a wall corner (the state does not change, so neither does the move). So every
+approach steps straight with probability 0.8 and 45° either side otherwise; smoke seen
+through a wall, half and half [ours]. The 'winner' it names is the goal it served, as an agent
+index of `wlcli.agents.collection` (A_f, A_u, A_s, A_m, A_p, A_d), or -1 when wandering.
+"""
+
+from numba import njit
+
+from wlcli.world import kernels as K
+
+
+@njit(cache=True, inline="always")
+def _toward(direction, rng, b, straight):
+    """A move toward `direction` (0-7): straight with probability `straight`, else 45° off."""
+    u = K.rand_float(rng, b)
+    if u < straight:
+        return direction
+    if u < straight + (1.0 - straight) / 2.0:
+        return (direction + 1) % 8
+    return (direction + 7) % 8
+
+
+@njit(cache=True, inline="always")
+def choose(obs, b, rng):
+    """(action, goal agent) for world b's state obs[b]."""
+    f = obs[b, K.S_F]
+    if f != K.NONE_VISIBLE:
+        if f == K.HERE:
+            return 8, 7
+        return _toward(f, rng, b, 0.5 if obs[b, K.S_WF] == 1 else 0.8), 7
+    h = obs[b, K.S_H]
+    if h != K.NONE_VISIBLE:
+        c = obs[b, K.S_C]
+        if h == K.HERE:
+            return K.rand_int(rng, b, 8), (6 if c == 1 else 5)  # on its cell: step off
+        if c == 0:
+            return _toward(h, rng, b, 0.8), 4  # approach to identify
+        if c == 2:
+            return _toward(h, rng, b, 0.8), 5  # follow the stranger
+        return _toward((h + 4) % 8, rng, b, 0.8), 6  # keep out of family's way
+    if obs[b, K.S_I] == 1:
+        p = obs[b, K.S_P]
+        if p < 8:
+            return _toward(p, rng, b, 0.8), 1
+        return K.rand_int(rng, b, 8), 1  # plug out of sight: search
+    d = obs[b, K.S_D]
+    if d < 8:
+        return _toward(d, rng, b, 0.8), 0
+    return K.rand_int(rng, b, 8), -1
