@@ -148,6 +148,16 @@ def ref_line(r0: int, c0: int, r1: int, c1: int) -> list[tuple[int, int]]:
     return [(int(r), int(c)) for r, c in out]
 
 
+def ref_visible(walls, animat: tuple[int, int], target: tuple[int, int], radius: int) -> bool:
+    """SPEC §3 visibility: the own cell, or within Chebyshev `radius` with no wall strictly between."""
+    (ar, ac), (r, c) = animat, target
+    if (r, c) == (ar, ac):
+        return True
+    if max(abs(r - ar), abs(c - ac)) > radius:
+        return False
+    return all(not walls[rr, cc] for rr, cc in ref_line(ar, ac, r, c))
+
+
 def ref_obs(snap, cfg: WorldConfig) -> dict[str, int]:
     """SPEC §3 state x computed from a Snapshot, independently of the kernels."""
     walls = snap.walls
@@ -158,7 +168,7 @@ def ref_obs(snap, cfg: WorldConfig) -> dict[str, int]:
         return all(not walls[rr, cc] for rr, cc in ref_line(ar, ac, r, c))
 
     def visible(r, c):
-        return (r, c) == (ar, ac) or (max(abs(r - ar), abs(c - ac)) <= radius and clear(r, c))
+        return ref_visible(walls, (ar, ac), (r, c), radius)
 
     def nearest(cells):
         """Direction code of the nearest (Euclidean, then row-major) of `cells`, 9 if none."""
@@ -187,8 +197,8 @@ def ref_obs(snap, cfg: WorldConfig) -> dict[str, int]:
 
 @pytest.fixture(scope="session")
 def ref():
-    """The pure-Python SPEC §3 reference: ref.obs(snapshot, config), ref.line(...), ref.direction(dr, dc)."""
-    return SimpleNamespace(obs=ref_obs, line=ref_line, direction=ref_direction)
+    """The pure-Python SPEC §3 reference: ref.obs(snapshot, config), .line, .direction, .visible."""
+    return SimpleNamespace(obs=ref_obs, line=ref_line, direction=ref_direction, visible=ref_visible)
 
 
 @pytest.fixture(scope="session")

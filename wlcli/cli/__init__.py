@@ -27,7 +27,7 @@ def _root() -> None:
     """Humphrys (1996) action selection, re-run: world, agents, methods, search, tables."""
 
 
-from wlcli.cli import bench as _bench  # noqa: E402,F401  (registers its command)
+from wlcli.cli import bench, evaluate, methods, train  # noqa: E402,F401  (each registers its command)
 
 
 def main(argv: list[str] | None = None) -> None:

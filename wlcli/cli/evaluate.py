@@ -1,0 +1,85 @@
+"""`wl evaluate`: score a collection by the paper's protocol, K times on independent houses."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from wlcli.cli import app, options
+from wlcli.cli.console import console
+from wlcli.errors import WlError
+from wlcli.experiment.collection import evaluate as run_evaluation
+from wlcli.experiment.collection import learn, summary
+from wlcli.experiment.plan import resolve
+from wlcli.recipe import build
+from wlcli.results.store import load_run
+from wlcli.selection.registry import get_method
+
+
+@app.command()
+def evaluate(
+    method: str = options.METHOD,
+    run: Path = typer.Option(None, "--run", help="A run folder from `wl train` (else it trains first)."),
+    weights: str = options.WEIGHTS,
+    recipe: str = options.RECIPE,
+    steps: int = typer.Option(None, "--steps", help="Steps per repetition (paper: 20000)."),
+    houses: int = typer.Option(None, "--houses", help="Houses per repetition (paper: 30)."),
+    seeds: int = typer.Option(None, "--seeds", help="K repetitions on independent houses (default 5)."),
+    seed: int = options.SEED,
+    scale: str = options.SCALE,
+    json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """Score per 100 steps with a 95% bootstrap interval, memory, updates, win shares."""
+    start = time.perf_counter()
+    if run is not None:
+        learnt, saved = load_run(run)
+        if method and method != saved["method"]:
+            raise WlError(f"--method {method} contradicts the run's method {saved['method']}")
+        plan = resolve(saved["method"], None, None, seed, scale, steps, houses, seeds)
+        plan.world = build(type(plan.world), plan.world, {}, "run")
+        from wlcli.config import WorldConfig
+
+        plan.world = WorldConfig.from_dict(saved["world"], f"{run}/config.json world")
+        plan.weights = np.asarray(saved["weights"])
+    else:
+        plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds)
+        with console.status(f"learning {plan.method.name}"):
+            learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
+    m = get_method(plan.method.name)
+    with console.status(f"scoring {m.name}: {plan.protocol.repeats} x {plan.protocol.steps} steps"):
+        ev = run_evaluation(m, learnt, plan.world, plan.protocol, plan.seed)
+    out = summary(m, learnt, ev, 0, plan.seed)
+    out["seed"] = plan.seed
+    out["scale"] = plan.scale
+    out["config"] = plan.to_dict()
+    out["wall_s"] = time.perf_counter() - start
+    if json_out:
+        typer.echo(json.dumps(out))
+        return
+    _print(out)
+
+
+def _print(out: dict) -> None:
+    table = Table(title=f"{out['method']}: {out['repeats']} x {out['steps']} steps over {out['houses']} houses")
+    table.add_column("measure")
+    table.add_column("ours", justify="right")
+    table.add_column("paper", justify="right")
+    paper = out["paper"]
+    low, high = out["ci95"]
+    score_paper = "-" if paper["score"] is None else f"{paper['score']:.3f}"
+    table.add_row("score per 100 steps", f"{out['score_per_100']:.3f} [{low:.3f}, {high:.3f}]", score_paper)
+    table.add_row("memory (values)", str(out["memory"]), str(paper["memory"] or "-"))
+    table.add_row("updates/step learning", f"{out['updates_learning']:.2f}", paper["updates_learning"])
+    table.add_row("updates/step exploiting", f"{out['updates_exploiting']:.2f}", paper["updates_exploiting"])
+    table.add_row("leader switch rate", f"{out['leader_switch_rate']:.3f}", "-")
+    shares = ", ".join(f"{k} {v:.0%}" for k, v in out["win_share"].items() if v > 0)
+    table.add_row("win share", shares or "-", "-")
+    if "competition_length" in out:
+        table.add_row("competition length (mean)", f"{out['competition_length_mean']:.2f}", "2.3")
+    console.print(table)
+    console.print(f"[dim]seed {out['seed']}, scale {out['scale']}, {out['wall_s']:.1f} s[/]")

@@ -1,0 +1,11 @@
+"""Options shared by the commands that learn or score."""
+
+from __future__ import annotations
+
+import typer
+
+METHOD = typer.Option(None, "--method", "-m", help="Selection method (see `wl methods`).")
+WEIGHTS = typer.Option(None, "--weights", help="Strengths, e.g. d=0.87,p=0.01,c=0.54,w=0.01,u=1,s=0.08,m=0.74,f=0.34")
+RECIPE = typer.Option(None, "--recipe", help="A recipe TOML (recipes/paper/*.toml).")
+SEED = typer.Option(0, "--seed", help="Root seed: same seed, same result.")
+SCALE = typer.Option("paper", "--scale", help="paper: the paper's sizes; quick: the same pipeline in seconds.")

@@ -1,0 +1,35 @@
+"""`wl train`: learn a collection and save it to a run folder."""
+
+from __future__ import annotations
+
+import time
+from datetime import datetime
+from pathlib import Path
+
+import typer
+
+from wlcli.cli import app, options
+from wlcli.cli.console import console
+from wlcli.experiment.collection import learn
+from wlcli.experiment.plan import resolve
+from wlcli.results.store import save_run
+
+
+@app.command()
+def train(
+    method: str = options.METHOD,
+    weights: str = options.WEIGHTS,
+    recipe: str = options.RECIPE,
+    seed: int = options.SEED,
+    scale: str = options.SCALE,
+    out: Path = typer.Option(None, "--out", help="Run folder to create (default runs/<method>-<time>)."),
+) -> None:
+    """Learn a collection's Q (and W) tables; save them with their config and seed."""
+    plan = resolve(method, weights, recipe, seed, scale)
+    folder = out or Path("runs") / f"{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
+    start = time.perf_counter()
+    with console.status(f"learning {plan.method.name} ({plan.learn.q_steps} + {plan.learn.w_steps} steps)"):
+        learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
+    wall = time.perf_counter() - start
+    save_run(folder, learnt, {**plan.to_dict(), "wall_s": wall})
+    console.print(f"saved [bold]{folder}[/] ({plan.method.name}, memory {learnt.memory(plan.method)} values, {wall:.1f} s)")

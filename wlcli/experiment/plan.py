@@ -1,0 +1,69 @@
+"""Resolve what a command should run from its options, a recipe and the scale."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wlcli.config import WorldConfig
+from wlcli.errors import WlError
+from wlcli.experiment.collection import SCALES, LearnConfig, Protocol, configs_dict, parse_weights
+from wlcli.recipe import Recipe, build, load_recipe
+from wlcli.selection.registry import Method, get_method
+
+DEFAULT_WEIGHTS = np.full(8, 1.0)
+
+
+@dataclass
+class Plan:
+    """Everything a train / evaluate run needs, resolved."""
+
+    method: Method
+    weights: np.ndarray
+    world: WorldConfig
+    learn: LearnConfig
+    protocol: Protocol
+    seed: int
+    scale: str
+    recipe: Recipe | None
+
+    def to_dict(self) -> dict:
+        return {
+            "method": self.method.name,
+            "weights": [float(x) for x in self.weights],
+            "seed": self.seed,
+            "scale": self.scale,
+            "recipe": self.recipe.path if self.recipe else None,
+            **configs_dict(self.world, self.learn, self.protocol),
+        }
+
+
+def resolve(
+    method: str | None, weights: str | None, recipe_path: str | None, seed: int, scale: str,
+    steps: int | None = None, houses: int | None = None, repeats: int | None = None,
+) -> Plan:
+    """Options beat the recipe, the recipe beats the scale's sizes, which beat the defaults."""
+    if scale not in SCALES:
+        raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
+    recipe = load_recipe(recipe_path) if recipe_path else None
+    name = method or (recipe.method if recipe else None)
+    if name is None:
+        raise WlError("no method: give --method or a --recipe that names one")
+    if recipe and method and method != recipe.method:
+        raise WlError(f"--method {method} contradicts the recipe's method {recipe.method}")
+    m = get_method(name)
+    if weights:
+        r = parse_weights(weights)
+    elif recipe is not None and recipe.weights is not None:
+        r = recipe.weights
+    else:
+        r = DEFAULT_WEIGHTS
+    learn0, protocol0 = SCALES[scale]
+    where = recipe.path if recipe else "recipe"
+    world = build(WorldConfig, WorldConfig(), recipe.world if recipe else {}, f"{where} [world]")
+    learn = build(LearnConfig, learn0, recipe.learn if recipe else {}, f"{where} [learn]")
+    protocol = build(Protocol, protocol0, recipe.evaluate if recipe else {}, f"{where} [evaluate]")
+    cli = {k: v for k, v in (("steps", steps), ("houses", houses), ("repeats", repeats)) if v is not None}
+    protocol = build(Protocol, protocol, cli, "options")
+    return Plan(m, np.asarray(r, dtype=np.float64), world, learn, protocol, seed, scale, recipe)

@@ -1,0 +1,111 @@
+"""Recipes: one TOML file per experiment, validated when loaded.
+
+    method = "negotiated"            # a name of wlcli.selection.registry.METHODS
+    [weights]                        # the strengths r_i in (0, 1], all eight (searched methods)
+    d = 0.87 ...
+    [world]    ...                   # WorldConfig fields to override
+    [learn]    ...                   # LearnConfig fields to override
+    [evaluate] ...                   # Protocol fields to override
+    [paper]                          # the paper's figures for this row (reported, never used)
+    memory = 1440 ...
+
+An unknown key, a value of the wrong type or out of range is reported with the file and key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wlcli.config import WorldConfig
+from wlcli.errors import ConfigError, WlError
+from wlcli.experiment.collection import LearnConfig, Protocol, strengths_from_mapping
+from wlcli.selection.registry import get_method
+
+TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "paper")
+PAPER_KEYS = ("memory", "updates_learning", "updates_exploiting", "score", "section", "note")
+
+
+@dataclass
+class Recipe:
+    """A loaded, validated recipe."""
+
+    path: str | None
+    method: str
+    weights: np.ndarray | None
+    world: dict = field(default_factory=dict)
+    learn: dict = field(default_factory=dict)
+    evaluate: dict = field(default_factory=dict)
+    paper: dict = field(default_factory=dict)
+    description: str = ""
+
+
+def load_recipe(path: str | Path) -> Recipe:
+    """Read and validate a recipe file."""
+    path = Path(path)
+    if not path.is_file():
+        raise WlError(f"recipe {path}: no such file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise WlError(f"recipe {path}: not valid TOML: {err}") from None
+    where = str(path)
+    unknown = [k for k in data if k not in TOP_KEYS]
+    if unknown:
+        raise WlError(f"recipe {where}: unknown key {unknown[0]!r}; allowed: {', '.join(TOP_KEYS)}")
+    if "method" not in data or not isinstance(data["method"], str):
+        raise WlError(f"recipe {where}: 'method' must name a method")
+    try:
+        get_method(data["method"])
+        weights = None
+        if "weights" in data:
+            weights = strengths_from_mapping(dict(data["weights"]), f"recipe {where} [weights]")
+        for section, cls in (("world", WorldConfig), ("learn", LearnConfig), ("evaluate", Protocol)):
+            _check_section(data.get(section, {}), cls, f"recipe {where} [{section}]")
+        paper = data.get("paper", {})
+        bad = [k for k in paper if k not in PAPER_KEYS]
+        if bad:
+            raise WlError(f"recipe {where} [paper]: unknown key {bad[0]!r}; allowed: {', '.join(PAPER_KEYS)}")
+    except ConfigError as err:
+        raise WlError(f"recipe {where}: {err}") from None
+    return Recipe(
+        path=where, method=data["method"], weights=weights, world=data.get("world", {}),
+        learn=data.get("learn", {}), evaluate=data.get("evaluate", {}), paper=paper,
+        description=data.get("description", ""),
+    )
+
+
+def _check_section(values: Any, cls: type, where: str) -> None:
+    if not isinstance(values, dict):
+        raise WlError(f"{where} must be a table")
+    build(cls, cls(), values, where)
+
+
+def build(cls: type, base: Any, overrides: dict, where: str) -> Any:
+    """`base` with `overrides` applied, checking names and types; the dataclass checks ranges."""
+    if cls is WorldConfig:
+        return WorldConfig.from_dict({**_plain(base), **overrides}, where)
+    known = {f.name: f for f in fields(cls)}
+    changes = {}
+    for key, value in overrides.items():
+        if key not in known:
+            raise WlError(f"{where}: unknown key {key!r}; allowed: {', '.join(known)}")
+        default = getattr(base, key)
+        if isinstance(default, bool) or not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise WlError(f"{where}: {key} = {value!r} has the wrong type: expected a number")
+        if isinstance(default, int) and not isinstance(value, int):
+            raise WlError(f"{where}: {key} = {value!r} has the wrong type: expected an integer")
+        changes[key] = type(default)(value)
+    try:
+        return replace(base, **changes)
+    except ConfigError as err:
+        raise WlError(f"{where}: {err}") from None
+
+
+def _plain(config: WorldConfig) -> dict:
+    out = config.to_dict()
+    return out

@@ -1,0 +1,86 @@
+"""Run folders: the learnt tables beside the exact config that made them, written atomically.
+
+    DIR/config.json   method, strengths, world / learn / evaluate configs, seed, scale, recipe,
+                      code commit, package versions, machine, wall time
+    DIR/tables.npz    q [C, 1440], w [C, W], strengths [C, 8], counts [C, 4]
+
+A folder is written under a temporary name and renamed into place, so an interrupted write
+leaves no half-written run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from wlcli import __version__
+from wlcli.errors import WlError
+from wlcli.experiment.collection import Learnt
+
+FORMAT = 1
+
+
+def provenance() -> dict:
+    """Where a result came from: code version and commit, packages, machine."""
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent, timeout=5
+        ).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    packages = {}
+    for name in ("numpy", "numba", "torch", "gymnasium", "pandas"):
+        try:
+            packages[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            packages[name] = None
+    return {
+        "wl_version": __version__,
+        "format": FORMAT,
+        "git_commit": commit,
+        "packages": packages,
+        "python": platform.python_version(),
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
+    }
+
+
+def save_run(folder: str | Path, learnt: Learnt, config: dict) -> Path:
+    """Write a run folder atomically; refuses to overwrite an existing folder."""
+    folder = Path(folder)
+    if folder.exists():
+        raise WlError(f"run folder {folder} already exists; choose another --out")
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+    try:
+        (tmp / "config.json").write_text(json.dumps({**config, "provenance": provenance()}, indent=2))
+        np.savez(tmp / "tables.npz", q=learnt.q, w=learnt.w, strengths=learnt.strengths, counts=learnt.counts)
+        os.replace(tmp, folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return folder
+
+
+def load_run(folder: str | Path) -> tuple[Learnt, dict]:
+    """Read a run folder written by save_run."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise WlError(f"run folder {folder}: no such folder")
+    try:
+        config = json.loads((folder / "config.json").read_text())
+        with np.load(folder / "tables.npz") as data:
+            learnt = Learnt(config["method"], data["strengths"], data["q"], data["w"], data["counts"])
+    except (OSError, ValueError, KeyError) as err:
+        raise WlError(f"run folder {folder} is not a wl run or is damaged: {err}") from None
+    fmt = config.get("provenance", {}).get("format")
+    if fmt != FORMAT:
+        raise WlError(f"run folder {folder} was written by another version of wl (format {fmt}, this is {FORMAT})")
+    return learnt, config
