@@ -29,7 +29,7 @@ CONFIGS = {
     "wanderers": WorldConfig(**{**BUSY, "p_dirt": 0.0}, p_path=0.0, bag_capacity=2, large_fire=3),
     "small": WorldConfig(**BUSY, height=9, width=11, wall_length_max=5, vision_radius=3, smoke_radius=6),
 }
-PROP = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+PROP = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def cheb(a, b) -> int:
@@ -284,7 +284,7 @@ def check_step(hb: HouseBatch, before: Before, action: int, ref, spec_points, di
 @given(
     seed=st.integers(0, 2**63 - 1),
     name=st.sampled_from(sorted(CONFIGS)),
-    actions=st.lists(st.integers(0, 8), min_size=1, max_size=150),
+    actions=st.lists(st.integers(0, 8), min_size=20, max_size=200),
 )
 def test_random_runs_follow_the_rules(ref, spec_points, seed, name, actions):
     hb = HouseBatch(CONFIGS[name], batch=1, seed=seed)
@@ -299,7 +299,8 @@ def test_random_runs_follow_the_rules(ref, spec_points, seed, name, actions):
 
 def test_long_busy_run_sees_every_event(ref, spec_points):
     """A long run of the model check, which must also meet every rule at least once."""
-    cfg = WorldConfig(**{**BUSY, "p_enter": 0.5, "p_ignite": 0.2, "p_grow": 0.8}, bag_capacity=3)
+    # A short sight (radius 3), so that open floor far from every wall (w = 9) is common.
+    cfg = WorldConfig(**{**BUSY, "p_enter": 0.5, "p_ignite": 0.2, "p_grow": 0.8}, bag_capacity=3, vision_radius=3)
     hb = HouseBatch(cfg, batch=1, seed=2024)
     walls = hb.snapshot(0).walls
     doors = [rc(d, cfg.width) for d in hb.arrays.doors[0, : hb.arrays.ws[0, K.WS_N_DOORS]]]
@@ -347,10 +348,12 @@ def test_same_seed_same_run():
     a = HouseBatch(BUSY_CFG, seed=42)
     b = HouseBatch(BUSY_CFG, seed=42)
     assert_same_runs(run(a, actions), run(b, actions))
-    # The run does something: humans, fire and rewards appear.
+    # The run does something: fire, humans and several rewards appear.
     c = HouseBatch(BUSY_CFG, seed=42)
-    events = np.array([e[0] for _, _, e in run(c, actions)])
-    assert events[:, E["fire_exists"]].any() and events[:, E["made_id"]].any()
+    out = run(c, actions)
+    events = np.array([e[0] for _, _, e in out])
+    assert events[:, E["fire_exists"]].any() and events[:, E["stranger_unseen"]].any()
+    assert len({float(r[0]) for _, r, _ in out}) >= 3
 
 
 def test_different_seeds_different_houses():
