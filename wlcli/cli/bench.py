@@ -18,6 +18,7 @@ def bench(
     batches: str = typer.Option("1,64,1024", help="Comma-separated batch sizes."),
     repeats: int = typer.Option(5, min=1, help="Repeats per measurement; the median is reported."),
     budget: int = typer.Option(200_000, min=1000, help="World-steps per repeat."),
+    with_methods: bool = typer.Option(True, "--methods/--no-methods", help="Also time the methods' learning loops."),
 ) -> None:
     """World-steps per second with random actions, full sensing and rewards, at several batch sizes."""
     try:
@@ -27,8 +28,13 @@ def bench(
     except ValueError:
         raise typer.BadParameter(f"{batches!r}: expected positive integers separated by commas") from None
     rows = core.bench_world(batches=sizes, repeats=repeats, budget=budget)
+    method_rows = core.bench_methods() if with_methods else []
     if json_out:
-        out = {"world": [{"batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in rows], "machine": core.machine()}
+        out = {
+            "world": [{"batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in rows],
+            "methods": [{"method": r.method, "batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in method_rows],
+            "machine": core.machine(),
+        }
         typer.echo(json.dumps(out))
         return
     table = Table(title="World engine: steps per second (median)")
@@ -38,5 +44,12 @@ def bench(
     for r in rows:
         table.add_row(str(r.batch), str(r.threads), f"{r.steps_per_s:,.0f}")
     console.print(table)
+    if method_rows:
+        mt = Table(title="Learning loops: world-steps per second (median), one collection per world")
+        for col in ("method", "batch", "world-steps/s"):
+            mt.add_column(col, justify="right")
+        for r in method_rows:
+            mt.add_row(r.method, str(r.batch), f"{r.steps_per_s:,.0f}")
+        console.print(mt)
     m = core.machine()
     console.print(f"[dim]{m['cpus']} CPUs, {m['processor']}, Python {m['python']}, numpy {m['numpy']}[/]")

@@ -74,3 +74,38 @@ def machine() -> dict:
         "python": platform.python_version(),
         "numpy": np.__version__,
     }
+
+
+METHOD_ROWS = ("wq", "negotiated", "w-learning")
+
+
+@dataclass
+class MethodRow:
+    """World-steps/s of a method's learning loop at batch `batch` (one collection per world)."""
+
+    method: str
+    batch: int
+    steps_per_s: float
+
+
+def bench_methods(
+    methods: tuple[str, ...] = METHOD_ROWS, batch: int = 1024, steps: int = 1000, repeats: int = 3, seed: int = 0
+) -> list[MethodRow]:
+    """Learning-loop throughput: `batch` collections learn at once, Q phase and (W methods) W phase."""
+    from wlcli.experiment.collection import LearnConfig, learn
+    from wlcli.selection.registry import get_method
+
+    config = WorldConfig()
+    rows = []
+    for name in methods:
+        m = get_method(name)
+        learning = LearnConfig(q_steps=steps, w_steps=steps, house_steps=10 * steps)
+        r = np.full((batch, 8), 0.5)
+        learn(m, r[:2], config, LearnConfig(q_steps=10, w_steps=10), seed)  # compile outside the timing
+        rates = []
+        for rep in range(repeats):
+            start = time.perf_counter()
+            out = learn(m, r, config, learning, seed + 1 + rep)
+            rates.append(out.counts[:, [0, 2]].sum() / (time.perf_counter() - start))
+        rows.append(MethodRow(name, batch, statistics.median(rates)))
+    return rows
