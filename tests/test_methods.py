@@ -121,7 +121,7 @@ def test_w_learning_never_updates_the_winner():
 def _q_learn_chain(q, steps, alpha):
     # A two-state chain for agent A_p (10 states, use 0 and 1): action 0 in x=0 pays 1 and
     # goes to 1; anything in 1 pays 0 and goes back to 0; other actions in 0 stay, pay 0.
-    for t in range(steps):
+    for _t in range(steps):
         for x in range(2):
             for a in range(N_ACTIONS):
                 if x == 0:
