@@ -12,11 +12,11 @@ from rich.table import Table
 
 from wlcli.cli import app, options
 from wlcli.cli.console import console
+from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.experiment.collection import evaluate as run_evaluation
 from wlcli.experiment.collection import learn, summary
 from wlcli.experiment.plan import resolve
-from wlcli.recipe import build
 from wlcli.results.store import load_run
 from wlcli.selection.registry import get_method
 
@@ -41,9 +41,6 @@ def evaluate(
         if method and method != saved["method"]:
             raise WlError(f"--method {method} contradicts the run's method {saved['method']}")
         plan = resolve(saved["method"], None, None, seed, scale, steps, houses, seeds)
-        plan.world = build(type(plan.world), plan.world, {}, "run")
-        from wlcli.config import WorldConfig
-
         plan.world = WorldConfig.from_dict(saved["world"], f"{run}/config.json world")
         plan.weights = np.asarray(saved["weights"])
     else:
