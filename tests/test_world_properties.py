@@ -210,6 +210,8 @@ def check_step(hb: HouseBatch, before: Before, action: int, ref, spec_points, di
             continue
         if could_leave and p1 in doors:  # left and replaced at a door next to it, or moved there: either
             vacated.add(p0)
+            if p1 == p0 and h0[K.H_FAMILY] and cheb(p0, a1) == 1:  # or it stood on a door and waited
+                waited_family = True
             continue
         # The same human, one step (or none) further.
         assert p1 != door0  # a human on its door has left

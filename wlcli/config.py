@@ -68,8 +68,8 @@ class WorldConfig:
     """Chance that a human leaves dirt on the cell it moves off [ours]."""
     p_ignite: float = 0.01
     """Chance per step that a fire starts, when none burns [ours]."""
-    p_grow: float = 0.15
-    """Chance per step that the fire spreads one cell [ours]."""
+    p_grow: float = 0.2
+    """Chance per step that the fire spreads one cell [ours; SPEC's 0.15, moved by calibration, docs/calibration.md]."""
     large_fire: int = 5
     """Burning cells from which the fire counts as large [ours]."""
     vision_radius: int = 5

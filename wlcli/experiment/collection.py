@@ -37,13 +37,13 @@ class LearnConfig:
 
     gamma: float = 0.6
     """Discount (the paper's §3.2)."""
-    alpha: float = 0.1
+    alpha: float = 0.05
     """Q-learning rate [ours]."""
-    q_steps: int = 50_000
+    q_steps: int = 200_000
     """Steps of the Q phase: uniform random actions, every agent learns its Q [ours]."""
     w_steps: int = 50_000
     """Steps of the W phase, for the methods that learn W tables [ours]."""
-    beta: float = 0.1
+    beta: float = 0.05
     """W-learning's own rate [ours]."""
     house_steps: int = 1000
     """A new house every this many learning steps [ours]."""

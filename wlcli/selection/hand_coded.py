@@ -8,7 +8,8 @@ there is neither, dirt, with the plug when the bag is full. With nothing to do i
 Being purely reactive, a program that always steps straight at its target sticks for good
 against a wall corner (the state does not change, so neither does the move). So every
 approach steps straight with probability 0.8 and 45° either side otherwise; smoke seen
-through a wall, half and half [ours]. The 'winner' it names is the goal it served, as an agent
+through a wall, half and half, and when the nearest wall lies within 45° of the smoke it
+steps 90° aside to go round it (a lone fire then lasts ~40 steps instead of ~200) [ours]. The 'winner' it names is the goal it served, as an agent
 index of `wlcli.agents.collection` (A_f, A_u, A_s, A_m, A_p, A_d), or -1 when wandering.
 """
 
@@ -35,7 +36,12 @@ def choose(obs, b, rng):
     if f != K.NONE_VISIBLE:
         if f == K.HERE:
             return 8, 7
-        return _toward(f, rng, b, 0.5 if obs[b, K.S_WF] == 1 else 0.8), 7
+        if obs[b, K.S_WF] == 1:
+            w = obs[b, K.S_W]
+            if w < 8 and ((w - f) % 8 <= 1 or (f - w) % 8 <= 1):  # the wall is in the way: go round it
+                return (f + (2 if K.rand_int(rng, b, 2) == 0 else 6)) % 8, 7
+            return _toward(f, rng, b, 0.5), 7
+        return _toward(f, rng, b, 0.8), 7
     h = obs[b, K.S_H]
     if h != K.NONE_VISIBLE:
         c = obs[b, K.S_C]
