@@ -89,7 +89,7 @@ class MethodRow:
 
 
 def bench_methods(
-    methods: tuple[str, ...] = METHOD_ROWS, batch: int = 1024, steps: int = 1000, repeats: int = 3, seed: int = 0
+    methods: tuple[str, ...] = METHOD_ROWS, batch: int = 1024, steps: int = 5000, repeats: int = 3, seed: int = 0
 ) -> list[MethodRow]:
     """Learning-loop throughput: `batch` collections learn at once, Q phase and (W methods) W phase."""
     from wlcli.experiment.collection import LearnConfig, learn
