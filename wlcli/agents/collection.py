@@ -105,16 +105,15 @@ def q_update(q, c, i, x, a, reward, y, alpha, gamma):
     q[c, k] += alpha * (reward + gamma * next_best - q[c, k])
 
 
-def init_tables(r: np.ndarray, rng: np.random.Generator, q_init: float, w_init: float):
-    """Random starting tables for C collections with strengths r[C, 8].
+def init_tables(r: np.ndarray, rngs: list[np.random.Generator], q_init: float, w_init: float):
+    """Random starting tables for C collections with strengths r[C, 8], collection c from rngs[c].
 
     Q_i starts uniform in [0, q_init) times r_i, so a table learnt for strength r_i is r_i times
     the one learnt for strength 1 under the same behaviour (SPEC §6: tables start randomised;
     the scale is ours). W starts uniform in (-w_init, 0] (the paper's §5: zero or random negative).
     Returns q [C, Q_SIZE], w [C, W_SIZE] float64.
     """
-    C = r.shape[0]
     per_entry = np.repeat(np.arange(N_AGENTS), N_STATES * N_ACTIONS)
-    q = rng.uniform(0.0, q_init, size=(C, Q_SIZE)) * r[:, per_entry]
-    w = -rng.uniform(0.0, w_init, size=(C, W_SIZE))
+    q = np.stack([g.uniform(0.0, q_init, size=Q_SIZE) for g in rngs]) * r[:, per_entry]
+    w = -np.stack([g.uniform(0.0, w_init, size=W_SIZE) for g in rngs])
     return q, w

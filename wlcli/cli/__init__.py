@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 
 import typer
+from rich.markup import escape
 from typer.core import TyperGroup
 
 from wlcli.errors import WlError
@@ -22,7 +23,7 @@ class _Group(TyperGroup):
         except WlError as err:
             from wlcli.cli.console import err_console
 
-            err_console.print(f"[bold red]error:[/] {err}")
+            err_console.print(f"[bold red]error:[/] {escape(str(err))}", soft_wrap=True, highlight=False)
             raise typer.Exit(2) from None
 
 
@@ -52,5 +53,5 @@ def main(argv: list[str] | None = None) -> None:
     except WlError as err:
         from wlcli.cli.console import err_console
 
-        err_console.print(f"[bold red]error:[/] {err}")
+        err_console.print(f"[bold red]error:[/] {escape(str(err))}", soft_wrap=True, highlight=False)
         sys.exit(2)

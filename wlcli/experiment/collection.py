@@ -152,21 +152,38 @@ def strengths_from_mapping(values: dict, where: str) -> np.ndarray:
     return out
 
 
+def child(seq: np.random.SeedSequence, *path: int) -> np.random.SeedSequence:
+    """The SeedSequence at `path` below `seq`, without mutating it (spawn() counts its calls)."""
+    return np.random.SeedSequence(seq.entropy, spawn_key=tuple(seq.spawn_key) + tuple(path))
+
+
 def learn(
-    method: Method, strengths: np.ndarray, world: WorldConfig, learning: LearnConfig, seed: int | np.random.SeedSequence
+    method: Method,
+    strengths: np.ndarray,
+    world: WorldConfig,
+    learning: LearnConfig,
+    seed: int | np.random.SeedSequence | list[np.random.SeedSequence],
 ) -> Learnt:
-    """Learn C collections (strengths [C, 8]) in parallel, collection c in world c of one batch."""
+    """Learn C collections (strengths [C, 8]) in parallel, collection c in world c of one batch.
+
+    `seed` is one root (collection c takes its child (0, c)) or a list of C SeedSequences, one per
+    collection; either way collection c's houses, exploration and starting tables come from its
+    own seed alone, so how a population is split into batches changes nothing.
+    """
     strengths = np.atleast_2d(np.asarray(strengths, dtype=np.float64))
     C = strengths.shape[0]
-    root = _root(seed)
-    learn_seq = root.spawn(2)[0]
-    world_seeds, rng_seeds, init_seed = learn_seq.spawn(3)
-    q, w = init_tables(strengths, np.random.default_rng(init_seed), learning.q_init, learning.w_init)
+    if isinstance(seed, list):
+        if len(seed) != C:
+            raise ValueError(f"{len(seed)} seeds for {C} collections")
+        seeds = seed
+    else:
+        seeds = [child(_root(seed), 0, c) for c in range(C)]
+    q, w = init_tables(strengths, [np.random.default_rng(child(s, 2)) for s in seeds], learning.q_init, learning.w_init)
     counts = np.zeros((C, 4), np.int64)
     if not method.uses_q:
         return Learnt(method.name, strengths, q[:, :0], w[:, :0], counts)
-    batch = HouseBatch(world, seeds=world_seeds.spawn(C))
-    rng = _stream(rng_seeds, C)
+    batch = HouseBatch(world, seeds=[child(s, 0) for s in seeds])
+    rng = np.array([child(s, 1).generate_state(1, np.uint64)[0] for s in seeds], dtype=np.uint64)
     xs = np.zeros((C, N_AGENTS), np.int64)
     ys = np.zeros((C, N_AGENTS), np.int64)
     signals = np.zeros((C, N_AGENTS), np.float64)
@@ -194,9 +211,7 @@ def evaluate(
     C = learnt.q.shape[0]
     K_, H = protocol.repeats, protocol.houses
     root = _root(seed)
-    score_seq = root.spawn(2)[1]
-    house_seeds = score_seq.spawn(K_ * H)
-    rng_root = score_seq.spawn(1)[0]
+    house_seeds = [child(root, 1, j) for j in range(K_ * H)]
     seeds = [house_seeds[j] for _c in range(C) for j in range(K_ * H)]
     batch = HouseBatch(world, seeds=seeds)
     B = batch.batch
@@ -204,7 +219,8 @@ def evaluate(
     steps = np.tile(split_steps(protocol.steps, H), C * K_)
     q = learnt.q if learnt.q.shape[1] else np.zeros((C, 1))
     w = learnt.w if learnt.w.shape[1] else np.zeros((C, W_SIZE))
-    rng = _stream(rng_root, B)
+    # The methods' own draws (negotiated's first leader, ...) are common to all collections too.
+    rng = np.tile([child(h, 0).generate_state(1, np.uint64)[0] for h in house_seeds], C).astype(np.uint64)
     xs = np.zeros((B, N_AGENTS), np.int64)
     totals = np.zeros(B)
     wins = np.zeros((B, N_AGENTS), np.int64)
@@ -237,7 +253,7 @@ def evaluate(
 def summary(method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int) -> dict:
     """The JSON object of `wl evaluate --json` for collection c."""
     scores = ev.scores[c]
-    low, high = bootstrap_ci(scores, np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2]))
+    low, high = bootstrap_ci(scores, np.random.default_rng(child(_root(seed), 2)))
     steps = int(ev.steps_run[c])
     counts = learnt.counts[c]
     if method.uses_w and counts[2]:
@@ -281,11 +297,6 @@ def configs_dict(world: WorldConfig, learning: LearnConfig, protocol: Protocol) 
 
 def _root(seed) -> np.random.SeedSequence:
     return seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-
-
-def _stream(seq: np.random.SeedSequence, n: int) -> np.ndarray:
-    """n independent 64-bit generator states (one per world) from one SeedSequence."""
-    return np.array([s.generate_state(1, np.uint64)[0] for s in seq.spawn(n)], dtype=np.uint64)
 
 
 def _run(kernel, batch: HouseBatch, args: tuple) -> None:
