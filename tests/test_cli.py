@@ -18,8 +18,9 @@ def test_every_command_has_help(command):
 
 
 def test_bench_json_shape():
-    result = runner.invoke(app, ["bench", "--json", "--batches", "1,8", "--repeats", "1", "--budget", "1000",
-                                 "--no-methods"])
+    result = runner.invoke(
+        app, ["bench", "--json", "--batches", "1,8", "--repeats", "1", "--budget", "1000", "--no-methods"]
+    )
     assert result.exit_code == 0, result.output
     out = json.loads(result.stdout)
     assert [row["batch"] for row in out["world"]] == [1, 8]

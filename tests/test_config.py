@@ -21,7 +21,7 @@ def test_defaults_are_the_spec():
     assert (cfg.internal_walls, cfg.wall_length_min, cfg.wall_length_max) == (3, 3, 7)
     assert (cfg.initial_dirt, cfg.bag_capacity, cfg.max_humans) == (5, 8, 2)
     assert (cfg.p_enter, cfg.p_family, cfg.p_path, cfg.p_dirt) == (0.04, 0.5, 0.75, 0.3)
-    assert (cfg.p_ignite, cfg.p_grow, cfg.large_fire) == (0.01, 0.2, 5)  # p_grow: SPEC 0.15, moved by calibration (SPEC §8)
+    assert (cfg.p_ignite, cfg.p_grow, cfg.large_fire) == (0.01, 0.2, 5)  # p_grow moved by calibration
     assert (cfg.vision_radius, cfg.smoke_radius, cfg.id_distance) == (5, 10, 1)
     assert dataclasses.astuple(cfg.reward) == (-1.0, 1.0, 5.0, 0.1, -0.1, -0.1, -0.5)
 

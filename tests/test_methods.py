@@ -145,10 +145,20 @@ def test_q_learning_converges_to_known_q_star():
 
 
 QUICK_LEARN, QUICK_PROTOCOL = SCALES["quick"]
-PAPER_MEMORY = {"w-learning": 1600, "wq": 1440, "negotiated": 1440, "collective-happiness": 1440,
-                "collective-unhappiness": 1600}
-PAPER_UPDATES = {"w-learning": (2, 0), "wq": (1, 1), "negotiated": (1, None), "collective-happiness": (1, 0),
-                 "collective-unhappiness": (8, 0)}
+PAPER_MEMORY = {
+    "w-learning": 1600,
+    "wq": 1440,
+    "negotiated": 1440,
+    "collective-happiness": 1440,
+    "collective-unhappiness": 1600,
+}
+PAPER_UPDATES = {
+    "w-learning": (2, 0),
+    "wq": (1, 1),
+    "negotiated": (1, None),
+    "collective-happiness": (1, 0),
+    "collective-unhappiness": (8, 0),
+}
 
 
 @pytest.mark.parametrize("name", list(PAPER_MEMORY))
@@ -182,8 +192,15 @@ def test_learnt_methods_beat_random_on_quick_scale():
 
 def test_registry_names_every_method_once():
     assert len({m.id for m in METHODS.values()}) == len(METHODS)
-    assert set(METHODS) >= {"w-learning", "wq", "negotiated", "collective-happiness", "collective-unhappiness",
-                            "hand-coded", "random"}
+    assert set(METHODS) >= {
+        "w-learning",
+        "wq",
+        "negotiated",
+        "collective-happiness",
+        "collective-unhappiness",
+        "hand-coded",
+        "random",
+    }
 
 
 def _evaluate_json(*args):
@@ -199,16 +216,40 @@ def test_evaluate_json_is_deterministic_to_the_last_digit():
     assert a == b
     c = _evaluate_json("--recipe", "recipes/paper/negotiated.toml", "--scale", "quick", "--seed", "5")
     assert c["scores"] != a["scores"]
-    for key in ("method", "score_per_100", "ci95", "scores", "steps", "houses", "memory", "updates_learning",
-                "updates_exploiting", "win_share", "leader_switch_rate", "competition_length"):
+    for key in (
+        "method",
+        "score_per_100",
+        "ci95",
+        "scores",
+        "steps",
+        "houses",
+        "memory",
+        "updates_learning",
+        "updates_exploiting",
+        "win_share",
+        "leader_switch_rate",
+        "competition_length",
+    ):
         assert key in a
     assert a["ci95"][0] <= a["score_per_100"] <= a["ci95"][1]
 
 
 def test_train_then_evaluate_run_folder(tmp_path):
     out = tmp_path / "run"
-    result = runner.invoke(app, ["train", "--method", "wq", "--weights", "d=1,p=.5,c=.5,w=.5,u=.5,s=.5,m=.5,f=1",
-                                 "--scale", "quick", "--out", str(out)])
+    result = runner.invoke(
+        app,
+        [
+            "train",
+            "--method",
+            "wq",
+            "--weights",
+            "d=1,p=.5,c=.5,w=.5,u=.5,s=.5,m=.5,f=1",
+            "--scale",
+            "quick",
+            "--out",
+            str(out),
+        ],
+    )
     assert result.exit_code == 0, result.output
     assert (out / "config.json").is_file() and (out / "tables.npz").is_file()
     saved = json.loads((out / "config.json").read_text())

@@ -73,8 +73,13 @@ def load_recipe(path: str | Path) -> Recipe:
     except ConfigError as err:
         raise WlError(f"recipe {where}: {err}") from None
     return Recipe(
-        path=where, method=data["method"], weights=weights, world=data.get("world", {}),
-        learn=data.get("learn", {}), evaluate=data.get("evaluate", {}), paper=paper,
+        path=where,
+        method=data["method"],
+        weights=weights,
+        world=data.get("world", {}),
+        learn=data.get("learn", {}),
+        evaluate=data.get("evaluate", {}),
+        paper=paper,
         description=data.get("description", ""),
     )
 

@@ -14,6 +14,7 @@ from typer.core import TyperGroup
 
 from wlcli.errors import WlError
 
+
 class _Group(TyperGroup):
     """Turns a WlError raised by any command into one line on stderr and exit code 2."""
 
@@ -37,13 +38,12 @@ app = typer.Typer(
 )
 
 
-
 @app.callback()
 def _root() -> None:
     """Humphrys (1996) action selection, re-run: world, agents, methods, search, tables."""
 
 
-from wlcli.cli import bench, evaluate, methods, train  # noqa: E402,F401  (each registers its command)
+from wlcli.cli import bench, evaluate, evolve, methods, train  # noqa: E402,F401  (each registers its command)
 
 
 def main(argv: list[str] | None = None) -> None:

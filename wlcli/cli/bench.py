@@ -32,7 +32,9 @@ def bench(
     if json_out:
         out = {
             "world": [{"batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in rows],
-            "methods": [{"method": r.method, "batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in method_rows],
+            "methods": [
+                {"method": r.method, "batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in method_rows
+            ],
             "machine": core.machine(),
         }
         typer.echo(json.dumps(out))

@@ -18,7 +18,11 @@ def methods() -> None:
     for m in METHODS.values():
         score = "-" if m.paper_score is None else f"{m.paper_score:.3f}"
         table.add_row(
-            m.name, m.section, m.symbol, str(m.paper_memory or "-"),
-            f"{m.paper_updates_learning} / {m.paper_updates_exploiting}", score,
+            m.name,
+            m.section,
+            m.symbol,
+            str(m.paper_memory or "-"),
+            f"{m.paper_updates_learning} / {m.paper_updates_exploiting}",
+            score,
         )
     console.print(table)

@@ -32,4 +32,5 @@ def train(
         learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
     wall = time.perf_counter() - start
     save_run(folder, learnt, {**plan.to_dict(), "wall_s": wall})
-    console.print(f"saved [bold]{folder}[/] ({plan.method.name}, memory {learnt.memory(plan.method)} values, {wall:.1f} s)")
+    memory = learnt.memory(plan.method)
+    console.print(f"saved [bold]{folder}[/] ({plan.method.name}, memory {memory} values, {wall:.1f} s)")

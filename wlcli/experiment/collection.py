@@ -10,6 +10,7 @@ world (K repetitions x houses per collection). Nothing reads a global generator.
 
 from __future__ import annotations
 
+import os
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -20,7 +21,7 @@ from wlcli.errors import ConfigError, WlError
 from wlcli.experiment import loops
 from wlcli.results.stats import bootstrap_ci, split_steps
 from wlcli.selection.registry import Method
-from wlcli.world.engine import HouseBatch, compiled_entry, run_split, world_ranges, default_threads
+from wlcli.world.engine import HouseBatch, compiled_entry, default_threads, run_split, world_ranges
 
 MAX_ROUNDS = N_AGENTS + 2  # competition-length histogram bins 0..n+1
 
@@ -80,7 +81,9 @@ class Protocol:
         if self.houses < 1:
             raise ConfigError(f"evaluate.houses = {self.houses} is out of range: allowed is at least 1")
         if self.steps < self.houses:
-            raise ConfigError(f"evaluate.steps = {self.steps} is out of range: allowed is at least houses ({self.houses})")
+            raise ConfigError(
+                f"evaluate.steps = {self.steps} is out of range: allowed is at least houses ({self.houses})"
+            )
         if self.repeats < 1:
             raise ConfigError(f"evaluate.repeats = {self.repeats} is out of range: allowed is at least 1")
 
@@ -182,15 +185,31 @@ def learn(
     counts = np.zeros((C, 4), np.int64)
     if not method.uses_q:
         return Learnt(method.name, strengths, q[:, :0], w[:, :0], counts)
-    batch = HouseBatch(world, seeds=[child(s, 0) for s in seeds])
+    batch = HouseBatch(world, seeds=[child(s, 0) for s in seeds], threads=_threads(C))
     rng = np.array([child(s, 1).generate_state(1, np.uint64)[0] for s in seeds], dtype=np.uint64)
     xs = np.zeros((C, N_AGENTS), np.int64)
     ys = np.zeros((C, N_AGENTS), np.int64)
     signals = np.zeros((C, N_AGENTS), np.float64)
     args = (
-        method.id, learning.q_steps, learning.w_steps, learning.house_steps,
-        *batch.kernel_args, batch.obs, batch.events, batch.points,
-        q, w, strengths, learning.alpha, learning.beta, learning.gamma, rng, xs, ys, signals, counts,
+        method.id,
+        learning.q_steps,
+        learning.w_steps,
+        learning.house_steps,
+        *batch.kernel_args,
+        batch.obs,
+        batch.events,
+        batch.points,
+        q,
+        w,
+        strengths,
+        learning.alpha,
+        learning.beta,
+        learning.gamma,
+        rng,
+        xs,
+        ys,
+        signals,
+        counts,
     )
     _run(loops.learn_range, batch, args)
     _check_finite(method, q, w, learning)
@@ -200,7 +219,11 @@ def learn(
 
 
 def evaluate(
-    method: Method, learnt: Learnt, world: WorldConfig, protocol: Protocol, seed: int | np.random.SeedSequence,
+    method: Method,
+    learnt: Learnt,
+    world: WorldConfig,
+    protocol: Protocol,
+    seed: int | np.random.SeedSequence,
     trace_steps: int = 0,
 ) -> Evaluation:
     """Score every collection of `learnt` by the protocol: K repetitions x houses worlds each.
@@ -213,7 +236,7 @@ def evaluate(
     root = _root(seed)
     house_seeds = [child(root, 1, j) for j in range(K_ * H)]
     seeds = [house_seeds[j] for _c in range(C) for j in range(K_ * H)]
-    batch = HouseBatch(world, seeds=seeds)
+    batch = HouseBatch(world, seeds=seeds, threads=_threads(len(seeds)))
     B = batch.batch
     cid = np.repeat(np.arange(C, dtype=np.int64), K_ * H)
     steps = np.tile(split_steps(protocol.steps, H), C * K_)
@@ -231,8 +254,24 @@ def evaluate(
     tw = np.zeros((B, n_trace), np.int64)
     ta = np.zeros((B, n_trace), np.int64)
     args = (
-        method.id, steps, *batch.kernel_args, batch.obs, batch.events, batch.points,
-        q, w, cid, rng, xs, totals, wins, switches, comp, updates, tw, ta,
+        method.id,
+        steps,
+        *batch.kernel_args,
+        batch.obs,
+        batch.events,
+        batch.points,
+        q,
+        w,
+        cid,
+        rng,
+        xs,
+        totals,
+        wins,
+        switches,
+        comp,
+        updates,
+        tw,
+        ta,
     )
     _run(loops.exploit_range, batch, args)
     per_rep = totals.reshape(C, K_, H).sum(axis=2) / steps.reshape(C, K_, H).sum(axis=2) * 100.0
@@ -246,7 +285,7 @@ def evaluate(
         steps_run=by_c(steps),
         comp_hist=by_c(comp),
         updates=by_c(updates),
-        trace={"winner": tw[::K_ * H] if n_trace else None, "action": ta[::K_ * H] if n_trace else None},
+        trace={"winner": tw[:: K_ * H] if n_trace else None, "action": ta[:: K_ * H] if n_trace else None},
     )
 
 
@@ -299,6 +338,11 @@ def _root(seed) -> np.random.SeedSequence:
     return seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
 
 
+def _threads(worlds: int) -> int:
+    """Long compiled loops pay the thread hand-off once, so every core helps from two worlds up."""
+    return max(1, min(os.cpu_count() or 1, worlds))
+
+
 def _run(kernel, batch: HouseBatch, args: tuple) -> None:
     entry = compiled_entry(kernel, (0, batch.batch, *args))
     failed = run_split(entry, batch.ranges, args)
@@ -314,5 +358,14 @@ def _check_finite(method: Method, q: np.ndarray, w: np.ndarray, learning: LearnC
         )
 
 
-__all__ = ["LearnConfig", "Protocol", "SCALES", "learn", "evaluate", "summary", "parse_weights", "default_threads",
-           "world_ranges"]
+__all__ = [
+    "LearnConfig",
+    "Protocol",
+    "SCALES",
+    "learn",
+    "evaluate",
+    "summary",
+    "parse_weights",
+    "default_threads",
+    "world_ranges",
+]

@@ -31,9 +31,32 @@ from wlcli.world import kernels as K
 
 @K.hot
 def learn_range(
-    lo, hi, method, q_steps, w_steps, house_steps,
-    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr,
-    q, wt, r, alpha, beta, gamma, rng, xs, ys, signals, counts,
+    lo,
+    hi,
+    method,
+    q_steps,
+    w_steps,
+    house_steps,
+    w,
+    prm,
+    off_dr,
+    off_dc,
+    off_index,
+    dir_code,
+    obs,
+    events,
+    gr,
+    q,
+    wt,
+    r,
+    alpha,
+    beta,
+    gamma,
+    rng,
+    xs,
+    ys,
+    signals,
+    counts,
 ):
     """Worlds lo..hi-1 each learn their own collection b.
 
@@ -87,9 +110,31 @@ def learn_range(
 
 @K.hot
 def exploit_range(
-    lo, hi, method, steps,
-    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr,
-    q, wt, cid, rng, xs, totals, wins, switches, comp_hist, updates, trace_winner, trace_action,
+    lo,
+    hi,
+    method,
+    steps,
+    w,
+    prm,
+    off_dr,
+    off_dc,
+    off_index,
+    dir_code,
+    obs,
+    events,
+    gr,
+    q,
+    wt,
+    cid,
+    rng,
+    xs,
+    totals,
+    wins,
+    switches,
+    comp_hist,
+    updates,
+    trace_winner,
+    trace_action,
 ):
     """Worlds lo..hi-1 run collection cid[b] with no learning for steps[b] steps.
 

@@ -40,8 +40,14 @@ class Plan:
 
 
 def resolve(
-    method: str | None, weights: str | None, recipe_path: str | None, seed: int, scale: str,
-    steps: int | None = None, houses: int | None = None, repeats: int | None = None,
+    method: str | None,
+    weights: str | None,
+    recipe_path: str | None,
+    seed: int,
+    scale: str,
+    steps: int | None = None,
+    houses: int | None = None,
+    repeats: int | None = None,
 ) -> Plan:
     """Options beat the recipe, the recipe beats the scale's sizes, which beat the defaults."""
     if scale not in SCALES:

@@ -6,7 +6,7 @@ best action was executed, if any (lowest index), else -1.
 
 from numba import njit
 
-from wlcli.agents.collection import N_AGENTS, N_ACTIONS, best_action, q_value
+from wlcli.agents.collection import N_ACTIONS, N_AGENTS, best_action, q_value
 
 
 @njit(cache=True, inline="always")

@@ -9,8 +9,9 @@ Being purely reactive, a program that always steps straight at its target sticks
 against a wall corner (the state does not change, so neither does the move). So every
 approach steps straight with probability 0.8 and 45° either side otherwise; smoke seen
 through a wall, half and half, and when the nearest wall lies within 45° of the smoke it
-steps 90° aside to go round it (a lone fire then lasts ~40 steps instead of ~200) [ours]. The 'winner' it names is the goal it served, as an agent
-index of `wlcli.agents.collection` (A_f, A_u, A_s, A_m, A_p, A_d), or -1 when wandering.
+steps 90° aside to go round it (a lone fire then lasts ~40 steps instead of ~200) [ours].
+The 'winner' it names is the goal it served, as an agent index of `wlcli.agents.collection`
+(A_f, A_u, A_s, A_m, A_p, A_d), or -1 when wandering.
 """
 
 from numba import njit

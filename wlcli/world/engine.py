@@ -13,12 +13,12 @@ code path with a batch of one.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections import namedtuple
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-import dataclasses
 from dataclasses import astuple, dataclass, fields
-from typing import Sequence
 
 import numba
 import numpy as np
@@ -287,8 +287,15 @@ class HouseBatch:
             raise ConfigError(f"house map: {n_doors} doors; allowed is at least 2 (a human leaves by another door)")
         base = config or WorldConfig()
         cfg = dataclasses.replace(
-            base, height=height, width=width, doors_min=2, doors_max=max(2, n_doors),
-            internal_walls=0, initial_dirt=0, wall_length_min=1, wall_length_max=1,
+            base,
+            height=height,
+            width=width,
+            doors_min=2,
+            doors_max=max(2, n_doors),
+            internal_walls=0,
+            initial_dirt=0,
+            wall_length_min=1,
+            wall_length_max=1,
         )
         seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
         batch = cls(cfg, seeds=[seq], _draw_houses=False)

@@ -201,7 +201,6 @@ def generate_house(b, w, prm):
     """Draw world b's layout (doors, internal walls, plug) until it is connected. False if never."""
     height = prm.height
     width = prm.width
-    n = height * width
     ring = w.scratch[b, 0]  # preallocated, so that a hot kernel may draw new houses
     queue = w.scratch[b, 1]
     seen = w.scratch[b, 2]

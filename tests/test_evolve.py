@@ -1,0 +1,171 @@
+"""The genetic search: operators, determinism, resume after an interruption, bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from wlcli.cli import app
+from wlcli.config import WorldConfig
+from wlcli.experiment import evolve as core
+from wlcli.experiment.collection import LearnConfig, Protocol
+
+runner = CliRunner()
+TINY_LEARN = LearnConfig(q_steps=2_000, w_steps=1_000)
+TINY_PROTOCOL = Protocol(steps=600, houses=3, repeats=2)
+GA = core.GAConfig(population=6, generations=3)
+
+
+def fresh(method="negotiated", seed=4):
+    return core.initial_state(method, seed, GA, WorldConfig(), TINY_LEARN, TINY_PROTOCOL)
+
+
+def test_operators_keep_genes_in_range_and_carry_the_elites():
+    rng = np.random.default_rng(0)
+    genes = rng.integers(1, 101, size=(20, 8))
+    fitness = rng.normal(size=20)
+    ga = core.GAConfig(population=20, generations=1, mutation=0.9, mutation_sd=80.0)
+    nxt = core.next_generation(genes, fitness, ga, rng)
+    assert nxt.shape == (20, 8) and nxt.min() >= 1 and nxt.max() <= 100
+    top = np.argsort(-fitness)[:2]
+    assert (nxt[0] == genes[top[0]]).all() and (nxt[1] == genes[top[1]]).all()
+
+
+def test_next_generation_is_a_function_of_the_generator_state():
+    genes = np.random.default_rng(1).integers(1, 101, size=(10, 8))
+    fitness = np.arange(10.0)
+    a = core.next_generation(genes, fitness, core.GAConfig(10, 1), np.random.default_rng(5))
+    b = core.next_generation(genes, fitness, core.GAConfig(10, 1), np.random.default_rng(5))
+    c = core.next_generation(genes, fitness, core.GAConfig(10, 1), np.random.default_rng(6))
+    assert (a == b).all() and not (a == c).all()
+
+
+def test_uninterrupted_equals_interrupted_and_resumed(tmp_path):
+    whole = core.run(tmp_path / "whole", fresh(), core.Executor())
+
+    def stop_after_first(state, fitness, seconds):
+        if state.generation == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        core.run(tmp_path / "cut", fresh(), core.Executor(), stop_after_first)
+    resumed = core.run(tmp_path / "cut", core.load_state(tmp_path / "cut"), core.Executor())
+    assert resumed.history == whole.history
+    assert core.best_of(resumed) == core.best_of(whole)
+    assert (tmp_path / "cut" / "generations.csv").read_text() == (tmp_path / "whole" / "generations.csv").read_text()
+
+
+def test_worker_processes_give_the_same_history(tmp_path):
+    local = core.run(tmp_path / "a", fresh(seed=9), core.Executor())
+    pool = core.Executor(workers=2)
+    try:
+        split = core.run(tmp_path / "b", fresh(seed=9), pool)
+    finally:
+        pool.close()
+    assert split.history == local.history
+
+
+def test_each_generation_carries_the_last_ones_best(tmp_path):
+    state = core.run(tmp_path / "s", fresh(seed=2), core.Executor())
+    assert len(state.history) == GA.generations * GA.population
+    for g in range(GA.generations - 1):
+        rows = sorted((r for r in state.history if r[0] == g), key=lambda r: -r[3])
+        nxt = [r[2] for r in state.history if r[0] == g + 1]
+        assert nxt[0] == rows[0][2] and nxt[1] == rows[1][2]  # the two elites, in rank order
+
+
+def test_kill_9_at_any_moment_then_resume(tmp_path):
+    folder = tmp_path / "killed"
+    args = [
+        sys.executable,
+        "-m",
+        "wlcli",
+        "evolve",
+        "--method",
+        "wq",
+        "--scale",
+        "quick",
+        "--population",
+        "4",
+        "--generations",
+        "4",
+        "--seed",
+        "3",
+        "--out",
+        str(folder),
+    ]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        ck = folder / "checkpoint.json"
+        if ck.exists() and json.loads(ck.read_text())["generation"] >= 1:
+            break
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    state = core.load_state(folder)
+    assert 1 <= state.generation <= 4
+    done = runner.invoke(app, ["evolve", "--resume", str(folder)])
+    assert done.exit_code == 0, done.output
+    whole = runner.invoke(
+        app,
+        [
+            "evolve",
+            "--method",
+            "wq",
+            "--scale",
+            "quick",
+            "--population",
+            "4",
+            "--generations",
+            "4",
+            "--seed",
+            "3",
+            "--out",
+            str(tmp_path / "whole"),
+        ],
+    )
+    assert whole.exit_code == 0, whole.output
+    assert (folder / "generations.csv").read_text() == (tmp_path / "whole" / "generations.csv").read_text()
+    a = json.loads((folder / "result.json").read_text())
+    b = json.loads((tmp_path / "whole" / "result.json").read_text())
+    assert a["best"] == b["best"] and a["held_out"]["scores"] == b["held_out"]["scores"]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--method", "wq", "--population", "1"], "--population"),
+        (["--method", "wq", "--generations", "0"], "--generations"),
+        (["--method", "nope"], "unknown method"),
+        (["--method", "hand-coded"], "no strengths"),
+    ],
+)
+def test_bad_input_exits_2_and_writes_nothing(tmp_path, args, message):
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["evolve", *args, "--scale", "quick", "--out", str(out)])
+    assert result.exit_code == 2
+    assert message in result.output
+    assert not out.exists()
+
+
+def test_resume_refuses_a_non_run_and_a_damaged_checkpoint(tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    result = runner.invoke(app, ["evolve", "--resume", str(empty)])
+    assert result.exit_code == 2 and "not an evolve run" in result.output
+    damaged = tmp_path / "damaged"
+    damaged.mkdir()
+    (damaged / "checkpoint.json").write_text('{"method": "wq", "generation": ')
+    before = sorted(p.name for p in damaged.iterdir()), (damaged / "checkpoint.json").read_text()
+    result = runner.invoke(app, ["evolve", "--resume", str(damaged)])
+    assert result.exit_code == 2 and "damaged" in result.output
+    assert (sorted(p.name for p in damaged.iterdir()), (damaged / "checkpoint.json").read_text()) == before

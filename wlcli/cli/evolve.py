@@ -1,0 +1,121 @@
+"""`wl evolve`: the genetic search over strengths, resumable after any interruption."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from datetime import datetime
+from pathlib import Path
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from wlcli.cli import app, options
+from wlcli.cli.console import console
+from wlcli.errors import WlError
+from wlcli.experiment import evolve as core
+from wlcli.experiment.plan import resolve
+from wlcli.results.store import provenance, save_run
+
+QUICK_SEARCH = (10, 3)  # population, generations at --scale quick
+
+
+@app.command()
+def evolve(
+    method: str = options.METHOD,
+    population: int = typer.Option(None, "--population", help="Individuals per generation (paper: 60)."),
+    generations: int = typer.Option(None, "--generations", help="Generations (paper: 30)."),
+    seed: int = options.SEED,
+    out: Path = typer.Option(None, "--out", help="Run folder (default runs/evolve-<method>-<time>)."),
+    recipe: str = options.RECIPE,
+    scale: str = options.SCALE,
+    resume: Path = typer.Option(None, "--resume", help="Continue the search in this run folder."),
+    workers: int = typer.Option(0, "--workers", min=0, help="Worker processes on this machine (0: in-process)."),
+    rescore: int = typer.Option(None, "--rescore", min=1, help="Held-out repetitions for the best (default: K)."),
+) -> None:
+    """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses."""
+    if resume is not None:
+        if any(v is not None for v in (method, population, generations, recipe, out)):
+            raise WlError(
+                "--resume continues a run with its own settings; give no --method/--population/"
+                "--generations/--recipe/--out with it"
+            )
+        folder = resume
+        state = core.load_state(folder)
+    else:
+        plan = resolve(method, None, recipe, seed, scale)
+        quick = scale == "quick"
+        ga = core.GAConfig(
+            population=population if population is not None else (QUICK_SEARCH[0] if quick else 60),
+            generations=generations if generations is not None else (QUICK_SEARCH[1] if quick else 30),
+        )
+        folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
+        if folder.exists() and any(folder.iterdir()):
+            raise WlError(f"--out {folder} exists and is not empty; use --resume {folder} to continue it")
+        state = core.initial_state(plan.method.name, seed, ga, plan.world, plan.learn, plan.protocol)
+        core.save_state(folder, state)
+        (folder / "config.json").write_text(
+            json.dumps({**plan.to_dict(), "ga": state.ga, "provenance": provenance()}, indent=2)
+        )
+    total = state.ga["generations"]
+    executor = core.Executor(workers)
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[info]}"),
+        TimeRemainingColumn(),
+    )
+    try:
+        with Progress(*columns, console=console) as progress:
+            task = progress.add_task(f"evolve {state.method}", total=total, completed=state.generation, info="")
+
+            def report(st: core.State, fitness, seconds: float) -> None:
+                progress.update(
+                    task,
+                    completed=st.generation,
+                    info=f"best {fitness.max():.2f}  mean {fitness.mean():.2f}  {seconds:.1f} s/gen",
+                )
+
+            state = core.run(folder, state, executor, report)
+    finally:
+        executor.close()
+    best = core.best_of(state)
+    repeats = rescore or state.protocol["repeats"]
+    with console.status(f"re-scoring the best on {repeats} held-out repetitions"):
+        learnt, held_out = core.rescore(state, repeats)
+    best_dir = folder / "best"
+    if best_dir.exists():
+        shutil.rmtree(best_dir)
+    save_run(
+        best_dir,
+        learnt,
+        {
+            "method": state.method,
+            "weights": [g / 100 for g in best["genes"]],
+            "seed": state.seed,
+            "world": state.world,
+            "learn": state.learn,
+            "evaluate": state.protocol,
+            "found": best,
+        },
+    )
+    result = {
+        "method": state.method,
+        "best": best,
+        "held_out": held_out,
+        "seconds_per_generation": state.seconds,
+        "wall_s": sum(state.seconds),
+    }
+    (folder / "result.json").write_text(json.dumps(result, indent=2))
+    table = Table(title=f"{state.method}: best of {total} generations x {state.ga['population']}")
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    table.add_row("search's best fitness (a max over noisy scores)", f"{best['fitness']:.3f}")
+    low, high = held_out["ci95"]
+    table.add_row(f"held-out score, {repeats} repetitions", f"{held_out['score_per_100']:.3f} [{low:.3f}, {high:.3f}]")
+    table.add_row("strengths", ", ".join(f"{k}={v:.2f}" for k, v in best["weights"].items()))
+    table.add_row("search wall time", f"{sum(state.seconds):.1f} s")
+    console.print(table)
+    console.print(f"[dim]{folder}: generations.csv, checkpoint.json, best/, result.json[/]")

@@ -1,0 +1,299 @@
+"""`wl evolve`: the genetic search over the agents' strengths (the paper's §5.1, SPEC §7).
+
+Genes are the eight r_i in hundredths, 1..100 (r in [0.01, 1.00] by steps of 0.01, as the
+paper's). Fitness is the score of the collection those strengths learn, under the protocol
+with one repetition; the agents never see it. Each generation is evaluated as one batch: all
+P collections learn side by side (one per world), then play the same houses.
+
+Seeds, all below one root `SeedSequence(seed)` and independent of how a generation is split
+into batches or processes:
+    (10, g, i)  the learning of individual i of generation g
+    (11, g)     the houses of generation g (common to its individuals)
+    (12,)       the held-out houses of the final re-score, never used by the search
+    the GA's own draws: one numpy Generator, its state saved in every checkpoint.
+
+Operators (our own; docs/evolve.md says why no library): tournament selection of size 3,
+uniform crossover with probability 0.9 per pair, creep mutation (each gene with probability
+1/8 moves by a rounded Normal(0, 15) hundredths, clipped to 1..100), elitism 2.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import multiprocessing
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from wlcli.agents.collection import AGENT_KEYS, N_AGENTS
+from wlcli.config import WorldConfig
+from wlcli.errors import WlError
+from wlcli.experiment.collection import LearnConfig, Protocol, child, evaluate, learn, summary
+from wlcli.selection.registry import get_method
+
+CHECKPOINT = "checkpoint.json"
+FORMAT = 1
+GENE_MIN, GENE_MAX = 1, 100
+
+
+@dataclass(frozen=True)
+class GAConfig:
+    """The search's own settings."""
+
+    population: int = 60
+    """Individuals per generation (the paper: at most 60)."""
+    generations: int = 30
+    """Generations (the paper: at most 30)."""
+    tournament: int = 3
+    crossover: float = 0.9
+    mutation: float = 1.0 / N_AGENTS
+    mutation_sd: float = 15.0
+    """Creep mutation's standard deviation, in hundredths."""
+    elites: int = 2
+
+    def __post_init__(self) -> None:
+        if self.population < 2:
+            raise WlError(f"--population {self.population} is out of range: allowed is at least 2")
+        if self.generations < 1:
+            raise WlError(f"--generations {self.generations} is out of range: allowed is at least 1")
+        if not 0 <= self.elites < self.population:
+            raise WlError(f"elites {self.elites} is out of range: allowed is 0 to population - 1")
+
+
+@dataclass
+class State:
+    """Everything a resumed search needs: written after every generation."""
+
+    method: str
+    seed: int
+    ga: dict
+    world: dict
+    learn: dict
+    protocol: dict
+    generation: int  # generations finished
+    genes: list  # the population to evaluate next, [P][8] ints
+    rng_state: dict
+    history: list = field(default_factory=list)  # [generation, individual, genes[8], fitness]
+    seconds: list = field(default_factory=list)  # wall time per finished generation
+    format: int = FORMAT
+
+
+def initial_state(
+    method: str, seed: int, ga: GAConfig, world: WorldConfig, learning: LearnConfig, protocol: Protocol
+) -> State:
+    """Generation 0: a uniformly random population."""
+    method_ = get_method(method)
+    if not method_.searched:
+        raise WlError(
+            f"--method {method}: its collection has no strengths to search; searched methods: "
+            + ", ".join(n for n in _searched())
+        )
+    rng = np.random.default_rng(child(np.random.SeedSequence(seed), 13))
+    genes = rng.integers(GENE_MIN, GENE_MAX + 1, size=(ga.population, N_AGENTS))
+    return State(
+        method,
+        seed,
+        asdict(ga),
+        world.to_dict(),
+        asdict(learning),
+        asdict(protocol),
+        0,
+        genes.tolist(),
+        rng.bit_generator.state,
+    )
+
+
+def _searched() -> list[str]:
+    from wlcli.selection.registry import METHODS
+
+    return [m.name for m in METHODS.values() if m.searched]
+
+
+def next_generation(genes: np.ndarray, fitness: np.ndarray, ga: GAConfig, rng: np.random.Generator) -> np.ndarray:
+    """Selection, crossover, mutation, elitism: genes [P, 8] ints with fitness [P] -> the next [P, 8]."""
+    P = genes.shape[0]
+    order = np.argsort(-fitness, kind="stable")
+    children = [genes[i].copy() for i in order[: ga.elites]]
+    while len(children) < P:
+        a, b = (genes[_tournament(fitness, ga.tournament, rng)] for _ in range(2))
+        if rng.random() < ga.crossover:
+            mask = rng.random(N_AGENTS) < 0.5
+            a, b = np.where(mask, a, b), np.where(mask, b, a)
+        for kid in (a, b):
+            if len(children) < P:
+                children.append(_mutate(kid.copy(), ga, rng))
+    return np.array(children, dtype=np.int64)
+
+
+def _tournament(fitness: np.ndarray, size: int, rng: np.random.Generator) -> int:
+    entrants = rng.integers(0, fitness.size, size=size)
+    return int(entrants[np.argmax(fitness[entrants])])
+
+
+def _mutate(genes: np.ndarray, ga: GAConfig, rng: np.random.Generator) -> np.ndarray:
+    hit = rng.random(N_AGENTS) < ga.mutation
+    step = np.rint(rng.normal(0.0, ga.mutation_sd, N_AGENTS)).astype(np.int64)
+    return np.clip(np.where(hit, genes + step, genes), GENE_MIN, GENE_MAX)
+
+
+def fitness_of(
+    method: str,
+    genes: np.ndarray,
+    individuals: list[int],
+    generation: int,
+    seed: int,
+    world: dict,
+    learning: dict,
+    protocol: dict,
+) -> np.ndarray:
+    """Scores of the given individuals of one generation (one batch); pure given its arguments.
+
+    Top-level and plain-argument, so a worker process (or a Ray task) can run any slice of a
+    generation and return exactly what the whole batch would have.
+    """
+    m = get_method(method)
+    root = np.random.SeedSequence(seed)
+    world_cfg = WorldConfig.from_dict(world)
+    learnt = learn(
+        m,
+        np.asarray(genes, dtype=np.float64) / 100.0,
+        world_cfg,
+        LearnConfig(**learning),
+        [child(root, 10, generation, i) for i in individuals],
+    )
+    one = Protocol(**{**protocol, "repeats": 1})
+    return evaluate(m, learnt, world_cfg, one, child(root, 11, generation)).scores[:, 0]
+
+
+class Executor:
+    """Runs `fitness_of` over a generation: in-process, or split over worker processes."""
+
+    def __init__(self, workers: int = 0) -> None:
+        self.workers = workers
+        # spawn, not fork: a forked child would inherit the engine's thread pool without its threads
+        context = multiprocessing.get_context("spawn")
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=context) if workers > 1 else None
+
+    def __call__(self, state: State, genes: np.ndarray) -> np.ndarray:
+        args = (state.method, state.generation, state.seed, state.world, state.learn, state.protocol)
+        P = genes.shape[0]
+        if self._pool is None:
+            return fitness_of(state.method, genes, list(range(P)), *args[1:])
+        chunks = [c for c in np.array_split(np.arange(P), self.workers) if c.size]
+        futures = [self._pool.submit(fitness_of, state.method, genes[c], c.tolist(), *args[1:]) for c in chunks]
+        return np.concatenate([f.result() for f in futures])
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+
+
+def run(
+    folder: Path,
+    state: State,
+    executor: Executor,
+    on_generation: Callable[[State, np.ndarray, float], None] | None = None,
+) -> State:
+    """Evaluate generations until done, checkpointing after each; returns the final state."""
+    ga = GAConfig(**state.ga)
+    while state.generation < ga.generations:
+        start = time.perf_counter()
+        genes = np.array(state.genes, dtype=np.int64)
+        fitness = executor(state, genes)
+        rng = np.random.default_rng()
+        rng.bit_generator.state = state.rng_state
+        state.history.extend([state.generation, i, genes[i].tolist(), float(fitness[i])] for i in range(genes.shape[0]))
+        nxt = next_generation(genes, fitness, ga, rng)
+        state.genes = nxt.tolist()
+        state.rng_state = rng.bit_generator.state
+        state.seconds.append(time.perf_counter() - start)
+        state.generation += 1
+        save_state(folder, state)
+        if on_generation is not None:
+            on_generation(state, fitness, state.seconds[-1])
+    return state
+
+
+def best_of(state: State) -> dict:
+    """The individual with the highest fitness in the whole history (first found on ties)."""
+    g, i, genes, fit = max(state.history, key=lambda row: row[3])
+    return {
+        "generation": g,
+        "individual": i,
+        "genes": genes,
+        "fitness": fit,
+        "weights": {k: v / 100.0 for k, v in zip(AGENT_KEYS, genes)},
+    }
+
+
+def rescore(state: State, repeats: int):
+    """Re-learn the best collection with its own seed and score it K times on held-out houses."""
+    best = best_of(state)
+    m = get_method(state.method)
+    root = np.random.SeedSequence(state.seed)
+    world = WorldConfig.from_dict(state.world)
+    learnt = learn(
+        m,
+        np.asarray([best["genes"]], dtype=np.float64) / 100.0,
+        world,
+        LearnConfig(**state.learn),
+        [child(root, 10, best["generation"], best["individual"])],
+    )
+    protocol = Protocol(**{**state.protocol, "repeats": repeats})
+    ev = evaluate(m, learnt, world, protocol, child(root, 12))
+    return learnt, summary(m, learnt, ev, 0, state.seed)
+
+
+# --- the run folder -----------------------------------------------------------------------
+def save_state(folder: Path, state: State) -> None:
+    """Checkpoint and generations.csv, each written to a temporary file and renamed."""
+    folder.mkdir(parents=True, exist_ok=True)
+    _atomic_write(folder / CHECKPOINT, json.dumps(asdict(state)))
+    out = io.StringIO()
+    writer = csv.writer(out)
+    writer.writerow(["generation", "individual", *[f"r_{k}" for k in AGENT_KEYS], "fitness"])
+    for g, i, genes, fit in state.history:
+        writer.writerow([g, i, *[v / 100.0 for v in genes], repr(fit)])
+    _atomic_write(folder / "generations.csv", out.getvalue())
+
+
+def load_state(folder: Path) -> State:
+    """The checkpoint of a run folder, or a WlError saying what is wrong with it."""
+    path = Path(folder) / CHECKPOINT
+    if not Path(folder).is_dir():
+        raise WlError(f"--resume {folder}: no such folder")
+    if not path.is_file():
+        raise WlError(f"--resume {folder}: not an evolve run (no {CHECKPOINT})")
+    try:
+        data = json.loads(path.read_text())
+        state = State(**data)
+        if state.format != FORMAT:
+            raise ValueError(f"format {state.format}, this wl writes {FORMAT}")
+        genes = np.array(state.genes)
+        if genes.shape != (state.ga["population"], N_AGENTS):
+            raise ValueError("population shape does not match its config")
+        GAConfig(**state.ga)
+    except (ValueError, TypeError, KeyError, WlError) as err:
+        raise WlError(f"--resume {folder}: the checkpoint is damaged: {err}") from None
+    return state
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
