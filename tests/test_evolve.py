@@ -169,3 +169,22 @@ def test_resume_refuses_a_non_run_and_a_damaged_checkpoint(tmp_path):
     result = runner.invoke(app, ["evolve", "--resume", str(damaged)])
     assert result.exit_code == 2 and "damaged" in result.output
     assert (sorted(p.name for p in damaged.iterdir()), (damaged / "checkpoint.json").read_text()) == before
+
+
+def test_ray_executor_gives_the_same_history(tmp_path):
+    pytest.importorskip("ray")
+    import ray
+
+    local = core.run(tmp_path / "a", fresh(seed=5), core.Executor())
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        remote = core.run(tmp_path / "b", fresh(seed=5), core.Executor(workers=3, kind="ray"))
+    finally:
+        ray.shutdown()
+    assert remote.history == local.history
+
+
+def test_unknown_executor_exits_2(tmp_path):
+    result = runner.invoke(app, ["evolve", "--method", "wq", "--executor", "dask", "--out", str(tmp_path / "r")])
+    assert result.exit_code == 2 and "--executor" in result.output
+    assert not (tmp_path / "r").exists()

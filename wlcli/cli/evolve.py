@@ -31,10 +31,14 @@ def evolve(
     recipe: str = options.RECIPE,
     scale: str = options.SCALE,
     resume: Path = typer.Option(None, "--resume", help="Continue the search in this run folder."),
-    workers: int = typer.Option(0, "--workers", min=0, help="Worker processes on this machine (0: in-process)."),
+    workers: int = typer.Option(0, "--workers", min=0, help="Worker processes (local) or tasks per generation (ray)."),
+    executor: str = typer.Option("local", "--executor", help="local (in-process / --workers processes) or ray."),
+    ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
     rescore: int = typer.Option(None, "--rescore", min=1, help="Held-out repetitions for the best (default: K)."),
 ) -> None:
     """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses."""
+    if executor not in ("local", "ray"):
+        raise WlError(f"--executor {executor!r}: allowed are local, ray")
     if resume is not None:
         if any(v is not None for v in (method, population, generations, recipe, out)):
             raise WlError(
@@ -59,7 +63,7 @@ def evolve(
             json.dumps({**plan.to_dict(), "ga": state.ga, "provenance": provenance()}, indent=2)
         )
     total = state.ga["generations"]
-    executor = core.Executor(workers)
+    pool = core.Executor(workers, executor, ray_address)
     columns = (
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -78,9 +82,9 @@ def evolve(
                     info=f"best {fitness.max():.2f}  mean {fitness.mean():.2f}  {seconds:.1f} s/gen",
                 )
 
-            state = core.run(folder, state, executor, report)
+            state = core.run(folder, state, pool, report)
     finally:
-        executor.close()
+        pool.close()
     best = core.best_of(state)
     repeats = rescore or state.protocol["repeats"]
     with console.status(f"re-scoring the best on {repeats} held-out repetitions"):

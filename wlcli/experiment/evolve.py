@@ -174,26 +174,60 @@ def fitness_of(
 
 
 class Executor:
-    """Runs `fitness_of` over a generation: in-process, or split over worker processes."""
+    """Runs `fitness_of` over a generation: in-process, over worker processes, or as Ray tasks.
 
-    def __init__(self, workers: int = 0) -> None:
+    kind "local" (workers 0 or 1: in-process; more: that many spawned processes) or "ray"
+    (an existing cluster at `ray_address` / RAY_ADDRESS, else a local Ray started for the run;
+    the generation is cut into `workers` tasks, default the cluster's CPUs). Every split gives
+    the same fitness, since each individual's seeds depend only on (generation, individual).
+    """
+
+    def __init__(self, workers: int = 0, kind: str = "local", ray_address: str | None = None) -> None:
+        if kind not in ("local", "ray"):
+            raise WlError(f"--executor {kind!r}: allowed are local, ray")
+        self.kind = kind
         self.workers = workers
-        # spawn, not fork: a forked child would inherit the engine's thread pool without its threads
-        context = multiprocessing.get_context("spawn")
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=context) if workers > 1 else None
+        self._pool = None
+        self._remote = None
+        if kind == "ray":
+            self._remote, self.workers = _start_ray(workers, ray_address)
+        elif workers > 1:
+            # spawn, not fork: a forked child would inherit the engine's thread pool without its threads
+            context = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
     def __call__(self, state: State, genes: np.ndarray) -> np.ndarray:
-        args = (state.method, state.generation, state.seed, state.world, state.learn, state.protocol)
+        rest = (state.generation, state.seed, state.world, state.learn, state.protocol)
         P = genes.shape[0]
-        if self._pool is None:
-            return fitness_of(state.method, genes, list(range(P)), *args[1:])
-        chunks = [c for c in np.array_split(np.arange(P), self.workers) if c.size]
-        futures = [self._pool.submit(fitness_of, state.method, genes[c], c.tolist(), *args[1:]) for c in chunks]
+        if self._pool is None and self._remote is None:
+            return fitness_of(state.method, genes, list(range(P)), *rest)
+        chunks = [c for c in np.array_split(np.arange(P), max(1, self.workers)) if c.size]
+        if self._remote is not None:
+            import ray
+
+            refs = [self._remote.remote(state.method, genes[c], c.tolist(), *rest) for c in chunks]
+            return np.concatenate(ray.get(refs))
+        futures = [self._pool.submit(fitness_of, state.method, genes[c], c.tolist(), *rest) for c in chunks]
         return np.concatenate([f.result() for f in futures])
 
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown()
+
+
+def _start_ray(workers: int, address: str | None):
+    try:
+        import ray
+    except ImportError:
+        raise WlError("--executor ray needs Ray: pip install 'wlcli[ray]'") from None
+    address = address or os.environ.get("RAY_ADDRESS")
+    if not ray.is_initialized():
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
+    cpus = int(ray.cluster_resources().get("CPU", 1))
+    return ray.remote(num_cpus=1)(fitness_of), (workers or cpus)
 
 
 def run(
