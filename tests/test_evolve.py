@@ -147,6 +147,7 @@ def test_kill_9_at_any_moment_then_resume(tmp_path):
         (["--method", "wq", "--generations", "0"], "--generations"),
         (["--method", "nope"], "unknown method"),
         (["--method", "hand-coded"], "no strengths"),
+        (["--method", "wq", "--fitness-repeats", "0"], "--fitness-repeats"),
     ],
 )
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, args, message):
@@ -188,3 +189,13 @@ def test_unknown_executor_exits_2(tmp_path):
     result = runner.invoke(app, ["evolve", "--method", "wq", "--executor", "dask", "--out", str(tmp_path / "r")])
     assert result.exit_code == 2 and "--executor" in result.output
     assert not (tmp_path / "r").exists()
+
+
+def test_fitness_over_more_repetitions_moves_with_the_extra_houses():
+    st = fresh(seed=6)
+    genes = np.array(st.genes)
+    args = (st.generation, st.seed, st.world, st.learn, st.protocol)
+    one = core.fitness_of(st.method, genes, list(range(6)), *args, repeats=1)
+    three = core.fitness_of(st.method, genes, list(range(6)), *args, repeats=3)
+    assert one.shape == three.shape == (6,)
+    assert not np.allclose(one, three)  # two more repetitions on other houses move the means

@@ -34,6 +34,7 @@ def evolve(
     workers: int = typer.Option(0, "--workers", min=0, help="Worker processes (local) or tasks per generation (ray)."),
     executor: str = typer.Option("local", "--executor", help="local (in-process / --workers processes) or ray."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
+    fitness_repeats: int = typer.Option(1, "--fitness-repeats", help="Protocol repetitions per fitness (paper: 1)."),
     rescore: int = typer.Option(None, "--rescore", min=1, help="Held-out repetitions for the best (default: K)."),
 ) -> None:
     """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses."""
@@ -53,6 +54,7 @@ def evolve(
         ga = core.GAConfig(
             population=population if population is not None else (QUICK_SEARCH[0] if quick else 60),
             generations=generations if generations is not None else (QUICK_SEARCH[1] if quick else 30),
+            fitness_repeats=fitness_repeats,
         )
         folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
         if folder.exists() and any(folder.iterdir()):

@@ -58,8 +58,12 @@ class GAConfig:
     mutation_sd: float = 15.0
     """Creep mutation's standard deviation, in hundredths."""
     elites: int = 2
+    fitness_repeats: int = 1
+    """Protocol repetitions per fitness (the paper: one); more cut the noise the best feeds on."""
 
     def __post_init__(self) -> None:
+        if self.fitness_repeats < 1:
+            raise WlError(f"--fitness-repeats {self.fitness_repeats} is out of range: allowed is at least 1")
         if self.population < 2:
             raise WlError(f"--population {self.population} is out of range: allowed is at least 2")
         if self.generations < 1:
@@ -153,8 +157,11 @@ def fitness_of(
     world: dict,
     learning: dict,
     protocol: dict,
+    repeats: int = 1,
 ) -> np.ndarray:
-    """Scores of the given individuals of one generation (one batch); pure given its arguments.
+    """Mean score over `repeats` protocol repetitions of some individuals of one generation.
+
+    One batch; pure given its arguments.
 
     Top-level and plain-argument, so a worker process (or a Ray task) can run any slice of a
     generation and return exactly what the whole batch would have.
@@ -169,8 +176,8 @@ def fitness_of(
         LearnConfig(**learning),
         [child(root, 10, generation, i) for i in individuals],
     )
-    one = Protocol(**{**protocol, "repeats": 1})
-    return evaluate(m, learnt, world_cfg, one, child(root, 11, generation)).scores[:, 0]
+    fitness = Protocol(**{**protocol, "repeats": repeats})
+    return evaluate(m, learnt, world_cfg, fitness, child(root, 11, generation)).scores.mean(axis=1)
 
 
 class Executor:
@@ -197,7 +204,8 @@ class Executor:
             self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
     def __call__(self, state: State, genes: np.ndarray) -> np.ndarray:
-        rest = (state.generation, state.seed, state.world, state.learn, state.protocol)
+        repeats = state.ga.get("fitness_repeats", 1)
+        rest = (state.generation, state.seed, state.world, state.learn, state.protocol, repeats)
         P = genes.shape[0]
         if self._pool is None and self._remote is None:
             return fitness_of(state.method, genes, list(range(P)), *rest)
