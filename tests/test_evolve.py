@@ -135,8 +135,8 @@ def test_kill_9_at_any_moment_then_resume(tmp_path):
     )
     assert whole.exit_code == 0, whole.output
     assert (folder / "generations.csv").read_text() == (tmp_path / "whole" / "generations.csv").read_text()
-    a = json.loads((folder / "result.json").read_text())
-    b = json.loads((tmp_path / "whole" / "result.json").read_text())
+    a = json.loads((folder / "search.json").read_text())
+    b = json.loads((tmp_path / "whole" / "search.json").read_text())
     assert a["best"] == b["best"] and a["held_out"]["scores"] == b["held_out"]["scores"]
 
 

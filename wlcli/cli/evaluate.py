@@ -17,7 +17,7 @@ from wlcli.errors import WlError
 from wlcli.experiment.collection import evaluate as run_evaluation
 from wlcli.experiment.collection import learn, summary
 from wlcli.experiment.plan import resolve
-from wlcli.results.store import load_run
+from wlcli.results.store import load_run, save_result
 from wlcli.selection.registry import get_method
 
 
@@ -33,6 +33,7 @@ def evaluate(
     seed: int = options.SEED,
     scale: str = options.SCALE,
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    out_dir: Path = typer.Option(None, "--out", help="Also save the result record here (for `wl compare`)."),
 ) -> None:
     """Score per 100 steps with a 95% bootstrap interval, memory, updates, win shares."""
     start = time.perf_counter()
@@ -55,6 +56,8 @@ def evaluate(
     out["scale"] = plan.scale
     out["config"] = plan.to_dict()
     out["wall_s"] = time.perf_counter() - start
+    if out_dir is not None:
+        save_result(out_dir, "evaluate", out, plan.to_dict())
     if json_out:
         typer.echo(json.dumps(out))
         return

@@ -16,7 +16,7 @@ from wlcli.cli.console import console
 from wlcli.errors import WlError
 from wlcli.experiment import evolve as core
 from wlcli.experiment.plan import resolve
-from wlcli.results.store import provenance, save_run
+from wlcli.results.store import provenance, save_result, save_run
 
 QUICK_SEARCH = (10, 3)  # population, generations at --scale quick
 
@@ -114,7 +114,21 @@ def evolve(
         "seconds_per_generation": state.seconds,
         "wall_s": sum(state.seconds),
     }
-    (folder / "result.json").write_text(json.dumps(result, indent=2))
+    (folder / "search.json").write_text(json.dumps(result, indent=2))
+    save_result(
+        folder,
+        "evolve",
+        held_out,
+        {
+            "ga": state.ga,
+            "world": state.world,
+            "learn": state.learn,
+            "evaluate": state.protocol,
+            "seed": state.seed,
+            "found": best,
+        },
+        search_best=best["fitness"],
+    )
     table = Table(title=f"{state.method}: best of {total} generations x {state.ga['population']}")
     table.add_column("measure")
     table.add_column("value", justify="right")
@@ -124,4 +138,4 @@ def evolve(
     table.add_row("strengths", ", ".join(f"{k}={v:.2f}" for k, v in best["weights"].items()))
     table.add_row("search wall time", f"{sum(state.seconds):.1f} s")
     console.print(table)
-    console.print(f"[dim]{folder}: generations.csv, checkpoint.json, best/, result.json[/]")
+    console.print(f"[dim]{folder}: generations.csv, checkpoint.json, best/, search.json, result.json[/]")

@@ -16,6 +16,7 @@ import platform
 import shutil
 import subprocess
 import tempfile
+from datetime import UTC
 from importlib import metadata
 from pathlib import Path
 
@@ -87,3 +88,28 @@ def load_run(folder: str | Path) -> tuple[Learnt, dict]:
     if fmt != FORMAT:
         raise WlError(f"run folder {folder} was written by another version of wl (format {fmt}, this is {FORMAT})")
     return learnt, config
+
+
+def save_result(folder: str | Path, kind: str, summary: dict, config: dict, search_best: float | None = None) -> Path:
+    """Write `folder/result.json` (the record `wl compare` reads), via a temporary file and a rename."""
+    from datetime import datetime
+
+    from wlcli.results.compare import RESULT_FILE, RESULT_FORMAT
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    record = {
+        "kind": kind,
+        "format": RESULT_FORMAT,
+        "method": summary["method"],
+        "summary": summary,
+        "search_best": search_best,
+        "config": config,
+        "provenance": provenance(),
+        "created": datetime.now(UTC).isoformat(),
+    }
+    fd, tmp = tempfile.mkstemp(prefix=".result.", dir=folder)
+    with os.fdopen(fd, "w") as f:
+        json.dump(record, f, indent=2)
+    os.replace(tmp, folder / RESULT_FILE)
+    return folder / RESULT_FILE
