@@ -199,3 +199,39 @@ def test_fitness_over_more_repetitions_moves_with_the_extra_houses():
     three = core.fitness_of(st.method, genes, list(range(6)), *args, repeats=3)
     assert one.shape == three.shape == (6,)
     assert not np.allclose(one, three)  # two more repetitions on other houses move the means
+
+
+def test_scaled_unit_q_equals_learning_with_the_strengths():
+    """The lever: Q learnt for r_i is r_i times Q learnt for 1 (same seed, behaviour ignores r)."""
+    from wlcli.agents.collection import N_ACTIONS, N_STATES, Q_OFFSET
+    from wlcli.experiment.collection import learn as learn_tables
+    from wlcli.selection.registry import get_method
+
+    m = get_method("wq")
+    seed = np.random.SeedSequence(21)
+    r = np.array([[0.87, 0.01, 0.54, 0.01, 1.0, 0.08, 0.74, 0.34]])
+    direct = learn_tables(m, r, WorldConfig(), TINY_LEARN, [seed]).q
+    scaled, counts = core.scaled_unit_q(m, r, WorldConfig(), TINY_LEARN, seed)
+    assert counts[0] == TINY_LEARN.q_steps
+    np.testing.assert_allclose(scaled, direct, rtol=1e-9, atol=1e-15)
+    for i in range(8):  # and every agent prefers the same action in every state
+        block = slice(Q_OFFSET[i], Q_OFFSET[i] + N_STATES[i] * N_ACTIONS)
+        a = direct[0, block].reshape(-1, N_ACTIONS).argmax(axis=1)
+        b = scaled[0, block].reshape(-1, N_ACTIONS).argmax(axis=1)
+        assert (a == b).all()
+
+
+@pytest.mark.parametrize("method", ["negotiated", "w-learning"])
+def test_share_q_search_resumes_and_splits_identically(tmp_path, method):
+    ga = core.GAConfig(population=4, generations=2, share_q=True)
+    st = core.initial_state(method, 8, ga, WorldConfig(), TINY_LEARN, TINY_PROTOCOL)
+    local = core.run(tmp_path / "a", st, core.Executor())
+    st2 = core.initial_state(method, 8, ga, WorldConfig(), TINY_LEARN, TINY_PROTOCOL)
+    pool = core.Executor(workers=2)
+    try:
+        split = core.run(tmp_path / "b", st2, pool)
+    finally:
+        pool.close()
+    assert split.history == local.history
+    _, held_out = core.rescore(local, 2)
+    assert held_out["updates_learning"] > 0

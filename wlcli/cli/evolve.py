@@ -34,6 +34,9 @@ def evolve(
     workers: int = typer.Option(0, "--workers", min=0, help="Worker processes (local) or tasks per generation (ray)."),
     executor: str = typer.Option("local", "--executor", help="local (in-process / --workers processes) or ray."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
+    share_q: bool = typer.Option(
+        False, "--share-q/--no-share-q", help="Learn the Q phase once per generation and scale it by r (exact)."
+    ),
     fitness_repeats: int = typer.Option(1, "--fitness-repeats", help="Protocol repetitions per fitness (paper: 1)."),
     rescore: int = typer.Option(None, "--rescore", min=1, help="Held-out repetitions for the best (default: K)."),
 ) -> None:
@@ -55,6 +58,7 @@ def evolve(
             population=population if population is not None else (QUICK_SEARCH[0] if quick else 60),
             generations=generations if generations is not None else (QUICK_SEARCH[1] if quick else 30),
             fitness_repeats=fitness_repeats,
+            share_q=share_q,
         )
         folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
         if folder.exists() and any(folder.iterdir()):

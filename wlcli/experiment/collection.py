@@ -11,7 +11,7 @@ world (K repetitions x houses per collection). Nothing reads a global generator.
 from __future__ import annotations
 
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -166,12 +166,14 @@ def learn(
     world: WorldConfig,
     learning: LearnConfig,
     seed: int | np.random.SeedSequence | list[np.random.SeedSequence],
+    start_q: np.ndarray | None = None,
 ) -> Learnt:
     """Learn C collections (strengths [C, 8]) in parallel, collection c in world c of one batch.
 
     `seed` is one root (collection c takes its child (0, c)) or a list of C SeedSequences, one per
     collection; either way collection c's houses, exploration and starting tables come from its
-    own seed alone, so how a population is split into batches changes nothing.
+    own seed alone, so how a population is split into batches changes nothing. With `start_q`
+    [C, Q_SIZE] the Q phase is skipped and learning starts from those tables.
     """
     strengths = np.atleast_2d(np.asarray(strengths, dtype=np.float64))
     C = strengths.shape[0]
@@ -182,6 +184,9 @@ def learn(
     else:
         seeds = [child(_root(seed), 0, c) for c in range(C)]
     q, w = init_tables(strengths, [np.random.default_rng(child(s, 2)) for s in seeds], learning.q_init, learning.w_init)
+    if start_q is not None:  # tables already learnt (the shared Q phase of the search): W phase only
+        q = np.array(start_q, dtype=np.float64, copy=True)
+        learning = replace(learning, q_steps=0)
     counts = np.zeros((C, 4), np.int64)
     if not method.uses_q:
         return Learnt(method.name, strengths, q[:, :0], w[:, :0], counts)

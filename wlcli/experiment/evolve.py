@@ -28,18 +28,19 @@ import tempfile
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from wlcli.agents.collection import AGENT_KEYS, N_AGENTS
+from wlcli.agents.collection import AGENT_KEYS, N_ACTIONS, N_AGENTS, N_STATES
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.experiment.collection import LearnConfig, Protocol, child, evaluate, learn, summary
 from wlcli.selection.registry import get_method
 
 CHECKPOINT = "checkpoint.json"
+Q_AGENT = np.repeat(np.arange(N_AGENTS), N_STATES * N_ACTIONS)  # the agent of each Q entry
 FORMAT = 1
 GENE_MIN, GENE_MAX = 1, 100
 
@@ -60,6 +61,8 @@ class GAConfig:
     elites: int = 2
     fitness_repeats: int = 1
     """Protocol repetitions per fitness (the paper: one); more cut the noise the best feeds on."""
+    share_q: bool = False
+    """Learn the Q phase once per generation at r = 1 and scale it by each r_i (exact, docs/evolve.md)."""
 
     def __post_init__(self) -> None:
         if self.fitness_repeats < 1:
@@ -148,6 +151,19 @@ def _mutate(genes: np.ndarray, ga: GAConfig, rng: np.random.Generator) -> np.nda
     return np.clip(np.where(hit, genes + step, genes), GENE_MIN, GENE_MAX)
 
 
+def scaled_unit_q(m, strengths: np.ndarray, world: WorldConfig, learning: LearnConfig, seed) -> np.ndarray:
+    """Q phase learnt once at r = 1 from `seed`, then scaled: q[c] = r_c,i * Q_i(r = 1) [C, Q_SIZE].
+
+    Returns (q, the unit learner's update counts [4]).
+
+    Exact up to rounding: the Q phase's behaviour ignores r, every reward is r_i times an
+    indicator and Q_i starts at r_i times one random table, so by induction every update of the
+    learner with strength r_i is r_i times the update with strength 1 (tests/test_evolve.py).
+    """
+    unit = learn(m, np.ones((1, N_AGENTS)), world, replace(learning, w_steps=0), [seed])
+    return strengths[:, Q_AGENT] * unit.q[0][None, :], unit.counts[0]
+
+
 def fitness_of(
     method: str,
     genes: np.ndarray,
@@ -158,6 +174,7 @@ def fitness_of(
     learning: dict,
     protocol: dict,
     repeats: int = 1,
+    share_q: bool = False,
 ) -> np.ndarray:
     """Mean score over `repeats` protocol repetitions of some individuals of one generation.
 
@@ -169,13 +186,14 @@ def fitness_of(
     m = get_method(method)
     root = np.random.SeedSequence(seed)
     world_cfg = WorldConfig.from_dict(world)
-    learnt = learn(
-        m,
-        np.asarray(genes, dtype=np.float64) / 100.0,
-        world_cfg,
-        LearnConfig(**learning),
-        [child(root, 10, generation, i) for i in individuals],
-    )
+    strengths = np.asarray(genes, dtype=np.float64) / 100.0
+    seeds = [child(root, 10, generation, i) for i in individuals]
+    start_q = unit_counts = None
+    if share_q:
+        start_q, unit_counts = scaled_unit_q(
+            m, strengths, world_cfg, LearnConfig(**learning), child(root, 14, generation)
+        )
+    learnt = learn(m, strengths, world_cfg, LearnConfig(**learning), seeds, start_q=start_q)
     fitness = Protocol(**{**protocol, "repeats": repeats})
     return evaluate(m, learnt, world_cfg, fitness, child(root, 11, generation)).scores.mean(axis=1)
 
@@ -205,7 +223,8 @@ class Executor:
 
     def __call__(self, state: State, genes: np.ndarray) -> np.ndarray:
         repeats = state.ga.get("fitness_repeats", 1)
-        rest = (state.generation, state.seed, state.world, state.learn, state.protocol, repeats)
+        share = state.ga.get("share_q", False)
+        rest = (state.generation, state.seed, state.world, state.learn, state.protocol, repeats, share)
         P = genes.shape[0]
         if self._pool is None and self._remote is None:
             return fitness_of(state.method, genes, list(range(P)), *rest)
@@ -282,13 +301,16 @@ def rescore(state: State, repeats: int):
     m = get_method(state.method)
     root = np.random.SeedSequence(state.seed)
     world = WorldConfig.from_dict(state.world)
+    strengths = np.asarray([best["genes"]], dtype=np.float64) / 100.0
+    learning = LearnConfig(**state.learn)
+    start_q = unit_counts = None
+    if state.ga.get("share_q", False):
+        start_q, unit_counts = scaled_unit_q(m, strengths, world, learning, child(root, 14, best["generation"]))
     learnt = learn(
-        m,
-        np.asarray([best["genes"]], dtype=np.float64) / 100.0,
-        world,
-        LearnConfig(**state.learn),
-        [child(root, 10, best["generation"], best["individual"])],
+        m, strengths, world, learning, [child(root, 10, best["generation"], best["individual"])], start_q=start_q
     )
+    if unit_counts is not None:
+        learnt.counts[:, :2] = unit_counts[:2]  # the shared Q phase's steps and updates
     protocol = Protocol(**{**state.protocol, "repeats": repeats})
     ev = evaluate(m, learnt, world, protocol, child(root, 12))
     return learnt, summary(m, learnt, ev, 0, state.seed)
