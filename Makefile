@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean
+.PHONY: install test bench lint clean reproduce
 
 install: $(STAMP)
 
@@ -26,3 +26,16 @@ lint: install
 
 clean:
 	rm -rf $(VENV) build *.egg-info
+
+# The paper-scale comparison from nothing: scores the fixed programs, searches every tabular
+# method's strengths (--share-q, docs/evolve.md), then rebuilds results/tables. Writes into
+# results/runs.new and swaps it in only when every run finished.
+SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness
+reproduce: install
+	rm -rf results/runs.new
+	$(BIN)/wl evaluate --method hand-coded --seed 1 --out results/runs.new/hand-coded
+	$(BIN)/wl evaluate --method random --seed 1 --out results/runs.new/random
+	for m in $(SEARCHED); do $(BIN)/wl evolve --method $$m --share-q --seed 1 --out results/runs.new/evolve-$$m || exit 1; done
+	rm -rf results/runs.old; [ ! -d results/runs ] || mv results/runs results/runs.old
+	mv results/runs.new results/runs && rm -rf results/runs.old
+	$(BIN)/wl compare --runs results/runs --out results/tables
