@@ -1,6 +1,7 @@
 """Every command has help; `wl bench --json` has the shape the issues promise."""
 
 import json
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -39,3 +40,36 @@ def test_methods_lists_the_registry():
     assert result.exit_code == 0
     for name in ("negotiated", "wq", "w-learning", "hand-coded"):
         assert name in result.output
+
+
+@pytest.mark.parametrize("command", ["evolve", "compare"])
+def test_search_and_compare_have_help(command):
+    result = runner.invoke(app, [command, "--help"])
+    assert result.exit_code == 0 and "Usage" in result.output
+
+
+RECIPES = sorted(str(p) for p in Path("recipes").rglob("*.toml"))
+
+
+@pytest.mark.parametrize("recipe", RECIPES)
+def test_every_recipe_loads_and_runs_at_a_tiny_scale(recipe):
+    result = runner.invoke(
+        app,
+        [
+            "evaluate",
+            "--recipe",
+            recipe,
+            "--scale",
+            "quick",
+            "--steps",
+            "300",
+            "--houses",
+            "3",
+            "--seeds",
+            "2",
+            "--json",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    out = json.loads(result.stdout)
+    assert out["steps"] == 300 and len(out["scores"]) == 2
