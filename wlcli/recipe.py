@@ -100,6 +100,11 @@ def build(cls: type, base: Any, overrides: dict, where: str) -> Any:
         if key not in known:
             raise WlError(f"{where}: unknown key {key!r}; allowed: {', '.join(known)}")
         default = getattr(base, key)
+        if isinstance(default, str):
+            if not isinstance(value, str):
+                raise WlError(f"{where}: {key} = {value!r} has the wrong type: expected a string")
+            changes[key] = value
+            continue
         if isinstance(default, bool) or not isinstance(value, (int, float)) or isinstance(value, bool):
             raise WlError(f"{where}: {key} = {value!r} has the wrong type: expected a number")
         if isinstance(default, int) and not isinstance(value, int):

@@ -16,7 +16,7 @@ from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.experiment.collection import evaluate as run_evaluation
 from wlcli.experiment.collection import learn, summary
-from wlcli.experiment.plan import resolve
+from wlcli.experiment.plan import describe, resolve
 from wlcli.results.store import load_run, save_result
 from wlcli.selection.registry import get_method
 
@@ -32,6 +32,8 @@ def evaluate(
     seeds: int = typer.Option(None, "--seeds", help="K repetitions on independent houses (default 5)."),
     seed: int = options.SEED,
     scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    device: str = options.DEVICE,
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
     out_dir: Path = typer.Option(None, "--out", help="Also save the result record here (for `wl compare`)."),
 ) -> None:
@@ -41,16 +43,16 @@ def evaluate(
         learnt, saved = load_run(run)
         if method and method != saved["method"]:
             raise WlError(f"--method {method} contradicts the run's method {saved['method']}")
-        plan = resolve(saved["method"], None, None, seed, scale, steps, houses, seeds)
+        plan = resolve(saved["method"], None, None, seed, scale, steps, houses, seeds, sets, device)
         plan.world = WorldConfig.from_dict(saved["world"], f"{run}/config.json world")
         plan.weights = np.asarray(saved["weights"])
     else:
-        plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds)
-        with console.status(f"learning {plan.method.name}"):
+        plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds, sets, device)
+        with console.status(f"learning {plan.method.name} ({describe(plan)})"):
             learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
     m = get_method(plan.method.name)
     with console.status(f"scoring {m.name}: {plan.protocol.repeats} x {plan.protocol.steps} steps"):
-        ev = run_evaluation(m, learnt, plan.world, plan.protocol, plan.seed)
+        ev = run_evaluation(m, learnt, plan.world, plan.protocol, plan.seed, device=plan.learn.device)
     out = summary(m, learnt, ev, 0, plan.seed)
     out["seed"] = plan.seed
     out["scale"] = plan.scale

@@ -30,6 +30,7 @@ def evolve(
     out: Path = typer.Option(None, "--out", help="Run folder (default runs/evolve-<method>-<time>)."),
     recipe: str = options.RECIPE,
     scale: str = options.SCALE,
+    sets: list[str] = options.SET,
     resume: Path = typer.Option(None, "--resume", help="Continue the search in this run folder."),
     workers: int = typer.Option(0, "--workers", min=0, help="Worker processes (local) or tasks per generation (ray)."),
     executor: str = typer.Option("local", "--executor", help="local (in-process / --workers processes) or ray."),
@@ -52,7 +53,7 @@ def evolve(
         folder = resume
         state = core.load_state(folder)
     else:
-        plan = resolve(method, None, recipe, seed, scale)
+        plan = resolve(method, None, recipe, seed, scale, sets=sets)
         quick = scale == "quick"
         ga = core.GAConfig(
             population=population if population is not None else (QUICK_SEARCH[0] if quick else 60),

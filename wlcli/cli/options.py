@@ -9,3 +9,12 @@ WEIGHTS = typer.Option(None, "--weights", help="Strengths, e.g. d=0.87,p=0.01,c=
 RECIPE = typer.Option(None, "--recipe", help="A recipe TOML (recipes/paper/*.toml).")
 SEED = typer.Option(0, "--seed", help="Root seed: same seed, same result.")
 SCALE = typer.Option("paper", "--scale", help="paper: the paper's sizes; quick: the same pipeline in seconds.")
+SET = typer.Option(
+    None,
+    "--set",
+    help="Override a recipe value: SECTION.KEY=VALUE, SECTION world, learn or evaluate "
+    "(e.g. --set learn.net_lr=0.001); repeatable.",
+)
+DEVICE = typer.Option(
+    None, "--device", help="torch device for the full-space methods' nets (cpu, cuda, ...); default cpu."
+)

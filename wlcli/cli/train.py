@@ -11,7 +11,7 @@ import typer
 from wlcli.cli import app, options
 from wlcli.cli.console import console
 from wlcli.experiment.collection import learn
-from wlcli.experiment.plan import resolve
+from wlcli.experiment.plan import describe, resolve
 from wlcli.results.store import save_run
 
 
@@ -22,13 +22,15 @@ def train(
     recipe: str = options.RECIPE,
     seed: int = options.SEED,
     scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    device: str = options.DEVICE,
     out: Path = typer.Option(None, "--out", help="Run folder to create (default runs/<method>-<time>)."),
 ) -> None:
     """Learn a collection's Q (and W) tables; save them with their config and seed."""
-    plan = resolve(method, weights, recipe, seed, scale)
+    plan = resolve(method, weights, recipe, seed, scale, sets=sets, device=device)
     folder = out or Path("runs") / f"{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
     start = time.perf_counter()
-    with console.status(f"learning {plan.method.name} ({plan.learn.q_steps} + {plan.learn.w_steps} steps)"):
+    with console.status(f"learning {plan.method.name} ({describe(plan)})"):
         learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
     wall = time.perf_counter() - start
     save_run(folder, learnt, {**plan.to_dict(), "wall_s": wall})

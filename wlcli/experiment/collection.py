@@ -52,6 +52,33 @@ class LearnConfig:
     """Q tables start uniform in [0, q_init) times r_i [ours]."""
     w_init: float = 0.1
     """W tables start uniform in (-w_init, 0] [ours]."""
+    # -- the full-space methods (q, hierarchical, w-learning-full, q-table; docs/neural.md) --
+    hidden: int = 10
+    """Hidden units per net (the paper's §3.2: 10)."""
+    activation: str = "relu"
+    """Hidden units' activation, tanh or relu [ours]; outputs are linear."""
+    net_init: float = 0.3
+    """Net weights start uniform in [-net_init, net_init] [ours]."""
+    net_lr: float = 0.005
+    """SGD step of every replayed update [ours]."""
+    epsilon: float = 0.5
+    """Exploration while a net acts in its trials: a random action (or agent) with this chance [ours]."""
+    trials: int = 100
+    """Trials of `q` and of the `hierarchical` switch (the paper's §3.2: 100)."""
+    trial_steps: int = 1400
+    """Interactions per trial, remembered then replayed (the paper: 1400)."""
+    sweeps: int = 30
+    """Backward replays of each trial's experiences (the paper: 30)."""
+    wfull_steps: int = 30_000
+    """`w-learning-full`: steps with random winners, remembered (the paper's §7: 30,000)."""
+    wfull_sweeps: int = 10
+    """`w-learning-full`: replays of those steps (the paper: 10)."""
+    table_steps: int = 20_000_000
+    """`q-table`: steps of uniform random experience for the full-space table [ours]."""
+    table_alpha: float = 0.1
+    """`q-table`: its learning rate [ours]."""
+    device: str = "cpu"
+    """torch device of the nets; the replay chain runs compiled on the CPU, in torch elsewhere."""
 
     def __post_init__(self) -> None:
         _range("gamma", self.gamma, 0.0, 1.0, "in [0, 1)", upper_open=True)
@@ -63,6 +90,15 @@ class LearnConfig:
         if self.house_steps < 1:
             raise ConfigError(f"learn.house_steps = {self.house_steps} is out of range: allowed is at least 1")
         _range("q_init", self.q_init, 0.0, 1e6, "0 or more")
+        _range("net_lr", self.net_lr, 0.0, 1e6, "more than 0", lower_open=True)
+        _range("net_init", self.net_init, 0.0, 1e6, "0 or more")
+        _range("epsilon", self.epsilon, 0.0, 1.0, "in [0, 1]")
+        _range("table_alpha", self.table_alpha, 0.0, 1.0, "in (0, 1]", lower_open=True)
+        if self.activation not in ("tanh", "relu"):
+            raise ConfigError(f"learn.activation = {self.activation!r} is not allowed: allowed are tanh, relu")
+        for name in ("hidden", "trial_steps", "trials", "sweeps", "wfull_steps", "wfull_sweeps", "table_steps"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"learn.{name} = {getattr(self, name)} is out of range: allowed is at least 1")
         _range("w_init", self.w_init, 0.0, 1e6, "0 or more")
 
 
@@ -90,7 +126,19 @@ class Protocol:
 
 SCALES: dict[str, tuple[LearnConfig, Protocol]] = {
     "paper": (LearnConfig(), Protocol()),
-    "quick": (LearnConfig(q_steps=5_000, w_steps=5_000), Protocol(steps=2_000, houses=10, repeats=3)),
+    "quick": (
+        LearnConfig(
+            q_steps=5_000,
+            w_steps=5_000,
+            trials=20,
+            trial_steps=500,
+            sweeps=10,
+            wfull_steps=5_000,
+            wfull_sweeps=5,
+            table_steps=300_000,
+        ),
+        Protocol(steps=2_000, houses=10, repeats=3),
+    ),
 }
 """`--scale`: paper = SPEC §7's sizes; quick = the same pipeline in seconds, for tests and smoke runs."""
 
@@ -104,10 +152,28 @@ class Learnt:
     q: np.ndarray  # [C, Q_SIZE]
     w: np.ndarray  # [C, W_SIZE]; zero columns if the method keeps no W
     counts: np.ndarray  # [C, 4] (see loops)
+    extra: dict = field(default_factory=dict)
+    """The full-space methods' arrays: net weights (net_W1, ...) or the full table; [C, ...] each."""
 
     def memory(self, method: Method) -> int:
-        """Values the method stores, counted from its own arrays."""
-        return int(self.q.shape[1] if method.uses_q else 0) + int(self.w.shape[1] if method.uses_w else 0)
+        """The paper's measure: values stored (tabular), or the state-action space covered (full space)."""
+        if method.full_space:
+            from wlcli.fullspace.methods import paper_memory
+
+            return paper_memory(method)
+        return self.parameters(method)
+
+    def parameters(self, method: Method) -> int:
+        """Floats one collection really stores, counted from its own arrays (tables plus net weights)."""
+        n = int(self.q.shape[1] if method.uses_q else 0) + int(self.w.shape[1] if method.uses_w else 0)
+        if method.full_space and method.uses_q:
+            from wlcli.fullspace.methods import agent_table_values
+
+            n = agent_table_values(method)  # hierarchical's switch reads 5 of the 8 tables
+        for key, value in self.extra.items():
+            if key.startswith("net_") or key == "table":
+                n += int(np.prod(value.shape[1:]))
+        return n
 
 
 @dataclass
@@ -183,6 +249,10 @@ def learn(
         seeds = seed
     else:
         seeds = [child(_root(seed), 0, c) for c in range(C)]
+    if method.full_space:
+        from wlcli.fullspace.methods import learn_full
+
+        return learn_full(method, strengths, world, learning, seeds, start_q=start_q)
     q, w = init_tables(strengths, [np.random.default_rng(child(s, 2)) for s in seeds], learning.q_init, learning.w_init)
     if start_q is not None:  # tables already learnt (the shared Q phase of the search): W phase only
         q = np.array(start_q, dtype=np.float64, copy=True)
@@ -230,12 +300,18 @@ def evaluate(
     protocol: Protocol,
     seed: int | np.random.SeedSequence,
     trace_steps: int = 0,
+    device: str = "cpu",
 ) -> Evaluation:
     """Score every collection of `learnt` by the protocol: K repetitions x houses worlds each.
 
     World (c, k, h) plays house h of repetition k for collection c; every collection meets the
-    same houses (common random numbers, fairer comparisons in the search).
+    same houses (common random numbers, fairer comparisons in the search). `device` is where
+    the full-space methods' nets run.
     """
+    if method.full_space:
+        from wlcli.fullspace.methods import evaluate_full
+
+        return evaluate_full(method, learnt, world, protocol, seed, trace_steps, device)
     C = learnt.q.shape[0]
     K_, H = protocol.repeats, protocol.houses
     root = _root(seed)
@@ -315,6 +391,7 @@ def summary(method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int) -
         "houses": ev.protocol.houses,
         "repeats": ev.protocol.repeats,
         "memory": learnt.memory(method),
+        "parameters": learnt.parameters(method),
         "updates_learning": float(upd_learn),
         "updates_exploiting": float(ev.updates[c] / steps),
         "win_share": {name: float(ev.wins[c, i] / steps) for i, name in enumerate(AGENT_NAMES)},
@@ -327,6 +404,10 @@ def summary(method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int) -
             "score": method.paper_score,
         },
     }
+    if "replay_updates" in learnt.extra:
+        out["replay_updates"] = int(learnt.extra["replay_updates"][c])
+    if method.paper_memory_note:
+        out["paper"]["memory_note"] = method.paper_memory_note
     if method.name == "negotiated":
         hist = ev.comp_hist[c]
         out["competition_length"] = {str(L): int(hist[L]) for L in range(1, MAX_ROUNDS)}

@@ -160,6 +160,8 @@ def scaled_unit_q(m, strengths: np.ndarray, world: WorldConfig, learning: LearnC
     indicator and Q_i starts at r_i times one random table, so by induction every update of the
     learner with strength r_i is r_i times the update with strength 1 (tests/test_evolve.py).
     """
+    if m.full_space:  # w-learning-full: its agents' Q phase is the tabular one
+        m = get_method("wq")
     unit = learn(m, np.ones((1, N_AGENTS)), world, replace(learning, w_steps=0), [seed])
     return strengths[:, Q_AGENT] * unit.q[0][None, :], unit.counts[0]
 
@@ -309,7 +311,7 @@ def rescore(state: State, repeats: int):
     learnt = learn(
         m, strengths, world, learning, [child(root, 10, best["generation"], best["individual"])], start_q=start_q
     )
-    if unit_counts is not None:
+    if unit_counts is not None and not m.full_space:
         learnt.counts[:, :2] = unit_counts[:2]  # the shared Q phase's steps and updates
     protocol = Protocol(**{**state.protocol, "repeats": repeats})
     ev = evaluate(m, learnt, world, protocol, child(root, 12))

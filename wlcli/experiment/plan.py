@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tomllib
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,7 @@ class Plan:
     seed: int
     scale: str
     recipe: Recipe | None
+    sets: list | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -35,6 +37,7 @@ class Plan:
             "seed": self.seed,
             "scale": self.scale,
             "recipe": self.recipe.path if self.recipe else None,
+            "sets": list(self.sets or []),
             **configs_dict(self.world, self.learn, self.protocol),
         }
 
@@ -48,8 +51,13 @@ def resolve(
     steps: int | None = None,
     houses: int | None = None,
     repeats: int | None = None,
+    sets: list[str] | None = None,
+    device: str | None = None,
 ) -> Plan:
-    """Options beat the recipe, the recipe beats the scale's sizes, which beat the defaults."""
+    """Options beat the recipe, the recipe beats the scale's sizes, which beat the defaults.
+
+    `sets` are `--set SECTION.KEY=VALUE` overrides, applied over the recipe's sections.
+    """
     if scale not in SCALES:
         raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
     recipe = load_recipe(recipe_path) if recipe_path else None
@@ -70,6 +78,50 @@ def resolve(
     world = build(WorldConfig, WorldConfig(), recipe.world if recipe else {}, f"{where} [world]")
     learn = build(LearnConfig, learn0, recipe.learn if recipe else {}, f"{where} [learn]")
     protocol = build(Protocol, protocol0, recipe.evaluate if recipe else {}, f"{where} [evaluate]")
+    over = parse_sets(sets or [])
+    if device is not None:
+        over["learn"]["device"] = device
+    world = build(WorldConfig, world, over["world"], "--set world")
+    learn = build(LearnConfig, learn, over["learn"], "--set learn")
+    protocol = build(Protocol, protocol, over["evaluate"], "--set evaluate")
+    if learn.device != "cpu":
+        from wlcli.fullspace.nets import device_of
+
+        device_of(learn.device)
     cli = {k: v for k, v in (("steps", steps), ("houses", houses), ("repeats", repeats)) if v is not None}
     protocol = build(Protocol, protocol, cli, "options")
-    return Plan(m, np.asarray(r, dtype=np.float64), world, learn, protocol, seed, scale, recipe)
+    return Plan(m, np.asarray(r, dtype=np.float64), world, learn, protocol, seed, scale, recipe, list(sets or []))
+
+
+SET_SECTIONS = ("world", "learn", "evaluate")
+
+
+def parse_sets(sets: list[str]) -> dict[str, dict]:
+    """['learn.net_lr=0.001', 'world.p_dirt=0.1'] -> {'learn': {'net_lr': 0.001}, 'world': {...}, ...}.
+
+    VALUE is read as a TOML value (numbers, true/false, "strings"); a bare word is a string.
+    """
+    out: dict[str, dict] = {s: {} for s in SET_SECTIONS}
+    for item in sets:
+        key, sep, raw = item.partition("=")
+        section, dot, name = key.strip().partition(".")
+        if not sep or not dot or section not in SET_SECTIONS or not name:
+            raise WlError(f"--set {item!r}: expected SECTION.KEY=VALUE with SECTION one of {', '.join(SET_SECTIONS)}")
+        try:
+            value = tomllib.loads(f"v = {raw.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw.strip()
+        out[section][name] = value
+    return out
+
+
+def describe(plan: Plan) -> str:
+    """What a plan's learning will do, in a few words (for progress lines)."""
+    L, m = plan.learn, plan.method
+    if m.name == "q-table":
+        return f"{L.table_steps:,} steps"
+    if m.name in ("q", "hierarchical"):
+        return f"{L.trials} trials x {L.trial_steps} steps, {L.sweeps} replays"
+    if m.name == "w-learning-full":
+        return f"{L.q_steps:,} + {L.wfull_steps:,} steps, {L.wfull_sweeps} replays"
+    return f"{L.q_steps:,} + {L.w_steps:,} steps"

@@ -2,7 +2,8 @@
 
     DIR/config.json   method, strengths, world / learn / evaluate configs, seed, scale, recipe,
                       code commit, package versions, machine, wall time
-    DIR/tables.npz    q [C, 1440], w [C, W], strengths [C, 8], counts [C, 4]
+    DIR/tables.npz    q [C, 1440], w [C, W], strengths [C, 8], counts [C, 4], and for the
+                      full-space methods extra_net_W1 ... (net weights) or extra_table
 
 A folder is written under a temporary name and renamed into place, so an interrupted write
 leaves no half-written run.
@@ -65,7 +66,8 @@ def save_run(folder: str | Path, learnt: Learnt, config: dict) -> Path:
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
     try:
         (tmp / "config.json").write_text(json.dumps({**config, "provenance": provenance()}, indent=2))
-        np.savez(tmp / "tables.npz", q=learnt.q, w=learnt.w, strengths=learnt.strengths, counts=learnt.counts)
+        extra = {f"extra_{k}": v for k, v in learnt.extra.items()}
+        np.savez(tmp / "tables.npz", q=learnt.q, w=learnt.w, strengths=learnt.strengths, counts=learnt.counts, **extra)
         os.replace(tmp, folder)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -81,7 +83,8 @@ def load_run(folder: str | Path) -> tuple[Learnt, dict]:
     try:
         config = json.loads((folder / "config.json").read_text())
         with np.load(folder / "tables.npz") as data:
-            learnt = Learnt(config["method"], data["strengths"], data["q"], data["w"], data["counts"])
+            extra = {k.removeprefix("extra_"): data[k] for k in data.files if k.startswith("extra_")}
+            learnt = Learnt(config["method"], data["strengths"], data["q"], data["w"], data["counts"], extra)
     except (OSError, ValueError, KeyError) as err:
         raise WlError(f"run folder {folder} is not a wl run or is damaged: {err}") from None
     fmt = config.get("provenance", {}).get("format")

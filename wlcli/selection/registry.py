@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from wlcli.errors import WlError
 
 RANDOM, HAND_CODED, W_LEARNING, WQ, NEGOTIATED, COLLECTIVE_HAPPINESS, COLLECTIVE_UNHAPPINESS = range(7)
+Q_NET, HIERARCHICAL, W_FULL, Q_TABLE = range(7, 11)
+"""The full-space methods (`wlcli.fullspace`): they learn over the 1.2-million-state space."""
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,9 @@ class Method:
     paper_updates_learning: str
     paper_updates_exploiting: str
     paper_score: float | None
+    full_space: bool = False
+    """It learns over the full state x (nets or a full table; `wlcli.fullspace`), not subspaces."""
+    paper_memory_note: str = ""
 
 
 METHODS: dict[str, Method] = {
@@ -109,6 +114,68 @@ METHODS: dict[str, Method] = {
             "8",
             "0",
             None,
+        ),
+        Method(
+            "q",
+            Q_NET,
+            "Q-learning (monolithic, neural)",
+            "§3",
+            False,
+            False,
+            False,
+            "1.Xa",
+            10_800_000,
+            "1",
+            "0",
+            6.285,
+            full_space=True,
+        ),
+        Method(
+            "hierarchical",
+            HIERARCHICAL,
+            "Hierarchical Q-learning",
+            "§4",
+            True,
+            False,
+            False,
+            "n.xa + 1.Xn",
+            9_601_440,
+            "2",
+            "0",
+            13.641,
+            full_space=True,
+            paper_memory_note="the paper's 9,601,440 counts 8 switch outputs; its switch chooses among 5 agents",
+        ),
+        Method(
+            "w-learning-full",
+            W_FULL,
+            "W-learning (full space)",
+            "§7",
+            True,
+            False,
+            True,
+            "n.xa + n.X",
+            9_601_440,
+            "2",
+            "0",
+            14.871,
+            full_space=True,
+        ),
+        Method(
+            "q-table",
+            Q_TABLE,
+            "Q-learning (monolithic, lookup table) [beyond the paper]",
+            "§3.2",
+            False,
+            False,
+            False,
+            "1.Xa",
+            None,
+            "1",
+            "0",
+            None,
+            full_space=True,
+            paper_memory_note="untested in the paper: '40 M of memory ... impractical' (§3.2)",
         ),
     )
 }

@@ -1,0 +1,215 @@
+"""Compiled inner loops of the full-space methods: the sequential replay chains and table helpers.
+
+Backward replay (Lin 1992, the paper's §3.2) is one long chain of dependent updates: each
+update's target reads the nets the previous update changed. A chain of 4.2 million single-sample
+updates costs about 140 us each as torch calls on this CPU (docs/neural.md), 10 minutes a run,
+so on the CPU the chain runs here, in place on the very arrays that back the torch tensors
+(`torch.from_numpy` shares memory). `wlcli.fullspace.nets` holds the torch reference of the
+same arithmetic, used on other devices and tested equal to this one.
+
+Nets: a stack per collection c of M nets 57 -> H -> 1, tanh hidden units, linear output:
+    W1[c, m, 57, H], b1[c, m, H], w2[c, m, H], b2[c, m]
+Inputs are given as the 8 hot unit indices of the one-hot code (X[c, t, 8]), which is the
+same product as the 57-vector times W1, without the 49 zeros.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from wlcli.agents.collection import N_AGENTS, Q_OFFSET, agent_signal, agent_state, best_action
+from wlcli.world import kernels as K
+
+N_HOT = 8
+
+
+@njit(cache=True, inline="always")
+def _hidden(W1, b1, c, m, X, t, h, relu):
+    """h[c, :] = activation(b1 + sum of the hot rows of W1) for net m at input X[c, t]."""
+    H = W1.shape[3]
+    for j in range(H):
+        z = b1[c, m, j]
+        for k in range(N_HOT):
+            z += W1[c, m, X[c, t, k], j]
+        h[c, j] = (z if z > 0.0 else 0.0) if relu else math.tanh(z)
+
+
+@njit(cache=True, inline="always")
+def _value(W1, b1, w2, b2, c, m, X, t, h, relu):
+    _hidden(W1, b1, c, m, X, t, h, relu)
+    v = b2[c, m]
+    for j in range(W1.shape[3]):
+        v += w2[c, m, j] * h[c, j]
+    return v
+
+
+@njit(cache=True, inline="always")
+def _sgd(W1, b1, w2, b2, c, m, X, t, h, err, lr, relu):
+    """One gradient step on 0.5 * err^2 for net m at X[c, t]; h holds its hidden units."""
+    for j in range(W1.shape[3]):
+        hj = h[c, j]
+        slope = (1.0 if hj > 0.0 else 0.0) if relu else 1.0 - hj * hj
+        g = err * w2[c, m, j] * slope
+        w2[c, m, j] += lr * err * hj
+        b1[c, m, j] += lr * g
+        for k in range(N_HOT):
+            W1[c, m, X[c, t, k], j] += lr * g
+    b2[c, m] += lr * err
+
+
+@K.hot
+def q_replay_range(lo, hi, W1, b1, w2, b2, X, A, R, Y, sweeps, lr, gamma, relu, h, writes, status):
+    """Collections lo..hi-1: `sweeps` backward passes over their experiences (x, a, r, y).
+
+    Net A[c, t] moves toward R[c, t] + gamma max_m net_m(Y[c, t]), last experience first, so
+    Q(y) is updated before the Q(x) that led to it. status[c] = -1, or the index of the first
+    update (sweep * T + position) whose error was not finite; that collection then stops.
+    """
+    T = X.shape[1]
+    M = W1.shape[1]
+    for c in range(lo, hi):
+        status[c] = -1
+        for s in range(sweeps):
+            for n in range(T):
+                t = T - 1 - n
+                best = -np.inf
+                for m in range(M):
+                    v = _value(W1, b1, w2, b2, c, m, Y, t, h, relu)
+                    if v > best:
+                        best = v
+                a = A[c, t]
+                q = _value(W1, b1, w2, b2, c, a, X, t, h, relu)
+                err = R[c, t] + gamma * best - q
+                if not math.isfinite(err) or abs(err) > 1e12:
+                    status[c] = s * T + n
+                    break
+                _sgd(W1, b1, w2, b2, c, a, X, t, h, err, lr, relu)
+                writes[c] += 1
+            if status[c] >= 0:
+                break
+    return -1
+
+
+@K.hot
+def w_replay_range(lo, hi, W1, b1, w2, b2, X, KW, D, sweeps, lr, relu, h, writes, status):
+    """Collections lo..hi-1: `sweeps` backward passes; every net i but the winner KW[c, t]
+    moves toward D[c, t, i] at X[c, t] (W-learning with full space, the paper's §7)."""
+    T = X.shape[1]
+    M = W1.shape[1]
+    for c in range(lo, hi):
+        status[c] = -1
+        for s in range(sweeps):
+            for n in range(T):
+                t = T - 1 - n
+                for i in range(M):
+                    if i == KW[c, t]:
+                        continue
+                    err = D[c, t, i] - _value(W1, b1, w2, b2, c, i, X, t, h, relu)
+                    if not math.isfinite(err) or abs(err) > 1e12:
+                        status[c] = s * T + n
+                        break
+                    _sgd(W1, b1, w2, b2, c, i, X, t, h, err, lr, relu)
+                    writes[c] += 1
+                if status[c] >= 0:
+                    break
+            if status[c] >= 0:
+                break
+    return -1
+
+
+@njit(cache=True)
+def agent_states(obs, xs):
+    """xs[b, i] = agent i's subspace state in world b."""
+    for b in range(obs.shape[0]):
+        for i in range(N_AGENTS):
+            xs[b, i] = agent_state(i, obs, b)
+
+
+@njit(cache=True)
+def agent_actions(q, cid, xs, out):
+    """out[b, i] = argmax_a Q_i(x_i, a) of collection cid[b] (ties: lowest action)."""
+    for b in range(xs.shape[0]):
+        for i in range(N_AGENTS):
+            a, _ = best_action(q, cid[b], i, xs[b, i])
+            out[b, i] = a
+
+
+@njit(cache=True)
+def agents_learn(q, xs, obs, events, actions, r, alpha, gamma, ys, signals):
+    """Every agent of collection b (world b) updates Q_i(x_i, action) from the step just made.
+
+    Fills ys[b, i] (the new subspace states) and signals[b, i] (the reward indicators).
+    """
+    for b in range(xs.shape[0]):
+        for i in range(N_AGENTS):
+            ys[b, i] = agent_state(i, obs, b)
+            signals[b, i] = agent_signal(i, events, b)
+            k = Q_OFFSET[i] + xs[b, i] * K.N_ACTIONS + actions[b]
+            _, nxt = best_action(q, b, i, ys[b, i])
+            q[b, k] += alpha * (r[b, i] * signals[b, i] + gamma * nxt - q[b, k])
+
+
+@njit(cache=True)
+def w_targets(q, XS, YS, SIG, r, gamma, D):
+    """D[c, t, i] = Q_i(x_i, a_i) - (r_i s_i + gamma max_b Q_i(y_i, b)): what agent i lost at step t."""
+    C, T = XS.shape[0], XS.shape[1]
+    for c in range(C):
+        for t in range(T):
+            for i in range(N_AGENTS):
+                _, predicted = best_action(q, c, i, XS[c, t, i])
+                _, nxt = best_action(q, c, i, YS[c, t, i])
+                D[c, t, i] = predicted - (r[c, i] * SIG[c, t, i] + gamma * nxt)
+
+
+@njit(cache=True, inline="always")
+def full_index(obs, b):
+    """Index of world b's full state x in 0..1,199,999 (mixed radix over the 8 components)."""
+    x = 0
+    for j in range(8):
+        x = x * K.STATE_NVEC[j] + obs[b, j]
+    return x
+
+
+@K.hot
+def table_learn_range(
+    lo, hi, steps, house_steps, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr, table, alpha, gamma, rng
+):
+    """`q-table`: world b learns table[b] (full state x action) by one-step Q-learning on the
+    global reward, for `steps` steps of uniform random actions, a new house every house_steps."""
+    A = K.N_ACTIONS
+    for b in range(lo, hi):
+        for t in range(steps):
+            if t > 0 and t % house_steps == 0:
+                if not K.reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
+                    return b
+            x = full_index(obs, b)
+            a = K.rand_int(rng, b, A)
+            K.step_world(b, a, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            reward = K.global_reward(events, b, gr)
+            y = full_index(obs, b)
+            best = table[b, y * A]
+            for a2 in range(1, A):
+                if table[b, y * A + a2] > best:
+                    best = table[b, y * A + a2]
+            k = x * A + a
+            table[b, k] += alpha * (reward + gamma * best - table[b, k])
+    return -1
+
+
+@njit(cache=True)
+def table_actions(table, cid, obs, out):
+    """out[b] = argmax_a table[cid[b]][x_b, a] (ties: lowest action)."""
+    A = K.N_ACTIONS
+    for b in range(obs.shape[0]):
+        base = full_index(obs, b) * A
+        c = cid[b]
+        best = 0
+        v = table[c, base]
+        for a in range(1, A):
+            if table[c, base + a] > v:
+                v = table[c, base + a]
+                best = a
+        out[b] = best

@@ -1,0 +1,312 @@
+"""The full-space methods: `q`, `hierarchical`, `w-learning-full` (the paper's §3, §4, §7) and
+`q-table` (beyond the paper). They learn over the 1.2-million-state space, so their values
+live in nets (torch, `nets.NetStack`) or in one 10.8-million-entry table.
+
+    learnt = learn_full(method, strengths[C, 8], world, learning, seeds)  # C collections
+    ev = evaluate_full(method, learnt, world, protocol, seed)            # the paper's protocol
+
+Both are called through `wlcli.experiment.collection.learn` / `evaluate`, so `wl train`,
+`wl evaluate` and `wl evolve` take these methods like the tabular ones. Seeds: collection c's
+houses come from child(seed_c, 0, ...), its exploration from child(seed_c, 1), its starting
+weights from child(seed_c, 3); the agents' tables (hierarchical, w-learning-full) from the
+tabular Q phase, seeded as the tabular methods are.
+
+Learning, per method (choices the paper leaves open are LearnConfig fields, docs/neural.md):
+- q: `trials` trials; in each, `trial_steps` interactions in a new house with an
+  epsilon-greedy policy on the 9 action nets, remembered, then `sweeps` backward replays.
+- hierarchical: the 5 agents A_d, A_p, A_s, A_m, A_f learn their tables with rewards 1/0 in
+  the tabular Q phase; then the switch (5 nets, Q(x, i)) learns from the global reward in
+  trials as `q` does, while the agents keep learning their tables from what happens.
+- w-learning-full: the 8 agents learn their tables (strengths r) in the Q phase; then
+  `wfull_steps` steps with uniform random winners, remembered (agents keep learning), then
+  `wfull_sweeps` backward replays: every loser's W_i(x) moves toward
+  Q_i(x, a_i) - (r_i s_i + gamma max_b Q_i(y, b)), with the tables as they ended.
+- q-table: one table Q(x, a) over the full space, `table_steps` steps of uniform random actions
+  (off-policy one-step Q-learning on the global reward).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import torch
+
+from wlcli.agents.collection import HIERARCHICAL_AGENTS, N_AGENTS, N_STATES, Q_SIZE
+from wlcli.errors import WlError
+from wlcli.fullspace import kernels as FK
+from wlcli.fullspace.nets import NetStack, hot_indices
+from wlcli.selection.registry import HIERARCHICAL, Q_NET, Q_TABLE, W_FULL, Method
+from wlcli.world.engine import N_ACTIONS, STATE_NVEC, HouseBatch, compiled_entry, run_split, world_ranges
+
+FULL_STATES = int(np.prod(STATE_NVEC))  # 1,200,000
+HIER = np.array(HIERARCHICAL_AGENTS, dtype=np.int64)
+NET_PREFIX = "net_"
+
+
+def paper_memory(method: Method) -> int:
+    """The size of the state-action space a method covers, counted from its structure (the paper's measure)."""
+    if method.id in (Q_NET, Q_TABLE):
+        return FULL_STATES * N_ACTIONS
+    if method.id in (HIERARCHICAL, W_FULL):
+        return agent_table_values(method) + n_nets(method) * FULL_STATES
+    raise ValueError(method.name)
+
+
+def agent_table_values(method: Method) -> int:
+    """Values of the agents' Q tables a full-space method reads: 5 agents' (990) or all 8 (1440)."""
+    if method.id == HIERARCHICAL:
+        return int((N_STATES[HIER] * N_ACTIONS).sum())
+    return Q_SIZE if method.uses_q else 0
+
+
+def n_nets(method: Method) -> int:
+    return {Q_NET: N_ACTIONS, HIERARCHICAL: len(HIER), W_FULL: N_AGENTS}[method.id]
+
+
+def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None):
+    """Learn C collections of a full-space method; returns a collection.Learnt with `extra` arrays."""
+    from wlcli.experiment.collection import Learnt, _threads, child, learn
+
+    C = strengths.shape[0]
+    counts = np.zeros((C, 4), np.int64)
+    extra: dict[str, np.ndarray] = {}
+    if method.id == Q_TABLE:
+        extra["table"] = _learn_table(world, learning, seeds)
+        counts[:, 0] = counts[:, 1] = learning.table_steps
+        return Learnt(method.name, strengths, np.zeros((C, 0)), np.zeros((C, 0)), counts, extra)
+    q = np.zeros((C, 0))
+    if method.uses_q:  # the agents' tables: the tabular Q phase
+        from wlcli.selection.registry import get_method
+
+        r = np.ones_like(strengths) if method.id == HIERARCHICAL else strengths
+        tab = learn(get_method("wq"), r, world, replace(learning, w_steps=0), seeds, start_q=start_q)
+        q = tab.q
+    nets = NetStack.create(
+        C,
+        n_nets(method),
+        learning.hidden,
+        learning.net_init,
+        [np.random.default_rng(child(s, 3)) for s in seeds],
+        learning.activation,
+        learning.device,
+    )
+    rngs = [np.random.default_rng(child(s, 1)) for s in seeds]
+    threads = _threads(C)
+    if method.id in (Q_NET, HIERARCHICAL):
+        replayed = _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads)
+    else:
+        replayed = _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads)
+    extra.update(nets.arrays(NET_PREFIX))
+    extra["activation"] = np.array(learning.activation)
+    extra["replay_updates"] = replayed
+    return Learnt(method.name, strengths, q, np.zeros((C, 0)), counts, extra)
+
+
+def _batch(world, seeds, tag: int, C: int) -> HouseBatch:
+    from wlcli.experiment.collection import child
+
+    return HouseBatch(world, seeds=[child(s, 0, tag) for s in seeds], threads=1 if C < 512 else None)
+
+
+def _check(method: Method, status: np.ndarray, T: int, lr: float, where: str) -> None:
+    bad = np.flatnonzero(status >= 0)
+    if len(bad):
+        s = int(status[bad[0]])
+        raise WlError(
+            f"{method.name}: a value would become NaN or infinite at update {s % T + 1} of replay sweep "
+            f"{s // T + 1} ({where}, collection {bad[0]}) with learning rate net_lr={lr}; lower it"
+        )
+
+
+def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads) -> np.ndarray:
+    """`q` and the `hierarchical` switch: trials of acting, remembering, replaying backward."""
+    C, T, M = nets.collections, learning.trial_steps, nets.W1.shape[1]
+    hierarchical = method.id == HIERARCHICAL
+    cid = np.arange(C, dtype=np.int64)
+    xs = np.zeros((C, N_AGENTS), np.int64)
+    ys = np.zeros((C, N_AGENTS), np.int64)
+    sig = np.zeros((C, N_AGENTS))
+    suggested = np.zeros((C, N_AGENTS), np.int64)
+    ones = np.ones((C, N_AGENTS))
+    X = np.zeros((C, T, 8), np.int64)
+    Y = np.zeros((C, T, 8), np.int64)
+    A = np.zeros((C, T), np.int64)
+    R = np.zeros((C, T))
+    writes = np.zeros(C, np.int64)
+    for trial in range(learning.trials):
+        batch = _batch(world, seeds, trial, C)
+        explore = np.stack([g.random(T) < learning.epsilon for g in rngs])
+        randoms = np.stack([g.integers(0, M, T) for g in rngs])
+        for t in range(T):
+            X[:, t] = hot_indices(batch.obs)
+            greedy = nets.values_obs(batch.obs[:, None, :])[:, 0].argmax(-1).cpu().numpy()
+            choice = np.where(explore[:, t], randoms[:, t], greedy)
+            if hierarchical:
+                FK.agent_states(batch.obs, xs)
+                FK.agent_actions(q, cid, xs, suggested)
+                action = suggested[cid, HIER[choice]]
+            else:
+                action = choice
+            batch.step(action)
+            if hierarchical:  # the agents keep learning their own tables (rewards 1/0)
+                FK.agents_learn(q, xs, batch.obs, batch.events, action, ones, learning.alpha, learning.gamma, ys, sig)
+            A[:, t] = choice
+            R[:, t] = batch.reward
+            Y[:, t] = hot_indices(batch.obs)
+        counts[:, 0] += T
+        counts[:, 1] += T * (2 if hierarchical else 1)  # the switch's Q(x, i) (+ the agent's own Q)
+        w, status = nets.replay_q(X, A, R, Y, learning.sweeps, learning.net_lr, learning.gamma, threads)
+        _check(method, status, T, learning.net_lr, f"trial {trial + 1}")
+        writes += w
+    return writes
+
+
+def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads) -> np.ndarray:
+    """`w-learning-full`: random winners, remembered; then the losers' W nets replay backward."""
+    C, T = nets.collections, learning.wfull_steps
+    cid = np.arange(C, dtype=np.int64)
+    xs = np.zeros((C, N_AGENTS), np.int64)
+    ys = np.zeros((C, N_AGENTS), np.int64)
+    sig = np.zeros((C, N_AGENTS))
+    suggested = np.zeros((C, N_AGENTS), np.int64)
+    X = np.zeros((C, T, 8), np.int64)
+    XS = np.zeros((C, T, N_AGENTS), np.int64)
+    YS = np.zeros((C, T, N_AGENTS), np.int64)
+    SIG = np.zeros((C, T, N_AGENTS))
+    winners = np.stack([g.integers(0, N_AGENTS, T) for g in rngs]).astype(np.int64)
+    batch = None
+    for t in range(T):
+        if t % learning.house_steps == 0:
+            batch = _batch(world, seeds, 1000 + t // learning.house_steps, C)
+        X[:, t] = hot_indices(batch.obs)
+        FK.agent_states(batch.obs, xs)
+        FK.agent_actions(q, cid, xs, suggested)
+        action = suggested[cid, winners[:, t]]
+        batch.step(action)
+        FK.agents_learn(q, xs, batch.obs, batch.events, action, strengths, learning.alpha, learning.gamma, ys, sig)
+        XS[:, t], YS[:, t], SIG[:, t] = xs, ys, sig
+    counts[:, 0] += T
+    counts[:, 1] += 2 * T  # a loser writes its Q and its W
+    D = np.zeros((C, T, N_AGENTS))
+    FK.w_targets(q, XS, YS, SIG, np.ascontiguousarray(strengths), learning.gamma, D)
+    writes, status = nets.replay_w(X, winners, D, learning.wfull_sweeps, learning.net_lr, threads)
+    _check(method, status, T, learning.net_lr, "the W replay")
+    return writes
+
+
+def _learn_table(world, learning, seeds) -> np.ndarray:
+    from wlcli.experiment.collection import _threads, child
+
+    C = len(seeds)
+    batch = HouseBatch(world, seeds=[child(s, 0) for s in seeds], threads=_threads(C))
+    table = np.stack(
+        [np.random.default_rng(child(s, 3)).uniform(0.0, learning.q_init, FULL_STATES * N_ACTIONS) for s in seeds]
+    ).astype(np.float32)
+    rng = np.array([child(s, 1).generate_state(1, np.uint64)[0] for s in seeds], dtype=np.uint64)
+    args = (
+        learning.table_steps,
+        learning.house_steps,
+        *batch.kernel_args,
+        batch.obs,
+        batch.events,
+        batch.points,
+        table,
+        np.float32(learning.table_alpha),
+        np.float32(learning.gamma),
+        rng,
+    )
+    entry = compiled_entry(FK.table_learn_range, (0, C, *args))
+    if run_split(entry, batch.ranges, args) >= 0:
+        raise WlError("no connected house found; use fewer or shorter internal walls")
+    if not np.isfinite(table).all():
+        raise WlError(f"q-table: a value became NaN or infinite (table_alpha={learning.table_alpha}); lower it")
+    return table
+
+
+class Policy:
+    """Greedy action (and the agent obeyed, or -1) of C learnt collections, for worlds of collection cid[b]."""
+
+    def __init__(self, method: Method, learnt, device: str = "cpu") -> None:
+        self.method = method
+        self.q = learnt.q
+        self.table = learnt.extra.get("table")
+        self.nets = None
+        if method.id != Q_TABLE:
+            self.nets = NetStack.from_arrays(learnt.extra, NET_PREFIX, _activation(learnt), device)
+
+    def __call__(self, obs: np.ndarray, cid: np.ndarray, C: int) -> tuple[np.ndarray, np.ndarray]:
+        B = obs.shape[0]
+        if self.method.id == Q_TABLE:
+            out = np.zeros(B, np.int64)
+            FK.table_actions(self.table, cid, obs, out)
+            return out, np.full(B, -1, np.int64)
+        per = B // C  # worlds are grouped by collection, equally many each
+        values = self.nets.values_obs(obs.reshape(C, per, 8)).reshape(B, -1).cpu().numpy()
+        pick = values.argmax(-1)
+        if self.method.id == Q_NET:
+            return pick, np.full(B, -1, np.int64)
+        xs = np.zeros((B, N_AGENTS), np.int64)
+        suggested = np.zeros((B, N_AGENTS), np.int64)
+        FK.agent_states(obs, xs)
+        FK.agent_actions(self.q, cid, xs, suggested)
+        agent = HIER[pick] if self.method.id == HIERARCHICAL else pick
+        return suggested[np.arange(B), agent], agent
+
+
+def _activation(learnt) -> str:
+    return str(learnt.extra.get("activation", "tanh"))
+
+
+def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: int = 0, device: str = "cpu"):
+    """The paper's protocol for full-space collections, on the same houses `evaluate` gives the tabular ones."""
+    from wlcli.experiment.collection import MAX_ROUNDS, Evaluation, _root, _threads, child
+    from wlcli.results.stats import split_steps
+
+    C = learnt.strengths.shape[0]
+    K_, H = protocol.repeats, protocol.houses
+    root = _root(seed)
+    house_seeds = [child(root, 1, j) for j in range(K_ * H)]
+    batch = HouseBatch(
+        world, seeds=[house_seeds[j] for _c in range(C) for j in range(K_ * H)], threads=_threads(C * K_ * H)
+    )
+    B = batch.batch
+    cid = np.repeat(np.arange(C, dtype=np.int64), K_ * H)
+    steps = np.tile(split_steps(protocol.steps, H), C * K_)
+    policy = Policy(method, learnt, device)
+    totals = np.zeros(B)
+    wins = np.zeros((B, N_AGENTS), np.int64)
+    switches = np.zeros(B, np.int64)
+    prev = np.full(B, -2, np.int64)
+    n_trace = min(trace_steps, int(steps.min()))
+    tw = np.zeros((B, n_trace), np.int64)
+    ta = np.zeros((B, n_trace), np.int64)
+    rows = np.arange(B)
+    with torch.inference_mode():
+        for t in range(int(steps.max())):
+            live = t < steps
+            action, agent = policy(batch.obs, cid, C)
+            batch.step(action)
+            totals += np.where(live, batch.reward, 0.0)
+            if method.id in (HIERARCHICAL, W_FULL):
+                np.add.at(wins, (rows[live], agent[live]), 1)
+                switches += live & (prev >= 0) & (agent != prev)
+                prev = agent
+            if t < n_trace:
+                tw[:, t], ta[:, t] = agent, action
+    per_rep = totals.reshape(C, K_, H).sum(axis=2) / steps.reshape(C, K_, H).sum(axis=2) * 100.0
+    by_c = lambda a: a.reshape((C, K_ * H) + a.shape[1:]).sum(axis=1)  # noqa: E731
+    return Evaluation(
+        method=method.name,
+        protocol=protocol,
+        scores=per_rep,
+        wins=by_c(wins),
+        switches=by_c(switches),
+        steps_run=by_c(steps),
+        comp_hist=np.zeros((C, MAX_ROUNDS), np.int64),
+        updates=np.zeros(C, np.int64),
+        trace={"winner": tw[:: K_ * H] if n_trace else None, "action": ta[:: K_ * H] if n_trace else None},
+    )
+
+
+__all__ = ["learn_full", "evaluate_full", "paper_memory", "Policy", "FULL_STATES", "world_ranges"]
