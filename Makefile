@@ -27,15 +27,18 @@ lint: install
 clean:
 	rm -rf $(VENV) build *.egg-info
 
-# The paper-scale comparison from nothing: scores the fixed programs, searches every tabular
-# method's strengths (--share-q, docs/evolve.md), then rebuilds results/tables. Writes into
-# results/runs.new and swaps it in only when every run finished.
-SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness
+# The paper-scale comparison from nothing: scores the fixed programs and the unsearched learners
+# (q, hierarchical, q-table), searches every W-method's strengths (--share-q, docs/evolve.md),
+# then rebuilds results/tables and results/figures. Writes into results/runs.new and swaps it
+# in only when every run finished.
+SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness w-learning-full
+TRAINED := q hierarchical q-table
 reproduce: install
 	rm -rf results/runs.new
 	$(BIN)/wl evaluate --method hand-coded --seed 1 --out results/runs.new/hand-coded
 	$(BIN)/wl evaluate --method random --seed 1 --out results/runs.new/random
-	for m in $(SEARCHED); do $(BIN)/wl evolve --method $$m --share-q --seed 1 --out results/runs.new/evolve-$$m || exit 1; done
+	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/paper/$$m.toml --seed 1 --out results/runs.new/$$m || exit 1; done
+	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/paper/$$m.toml --share-q --seed 1 --out results/runs.new/evolve-$$m || exit 1; done
 	rm -rf results/runs.old; [ ! -d results/runs ] || mv results/runs results/runs.old
 	mv results/runs.new results/runs && rm -rf results/runs.old
 	$(BIN)/wl compare --runs results/runs --out results/tables

@@ -63,8 +63,10 @@ def test_house_robot_table_cell_by_cell(tmp_path):
     assert hand["memory"] == "n/applicable" and hand["paper score"] == 8.612
     assert table.loc["Max Collective Happiness"]["from"] == "not run"
     assert table.loc["Max Collective Happiness"]["paper score"] == "untested"
-    assert table.loc["Q-learning"]["from"] == "not implemented yet"
-    assert table.loc["Q-learning"]["paper score"] == 6.285
+    q = table.loc["Q-learning (monolithic, neural)"]
+    assert q["from"] == "not run" and q["paper score"] == 6.285
+    assert table.loc["Hierarchical Q-learning"]["paper memory"] == "9601440 (*)"  # counts 8 switch outputs
+    assert "5 agents" in " ".join(core.house_robot_notes())
 
 
 def test_damaged_and_old_records_are_named_and_skipped(tmp_path):
@@ -93,7 +95,9 @@ def test_cli_writes_markdown_and_csv(tmp_path):
     csv = pd.read_csv(out / "house_robot.csv")
     assert csv.loc[csv["method"] == "W=Q", "score [95% CI]"].item() == "12.500 [11.00, 14.00]"
     md = (out / "house_robot.md").read_text().splitlines()
-    assert md[0].startswith("| method | memory |") and len(md) == 2 + len(core.ROW_ORDER)
+    assert md[0].startswith("| method | memory |")
+    assert len([line for line in md if line.startswith("|")]) == 2 + len(core.ROW_ORDER)
+    assert md[-1].startswith("(*) Hierarchical Q-learning")
     winners = pd.read_csv(out / "winners.csv").set_index("method")
     assert winners.loc["wq", "A_d"] == 0.5 and winners.loc["wq", "leader switch rate"] == 0.125
 

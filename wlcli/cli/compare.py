@@ -38,7 +38,8 @@ def compare(
     out.mkdir(parents=True, exist_ok=True)
     for name, df in tables.items():
         _atomic(out / f"{name}.csv", df.to_csv(index=False))
-        _atomic(out / f"{name}.md", core.to_markdown(df))
+        notes = "".join(f"\n{line}\n" for line in core.house_robot_notes()) if name == "house_robot" else ""
+        _atomic(out / f"{name}.md", core.to_markdown(df) + notes)
         _show(name, df)
     console.print(f"[dim]{len(loaded.records)} records from {runs}; tables in {out}[/]")
 

@@ -45,12 +45,6 @@ ROW_ORDER = (
     "random",
     "q-table",
 )
-PAPER_ROWS = {  # the paper's house-robot table, for the rows our registry does not hold yet (issue 4)
-    "q": ("Q-learning", 10_800_000, "1", "0", 6.285),
-    "hierarchical": ("Hierarchical Q-learning", 9_601_440, "2", "0", 13.641),
-    "w-learning-full": ("W-learning (full space)", 9_601_440, "2", "0", 14.871),
-    "q-table": ("Q-learning, lookup table (beyond the paper)", 10_800_000, "-", "-", None),
-}
 PAPER_COMPETITION = {1: 234, 2: 27164, 3: 11978, 4: 558, 5: 10}  # §8, over 39,944 steps
 
 
@@ -87,11 +81,6 @@ def load_records(root: str | Path) -> Loaded:
 
 def general_table() -> pd.DataFrame:
     """The paper's 'General comparisons between the methods', from the registry."""
-    symbols = {
-        "q": ("1.Xa", "1", "0"),
-        "hierarchical": ("n.xa + 1.Xn", "2", "0"),
-        "w-learning-full": ("n.xa + n.X", "2", "0"),
-    }
     rows = []
     for name in (
         "q",
@@ -103,19 +92,14 @@ def general_table() -> pd.DataFrame:
         "negotiated",
         "collective-unhappiness",
     ):
-        if name in METHODS:
-            m = METHODS[name]
-            sym, learn, exploit = m.symbol, m.paper_updates_learning, m.paper_updates_exploiting
-            title = m.title
-        else:
-            sym, learn, exploit = symbols[name]
-            title = PAPER_ROWS[name][0]
+        m = METHODS[name]
+        learn, exploit = m.paper_updates_learning, m.paper_updates_exploiting
         if name == "negotiated":
             exploit = "1 to n+1"
         if name == "collective-unhappiness":
             learn = "n"
         rows.append(
-            {"method": title, "memory": sym, "updates learning (per agent)": learn, "updates exploiting": exploit}
+            {"method": m.title, "memory": m.symbol, "updates learning (per agent)": learn, "updates exploiting": exploit}
         )
     return pd.DataFrame(rows)
 
@@ -128,17 +112,16 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
     """
     rows = []
     for name in ROW_ORDER:
-        if name in METHODS:
-            m = METHODS[name]
-            title, p_mem, p_learn, p_exploit, p_score = (
-                m.title,
-                m.paper_memory,
-                m.paper_updates_learning,
-                m.paper_updates_exploiting,
-                m.paper_score,
-            )
-        else:
-            title, p_mem, p_learn, p_exploit, p_score = PAPER_ROWS[name]
+        m = METHODS[name]
+        title, p_mem, p_learn, p_exploit, p_score = (
+            m.title,
+            m.paper_memory,
+            m.paper_updates_learning,
+            m.paper_updates_exploiting,
+            m.paper_score,
+        )
+        if m.paper_memory_note and p_mem is not None:
+            p_mem = f"{p_mem} (*)"
         if p_score is None:
             p_score = {
                 "collective-happiness": "untested",
@@ -152,22 +135,23 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
             row.update(
                 {
                     "memory": None,
+                    "floats stored": None,
                     "updates L / E": None,
                     "best found": None,
                     "score [95% CI]": None,
-                    "from": "not run" if name in METHODS else "not implemented yet",
+                    "from": "not run",
                 }
             )
         else:
             s = rec["summary"]
             best = rec.get("search_best")
+            learns = m.uses_q or m.full_space
             row.update(
                 {
-                    "memory": s["memory"] if METHODS.get(name) and METHODS[name].uses_q else "n/applicable",
+                    "memory": s["memory"] if learns else "n/applicable",
+                    "floats stored": s.get("parameters", s["memory"]) if learns else "n/applicable",
                     "updates L / E": (
-                        f"{s['updates_learning']:.2f} / {s['updates_exploiting']:.2f}"
-                        if METHODS.get(name) and METHODS[name].uses_q
-                        else "n/applicable"
+                        f"{s['updates_learning']:.2f} / {s['updates_exploiting']:.2f}" if learns else "n/applicable"
                     ),
                     "best found": None if best is None else f"{best:.3f}",
                     "score [95% CI]": f"{s['score_per_100']:.3f} [{s['ci95'][0]:.2f}, {s['ci95'][1]:.2f}]",
@@ -177,6 +161,11 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
         row.update({"paper memory": p_mem, "paper updates L / E": f"{p_learn} / {p_exploit}", "paper score": p_score})
         rows.append(row)
     return pd.DataFrame(rows, dtype=object)
+
+
+def house_robot_notes() -> list[str]:
+    """Footnotes for the rows whose paper figure is marked (*)."""
+    return [f"(*) {m.title}: {m.paper_memory_note}." for m in METHODS.values() if m.paper_memory_note and m.paper_memory]
 
 
 def competition_table(loaded: Loaded) -> pd.DataFrame | None:
