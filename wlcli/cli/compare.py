@@ -20,6 +20,10 @@ from wlcli.results import compare as core
 def compare(
     runs: Path = typer.Option(Path("results/runs"), "--runs", help="Folder holding run folders with result.json."),
     out: Path = typer.Option(Path("results/tables"), "--out", help="Where the .md and .csv tables go."),
+    figures: Path = typer.Option(
+        Path("results/figures"), "--figures", help="Where the PNG figures go (the paper's Figures 1 and 3, ours)."
+    ),
+    no_figures: bool = typer.Option(False, "--no-figures", help="Tables only."),
 ) -> None:
     """Build the paper's comparison tables (memory, updates, scores beside the paper's) with pandas."""
     if not runs.is_dir():
@@ -41,6 +45,14 @@ def compare(
         notes = "".join(f"\n{line}\n" for line in core.house_robot_notes()) if name == "house_robot" else ""
         _atomic(out / f"{name}.md", core.to_markdown(df) + notes)
         _show(name, df)
+    if not no_figures:
+        from wlcli.results.figures import write_figures
+
+        with console.status("drawing figures"):
+            written, notes = write_figures(loaded, figures)
+        for note in notes:
+            err_console.print(f"[yellow]{note}[/]")
+        console.print(f"[dim]{len(written)} figures in {figures}[/]")
     console.print(f"[dim]{len(loaded.records)} records from {runs}; tables in {out}[/]")
 
 

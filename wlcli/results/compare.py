@@ -73,6 +73,7 @@ def load_records(root: str | Path) -> Loaded:
         except (OSError, ValueError, TypeError) as err:
             out.skipped.append((str(path.parent), str(err)))
             continue
+        rec["_folder"] = str(path.parent)
         old = out.records.get(rec["method"])
         if old is None or rec["created"] > old["created"]:
             out.records[rec["method"]] = rec
@@ -99,7 +100,12 @@ def general_table() -> pd.DataFrame:
         if name == "collective-unhappiness":
             learn = "n"
         rows.append(
-            {"method": m.title, "memory": m.symbol, "updates learning (per agent)": learn, "updates exploiting": exploit}
+            {
+                "method": m.title,
+                "memory": m.symbol,
+                "updates learning (per agent)": learn,
+                "updates exploiting": exploit,
+            }
         )
     return pd.DataFrame(rows)
 
@@ -165,7 +171,9 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
 
 def house_robot_notes() -> list[str]:
     """Footnotes for the rows whose paper figure is marked (*)."""
-    return [f"(*) {m.title}: {m.paper_memory_note}." for m in METHODS.values() if m.paper_memory_note and m.paper_memory]
+    return [
+        f"(*) {m.title}: {m.paper_memory_note}." for m in METHODS.values() if m.paper_memory_note and m.paper_memory
+    ]
 
 
 def competition_table(loaded: Loaded) -> pd.DataFrame | None:

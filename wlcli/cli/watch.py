@@ -1,0 +1,73 @@
+"""`wl watch`: the house in the terminal, step by step, with the Figure-1 status line."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import typer
+from rich.live import Live
+from rich.text import Text
+
+from wlcli.cli import app, options
+from wlcli.cli.console import console
+from wlcli.config import WorldConfig
+from wlcli.errors import WlError
+from wlcli.experiment.collection import learn
+from wlcli.experiment.plan import describe, resolve
+from wlcli.experiment.stepper import Stepper
+from wlcli.results.store import load_run
+from wlcli.selection.registry import get_method
+from wlcli.world import render as R
+from wlcli.world.render import render_ansi, status_line
+
+LEGEND = (
+    f"{R.WALL} wall  {R.DOOR} door  {R.PLUG} plug  {R.DIRT} dirt  {R.FIRE} fire  {R.ANIMAT} animat  "
+    f"{R.FAMILY}/{R.STRANGER} family/stranger (identified)  {R.UNKNOWN_HUMAN} human not yet identified"
+)
+
+
+@app.command()
+def watch(
+    method: str = options.METHOD,
+    run: Path = typer.Option(None, "--run", help="A run folder from `wl train` or an evolve run's best/."),
+    weights: str = options.WEIGHTS,
+    recipe: str = options.RECIPE,
+    seed: int = options.SEED,
+    scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    fps: float = typer.Option(8.0, "--fps", help="Frames per second (0: as fast as it runs)."),
+    steps: int = typer.Option(400, "--steps", min=1, help="Steps to show."),
+) -> None:
+    """Animate a collection in one house: the map, then step, state, winning agent, action, next state."""
+    if fps < 0:
+        raise WlError(f"--fps {fps}: allowed is 0 or more")
+    if run is not None:
+        learnt, saved = load_run(run)
+        if method and method != saved["method"]:
+            raise WlError(f"--method {method} contradicts the run's method {saved['method']}")
+        m, world = get_method(saved["method"]), WorldConfig.from_dict(saved["world"], f"{run}/config.json world")
+    else:
+        plan = resolve(method, weights, recipe, seed, scale, sets=sets)
+        m, world = plan.method, plan.world
+        with console.status(f"learning {m.name} ({describe(plan)})"):
+            learnt = learn(m, plan.weights, world, plan.learn, plan.seed)
+    stepper = Stepper(m, learnt, world, seed)
+    total = 0.0
+    with Live(console=console, auto_refresh=False, transient=False) as live:
+        for _ in range(steps):
+            t = stepper.step()
+            total += t.reward
+            frame = render_ansi(
+                stepper.batch.snapshot(0), status_line(t.step, t.state, t.action, t.next_state, t.winner)
+            )
+            extra = f"\nscore so far {100 * total / (t.step + 1):.2f} per 100 steps"
+            if t.rounds is not None:
+                extra += f"   competition length {t.rounds}"
+            live.update(Text(f"{m.title}\n{frame}{extra}\n{LEGEND}\n"), refresh=True)
+            if fps > 0:
+                time.sleep(1.0 / fps)
+    console.print(f"[dim]{m.name}: {steps} steps, {100 * total / steps:.2f} per 100 steps, seed {seed}[/]")
+
+
+__all__ = ["watch"]

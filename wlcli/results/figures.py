@@ -1,0 +1,181 @@
+"""The paper's figures, and ours, from the run folders (matplotlib, PNG, headless).
+
+    write_figures(loaded, out_dir) -> list of paths written
+
+- figure1_house.png: a house snapshot with the Figure-1 status line (the paper's Figure 1),
+  from the best negotiated collection (or the hand-coded program when none was searched).
+- figure3_competition.png: negotiated W-learning's competition length over 200 steps of its
+  best collection, and the histogram over the evaluation (the paper's Figure 3).
+- search_curves.png: best and mean fitness per generation, one panel per searched method.
+- scores.png: score per 100 steps with 95% intervals per method, the paper's figure beside.
+
+A figure whose runs are missing is skipped (and named in the returned notes), not faked.
+Files are written to a temporary name and renamed.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from wlcli.config import WorldConfig  # noqa: E402
+from wlcli.experiment.collection import Learnt  # noqa: E402
+from wlcli.experiment.stepper import Stepper  # noqa: E402
+from wlcli.results.compare import PAPER_COMPETITION, ROW_ORDER, Loaded  # noqa: E402
+from wlcli.selection.registry import METHODS, get_method  # noqa: E402
+from wlcli.world.render import render_rgb, status_line  # noqa: E402
+
+FIG3_STEPS = 200
+SNAPSHOT_STEP = 100
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def _best_collection(loaded: Loaded, method: str) -> tuple[Learnt, dict] | None:
+    from wlcli.results.store import load_run
+
+    rec = loaded.records.get(method)
+    if rec is None or "_folder" not in rec or not (Path(rec["_folder"]) / "best").is_dir():
+        return None
+    return load_run(Path(rec["_folder"]) / "best")
+
+
+def figure1(loaded: Loaded, path: Path, seed: int = 1) -> Path | None:
+    found = _best_collection(loaded, "negotiated")
+    if found is not None:
+        learnt, config = found
+        method, world = get_method("negotiated"), WorldConfig.from_dict(config["world"])
+    else:
+        method, world = get_method("hand-coded"), WorldConfig()
+        learnt = Learnt("hand-coded", np.ones((1, 8)), np.zeros((1, 0)), np.zeros((1, 0)), np.zeros((1, 4), np.int64))
+    stepper = Stepper(method, learnt, world, seed)
+    for _ in range(SNAPSHOT_STEP):
+        stepper.step()
+    picture = render_rgb(stepper.batch.snapshot(0), cell_px=24)
+    t = stepper.step()
+    fig, ax = plt.subplots(figsize=(6, 6.4))
+    ax.imshow(picture)
+    ax.set_axis_off()
+    ax.set_title(f"{method.title}: the house at step {t.step}", fontsize=10)
+    line = status_line(t.step, t.state, t.action, t.next_state, t.winner)
+    fig.text(0.5, 0.04, line, ha="center", family="monospace", fontsize=10)
+    return _save(fig, path)
+
+
+def figure3(loaded: Loaded, path: Path, seed: int = 1) -> Path | None:
+    found = _best_collection(loaded, "negotiated")
+    rec = loaded.records.get("negotiated")
+    if found is None or rec is None:
+        return None
+    learnt, config = found
+    stepper = Stepper(get_method("negotiated"), learnt, WorldConfig.from_dict(config["world"]), seed)
+    lengths = [stepper.step().rounds for _ in range(FIG3_STEPS)]
+    hist = {int(k): v for k, v in rec["summary"].get("competition_length", {}).items()}
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6), gridspec_kw={"width_ratios": [2, 1]})
+    a.step(range(FIG3_STEPS), lengths, where="mid", lw=1)
+    a.set_xlabel("time step")
+    a.set_ylabel("competition length (rounds)")
+    a.set_title(f"Negotiated W-learning, best collection: {FIG3_STEPS} steps", fontsize=10)
+    a.set_ylim(0, max(lengths) + 1)
+    Ls = np.arange(1, 10)
+    ours = np.array([hist.get(L, 0) for L in Ls], float)
+    paper = np.array([PAPER_COMPETITION.get(L, 0) for L in Ls], float)
+    b.bar(Ls - 0.2, ours / max(1, ours.sum()), 0.4, label="ours (evaluation)")
+    b.bar(Ls + 0.2, paper / paper.sum(), 0.4, label="paper §8")
+    b.set_xlabel("competition length")
+    b.set_ylabel("share of steps")
+    b.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def search_curves(loaded: Loaded, path: Path) -> Path | None:
+    panels = []
+    for name, rec in loaded.records.items():
+        csv = Path(rec.get("_folder", "")) / "generations.csv"
+        if rec["kind"] == "evolve" and csv.is_file():
+            panels.append((name, pd.read_csv(csv).groupby("generation")["fitness"].agg(["max", "mean"])))
+    if not panels:
+        return None
+    panels.sort(key=lambda p: ROW_ORDER.index(p[0]) if p[0] in ROW_ORDER else 99)
+    cols = min(3, len(panels))
+    rows = -(-len(panels) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False, sharey=True)
+    for ax, (name, g) in zip(axes.flat, panels):
+        ax.plot(g.index, g["max"], label="best")
+        ax.plot(g.index, g["mean"], label="mean")
+        held = loaded.records[name]["summary"]["score_per_100"]
+        ax.axhline(held, color="k", ls=":", lw=1, label="best, held out")
+        ax.set_title(METHODS[name].title, fontsize=9)
+        ax.set_xlabel("generation")
+    for ax in list(axes.flat)[len(panels) :]:
+        ax.set_axis_off()
+    axes[0, 0].set_ylabel("fitness (score per 100 steps)")
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def scores(loaded: Loaded, path: Path) -> Path | None:
+    names = [n for n in ROW_ORDER if n in loaded.records]
+    if not names:
+        return None
+    fig, ax = plt.subplots(figsize=(8, 0.45 * len(names) + 1.2))
+    y = np.arange(len(names))[::-1]
+    for yi, name in zip(y, names):
+        s = loaded.records[name]["summary"]
+        low, high = s["ci95"]
+        ax.errorbar(
+            s["score_per_100"],
+            yi,
+            xerr=[[s["score_per_100"] - low], [high - s["score_per_100"]]],
+            fmt="o",
+            color="C0",
+            capsize=3,
+            label="ours, 95% CI" if yi == y[0] else None,
+        )
+        paper = METHODS[name].paper_score
+        if paper is not None:
+            ax.plot(
+                paper,
+                yi,
+                "D",
+                color="C3",
+                label="paper" if name == names[0] or "paper" not in ax.get_legend_handles_labels()[1] else None,
+            )
+    ax.set_yticks(y, [METHODS[n].title for n in names], fontsize=8)
+    ax.axvline(0, color="grey", lw=0.5)
+    ax.set_xlabel("score per 100 steps")
+    ax.legend(fontsize=8, loc="lower right")
+    return _save(fig, path)
+
+
+def write_figures(loaded: Loaded, out: Path) -> tuple[list[Path], list[str]]:
+    """All four figures into `out`; returns (written, notes on the ones skipped)."""
+    written, notes = [], []
+    for name, make in (
+        ("figure1_house.png", figure1),
+        ("figure3_competition.png", figure3),
+        ("search_curves.png", search_curves),
+        ("scores.png", scores),
+    ):
+        path = make(loaded, Path(out) / name)
+        if path is None:
+            notes.append(f"{name}: skipped, its runs are missing")
+        else:
+            written.append(path)
+    return written, notes
