@@ -213,3 +213,55 @@ def table_actions(table, cid, obs, out):
                 v = table[c, base + a]
                 best = a
         out[b] = best
+
+
+@K.hot
+def wfull_collect_range(
+    lo,
+    hi,
+    T,
+    house_steps,
+    w,
+    prm,
+    off_dr,
+    off_dc,
+    off_index,
+    dir_code,
+    obs,
+    events,
+    gr,
+    q,
+    r,
+    alpha,
+    gamma,
+    winners,
+    X,
+    XS,
+    YS,
+    SIG,
+    offsets,
+):
+    """`w-learning-full`'s remembered run: world b obeys winners[b, t] for T steps, a new house
+    every house_steps; every agent keeps learning its table. Records the hot inputs X[b, t],
+    the agents' states XS, next states YS and reward indicators SIG. Returns -1 or a failed world."""
+    for b in range(lo, hi):
+        for t in range(T):
+            if t > 0 and t % house_steps == 0:
+                if not K.reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
+                    return b
+            for j in range(N_HOT):
+                X[b, t, j] = obs[b, j] + offsets[j]
+            for i in range(N_AGENTS):
+                XS[b, t, i] = agent_state(i, obs, b)
+            k = winners[b, t]
+            action, _ = best_action(q, b, k, XS[b, t, k])
+            K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            for i in range(N_AGENTS):
+                y = agent_state(i, obs, b)
+                s = agent_signal(i, events, b)
+                YS[b, t, i] = y
+                SIG[b, t, i] = s
+                idx = Q_OFFSET[i] + XS[b, t, i] * K.N_ACTIONS + action
+                _, nxt = best_action(q, b, i, y)
+                q[b, idx] += alpha * (r[b, i] * s + gamma * nxt - q[b, idx])
+    return -1

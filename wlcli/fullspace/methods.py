@@ -35,7 +35,7 @@ import torch
 from wlcli.agents.collection import HIERARCHICAL_AGENTS, N_AGENTS, N_STATES, Q_SIZE
 from wlcli.errors import WlError
 from wlcli.fullspace import kernels as FK
-from wlcli.fullspace.nets import NetStack, hot_indices
+from wlcli.fullspace.nets import HOT_OFFSETS, NetStack, hot_indices
 from wlcli.selection.registry import HIERARCHICAL, Q_NET, Q_TABLE, W_FULL, Method
 from wlcli.world.engine import N_ACTIONS, STATE_NVEC, HouseBatch, compiled_entry, run_split, world_ranges
 
@@ -164,28 +164,36 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
 
 def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads) -> np.ndarray:
     """`w-learning-full`: random winners, remembered; then the losers' W nets replay backward."""
+    from wlcli.experiment.collection import child
+
     C, T = nets.collections, learning.wfull_steps
-    cid = np.arange(C, dtype=np.int64)
-    xs = np.zeros((C, N_AGENTS), np.int64)
-    ys = np.zeros((C, N_AGENTS), np.int64)
-    sig = np.zeros((C, N_AGENTS))
-    suggested = np.zeros((C, N_AGENTS), np.int64)
     X = np.zeros((C, T, 8), np.int64)
     XS = np.zeros((C, T, N_AGENTS), np.int64)
     YS = np.zeros((C, T, N_AGENTS), np.int64)
     SIG = np.zeros((C, T, N_AGENTS))
     winners = np.stack([g.integers(0, N_AGENTS, T) for g in rngs]).astype(np.int64)
-    batch = None
-    for t in range(T):
-        if t % learning.house_steps == 0:
-            batch = _batch(world, seeds, 1000 + t // learning.house_steps, C)
-        X[:, t] = hot_indices(batch.obs)
-        FK.agent_states(batch.obs, xs)
-        FK.agent_actions(q, cid, xs, suggested)
-        action = suggested[cid, winners[:, t]]
-        batch.step(action)
-        FK.agents_learn(q, xs, batch.obs, batch.events, action, strengths, learning.alpha, learning.gamma, ys, sig)
-        XS[:, t], YS[:, t], SIG[:, t] = xs, ys, sig
+    batch = HouseBatch(world, seeds=[child(s, 0, 1000) for s in seeds], threads=threads)
+    args = (
+        T,
+        learning.house_steps,
+        *batch.kernel_args,
+        batch.obs,
+        batch.events,
+        batch.points,
+        q,
+        np.ascontiguousarray(strengths),
+        learning.alpha,
+        learning.gamma,
+        winners,
+        X,
+        XS,
+        YS,
+        SIG,
+        HOT_OFFSETS,
+    )
+    entry = compiled_entry(FK.wfull_collect_range, (0, C, *args))
+    if run_split(entry, batch.ranges, args) >= 0:
+        raise WlError("no connected house found; use fewer or shorter internal walls")
     counts[:, 0] += T
     counts[:, 1] += 2 * T  # a loser writes its Q and its W
     D = np.zeros((C, T, N_AGENTS))
