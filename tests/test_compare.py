@@ -65,7 +65,7 @@ def test_house_robot_table_cell_by_cell(tmp_path):
     assert table.loc["Max Collective Happiness"]["paper score"] == "untested"
     q = table.loc["Q-learning (monolithic, neural)"]
     assert q["from"] == "not run" and q["paper score"] == 6.285
-    assert table.loc["Hierarchical Q-learning"]["paper memory"] == "9601440 (*)"  # counts 8 switch outputs
+    assert table.loc["Hierarchical Q-learning"]["paper memory"] == "9,601,440 (*)"  # counts 8 switch outputs
     assert "5 agents" in " ".join(core.house_robot_notes())
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -69,3 +70,54 @@ def test_compare_cli_draws_figures_unless_told_not(tmp_path):
     result = runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(tmp_path / "t"), "--figures", str(figs)])
     assert result.exit_code == 0, result.output
     assert (figs / "scores.png").is_file() and "figure3_competition.png: skipped" in result.output
+
+
+def test_compare_rerun_runs_only_what_is_missing(tmp_path, monkeypatch):
+    """--rerun searches the missing searched methods, scores the other missing ones, touches no record."""
+    runs = fixture(tmp_path)
+    have = set(core.load_records(runs).records)
+    calls = []
+    import wlcli.cli.evaluate as ev_cli
+    import wlcli.cli.evolve as evo_cli
+
+    monkeypatch.setattr(evo_cli, "evolve", lambda **kw: calls.append(("evolve", Path(kw["out"]).name)))
+    monkeypatch.setattr(ev_cli, "evaluate", lambda **kw: calls.append(("evaluate", Path(kw["out_dir"]).name)))
+    args = ["compare", "--runs", str(runs), "--out", str(tmp_path / "t"), "--no-figures", "--rerun", "--scale", "quick"]
+    assert runner.invoke(app, args).exit_code == 0
+    want = [n for n in core.ROW_ORDER if n not in have]
+    assert want and sorted(n.removeprefix("evolve-") for _, n in calls) == sorted(want)
+    for kind, folder in calls:
+        assert (kind == "evolve") == get_method(folder.removeprefix("evolve-")).searched
+
+
+def test_compare_rerun_quick_fills_a_real_row(tmp_path):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    for name in core.ROW_ORDER:  # pretend all but `random` exist, so one real run is made
+        if name != "random":
+            (runs / name).mkdir()
+            (runs / name / "result.json").write_text(_record(name))
+    result = runner.invoke(
+        app,
+        ["compare", "--runs", str(runs), "--out", str(tmp_path / "t"), "--no-figures", "--rerun", "--scale", "quick"],
+    )
+    assert result.exit_code == 0, result.output
+    rec = core.load_records(runs).records["random"]
+    assert rec["summary"]["repeats"] == SCALES["quick"][1].repeats and rec["summary"]["score_per_100"] < 0
+
+
+def _record(name: str) -> str:
+    import json
+
+    summary = {
+        "score_per_100": 1.0,
+        "ci95": [0.0, 2.0],
+        "memory": 1,
+        "updates_learning": 0.0,
+        "updates_exploiting": 0.0,
+        "win_share": {},
+        "leader_switch_rate": 0.0,
+    }
+    return json.dumps(
+        {"kind": "evaluate", "format": core.RESULT_FORMAT, "method": name, "summary": summary, "created": "2026-01-01"}
+    )

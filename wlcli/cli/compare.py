@@ -24,8 +24,16 @@ def compare(
         Path("results/figures"), "--figures", help="Where the PNG figures go (the paper's Figures 1 and 3, ours)."
     ),
     no_figures: bool = typer.Option(False, "--no-figures", help="Tables only."),
+    rerun: bool = typer.Option(False, "--rerun", help="First run every method that has no record under --runs."),
+    scale: str = typer.Option("paper", "--scale", help="Sizes for --rerun: paper, or quick (a pass in minutes)."),
+    seed: int = typer.Option(1, "--seed", help="Root seed of the runs --rerun makes."),
+    workers: int = typer.Option(0, "--workers", min=0, help="--rerun's searches: worker processes or Ray tasks."),
+    executor: str = typer.Option("local", "--executor", help="--rerun's searches: local or ray."),
+    ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
 ) -> None:
     """Build the paper's comparison tables (memory, updates, scores beside the paper's) with pandas."""
+    if rerun:
+        _rerun(runs, scale, seed, workers, executor, ray_address)
     if not runs.is_dir():
         raise WlError(f"--runs {runs}: no such folder")
     loaded = core.load_records(runs)
@@ -54,6 +62,50 @@ def compare(
             err_console.print(f"[yellow]{note}[/]")
         console.print(f"[dim]{len(written)} figures in {figures}[/]")
     console.print(f"[dim]{len(loaded.records)} records from {runs}; tables in {out}[/]")
+
+
+def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_address: str | None) -> None:
+    """Run what `runs` lacks: a search for the searched methods, a train-and-score for the rest."""
+    from wlcli.cli.evaluate import evaluate
+    from wlcli.cli.evolve import evolve
+    from wlcli.experiment.collection import SCALES
+    from wlcli.selection.registry import METHODS
+
+    if scale not in SCALES:
+        raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
+    if executor not in ("local", "ray"):
+        raise WlError(f"--executor {executor!r}: allowed are local, ray")
+    have = core.load_records(runs).records if runs.is_dir() else {}
+    missing = [name for name in core.ROW_ORDER if name not in have]
+    console.print(f"--rerun: {len(missing)} missing ({', '.join(missing) or 'none'}), scale {scale}")
+    for name in missing:
+        recipe = Path("recipes/paper") / f"{name}.toml"
+        recipe_arg = str(recipe) if recipe.is_file() else None
+        method = None if recipe_arg else name
+        if METHODS[name].searched:
+            folder = runs / f"evolve-{name}"
+            search = dict(seed=seed, scale=scale, sets=[], workers=workers, executor=executor, ray_address=ray_address)
+            search.update(share_q=True, fitness_repeats=1, rescore=None, population=None, generations=None)
+            if folder.exists():  # an interrupted search: continue it
+                evolve(method=None, out=None, recipe=None, resume=folder, **search)
+            else:
+                evolve(method=method, out=folder, recipe=recipe_arg, resume=None, **search)
+        else:
+            evaluate(
+                method=method,
+                run=None,
+                weights=None,
+                recipe=recipe_arg,
+                steps=None,
+                houses=None,
+                seeds=None,
+                seed=seed,
+                scale=scale,
+                sets=[],
+                device=None,
+                json_out=False,
+                out_dir=runs / name,
+            )
 
 
 def _show(name: str, df: pd.DataFrame) -> None:

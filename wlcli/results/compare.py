@@ -127,7 +127,7 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
             m.paper_score,
         )
         if m.paper_memory_note and p_mem is not None:
-            p_mem = f"{p_mem} (*)"
+            p_mem = f"{p_mem:,} (*)"
         if p_score is None:
             p_score = {
                 "collective-happiness": "untested",

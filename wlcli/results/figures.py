@@ -115,7 +115,9 @@ def search_curves(loaded: Loaded, path: Path) -> Path | None:
     panels.sort(key=lambda p: ROW_ORDER.index(p[0]) if p[0] in ROW_ORDER else 99)
     cols = min(3, len(panels))
     rows = -(-len(panels) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False, sharey=True, layout="constrained"
+    )
     for ax, (name, g) in zip(axes.flat, panels):
         ax.plot(g.index, g["max"], label="best")
         ax.plot(g.index, g["mean"], label="mean")
