@@ -31,17 +31,17 @@ clean:
 # (q, hierarchical, q-table), searches every W-method's strengths (--share-q, docs/evolve.md),
 # then rebuilds results/tables and results/figures. Writes into results/runs.new and swaps it
 # in only when every run finished.
-# w-learning-full searches a population of 30 (the paper: "population <= 60"): its 30,000-step
-# replay makes a generation of 60 take 19 s here, which would put the whole run past 20 minutes.
-SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness
+# The search settings are the recipes' [search] sections: 60 x 30 with --share-q, and a
+# population of 30 for w-learning-full (the paper: "population <= 60"), whose 30,000-step
+# replay makes a generation of 60 take 19 s here.
+SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness w-learning-full
 TRAINED := q hierarchical q-table
 reproduce: install
 	rm -rf results/runs.new
 	$(BIN)/wl evaluate --method hand-coded --seed 1 --out results/runs.new/hand-coded
 	$(BIN)/wl evaluate --method random --seed 1 --out results/runs.new/random
 	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/paper/$$m.toml --seed 1 --out results/runs.new/$$m || exit 1; done
-	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/paper/$$m.toml --share-q --seed 1 --out results/runs.new/evolve-$$m || exit 1; done
-	$(BIN)/wl evolve --recipe recipes/paper/w-learning-full.toml --share-q --population 30 --seed 1 --out results/runs.new/evolve-w-learning-full
+	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/paper/$$m.toml --seed 1 --out results/runs.new/evolve-$$m || exit 1; done
 	rm -rf results/runs.old; [ ! -d results/runs ] || mv results/runs results/runs.old
 	mv results/runs.new results/runs && rm -rf results/runs.old
 	$(BIN)/wl compare --runs results/runs --out results/tables

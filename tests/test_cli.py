@@ -11,7 +11,14 @@ from wlcli.cli import app
 runner = CliRunner()
 
 
-@pytest.mark.parametrize("command", ["bench", "evaluate", "train", "methods"])
+COMMANDS = ["bench", "evaluate", "train", "methods", "evolve", "compare", "watch"]
+
+
+def test_the_list_of_commands_is_complete():
+    assert sorted(c.name or c.callback.__name__ for c in app.registered_commands) == sorted(COMMANDS)
+
+
+@pytest.mark.parametrize("command", COMMANDS)
 def test_every_command_has_help(command):
     result = runner.invoke(app, [command, "--help"])
     assert result.exit_code == 0
@@ -73,3 +80,41 @@ def test_every_recipe_loads_and_runs_at_a_tiny_scale(recipe):
     assert result.exit_code == 0, result.output
     out = json.loads(result.stdout)
     assert out["steps"] == 300 and len(out["scores"]) == 2
+
+
+def _recipe(tmp_path, body: str) -> str:
+    path = tmp_path / "r.toml"
+    path.write_text('method = "wq"\n' + body)
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ("[search]\npopulation = 1\n", "[search]: --population 1 is out of range"),
+        ("[search]\nshare_q = 1\n", "[search]: share_q = 1 has the wrong type: expected true or false"),
+        ("[search]\ncolour = 3\n", "[search]: unknown key 'colour'"),
+        ("[learn]\nactivation = 3\n", "[learn]: activation = 3 has the wrong type: expected a string"),
+    ],
+)
+def test_bad_recipe_search_and_learn_values_name_file_and_key(tmp_path, body, message):
+    result = runner.invoke(app, ["evaluate", "--recipe", _recipe(tmp_path, body), "--scale", "quick"])
+    assert result.exit_code == 2 and message in result.output and "r.toml" in result.output
+
+
+def test_evolve_takes_its_search_settings_from_the_recipe(tmp_path):
+    recipe = _recipe(tmp_path, "[search]\npopulation = 3\ngenerations = 1\nshare_q = true\nfitness_repeats = 2\n")
+    tiny = ["--set", "learn.q_steps=500", "--set", "evaluate.steps=100", "--set", "evaluate.houses=2"]
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["evolve", "--recipe", recipe, "--scale", "paper", "--out", str(out), *tiny])
+    assert result.exit_code == 0, result.output
+    ga = json.loads((out / "checkpoint.json").read_text())["ga"]
+    assert (ga["population"], ga["generations"], ga["share_q"], ga["fitness_repeats"]) == (3, 1, True, 2)
+    saved = json.loads((out / "config.json").read_text())
+    assert saved["learn"]["q_steps"] == 500 and saved["evaluate"]["houses"] == 2  # --set, saved resolved
+    # an option beats the recipe; --scale quick keeps its tiny search whatever the recipe says
+    out2 = tmp_path / "run2"
+    args = ["evolve", "--recipe", recipe, "--scale", "quick", "--out", str(out2), "--no-share-q", "--generations", "1"]
+    assert runner.invoke(app, args).exit_code == 0
+    ga = json.loads((out2 / "checkpoint.json").read_text())["ga"]
+    assert (ga["population"], ga["share_q"]) == (10, False)

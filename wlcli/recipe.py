@@ -6,6 +6,8 @@
     [world]    ...                   # WorldConfig fields to override
     [learn]    ...                   # LearnConfig fields to override
     [evaluate] ...                   # Protocol fields to override
+    [search]   ...                   # GAConfig fields for `wl evolve` (population, generations, share_q, ...);
+                                     # used at --scale paper, while --scale quick always searches 10 x 3
     [paper]                          # the paper's figures for this row (reported, never used)
     memory = 1440 ...
 
@@ -26,7 +28,7 @@ from wlcli.errors import ConfigError, WlError
 from wlcli.experiment.collection import LearnConfig, Protocol, strengths_from_mapping
 from wlcli.selection.registry import get_method
 
-TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "paper")
+TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "search", "paper")
 PAPER_KEYS = ("memory", "updates_learning", "updates_exploiting", "score", "section", "note")
 
 
@@ -40,6 +42,7 @@ class Recipe:
     world: dict = field(default_factory=dict)
     learn: dict = field(default_factory=dict)
     evaluate: dict = field(default_factory=dict)
+    search: dict = field(default_factory=dict)
     paper: dict = field(default_factory=dict)
     description: str = ""
 
@@ -64,7 +67,10 @@ def load_recipe(path: str | Path) -> Recipe:
         weights = None
         if "weights" in data:
             weights = strengths_from_mapping(dict(data["weights"]), f"recipe {where} [weights]")
-        for section, cls in (("world", WorldConfig), ("learn", LearnConfig), ("evaluate", Protocol)):
+        from wlcli.experiment.evolve import GAConfig
+
+        sections = (("world", WorldConfig), ("learn", LearnConfig), ("evaluate", Protocol), ("search", GAConfig))
+        for section, cls in sections:
             _check_section(data.get(section, {}), cls, f"recipe {where} [{section}]")
         paper = data.get("paper", {})
         bad = [k for k in paper if k not in PAPER_KEYS]
@@ -79,6 +85,7 @@ def load_recipe(path: str | Path) -> Recipe:
         world=data.get("world", {}),
         learn=data.get("learn", {}),
         evaluate=data.get("evaluate", {}),
+        search=data.get("search", {}),
         paper=paper,
         description=data.get("description", ""),
     )
@@ -100,6 +107,11 @@ def build(cls: type, base: Any, overrides: dict, where: str) -> Any:
         if key not in known:
             raise WlError(f"{where}: unknown key {key!r}; allowed: {', '.join(known)}")
         default = getattr(base, key)
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise WlError(f"{where}: {key} = {value!r} has the wrong type: expected true or false")
+            changes[key] = value
+            continue
         if isinstance(default, str):
             if not isinstance(value, str):
                 raise WlError(f"{where}: {key} = {value!r} has the wrong type: expected a string")
@@ -112,7 +124,7 @@ def build(cls: type, base: Any, overrides: dict, where: str) -> Any:
         changes[key] = type(default)(value)
     try:
         return replace(base, **changes)
-    except ConfigError as err:
+    except (ConfigError, WlError) as err:
         raise WlError(f"{where}: {err}") from None
 
 

@@ -36,9 +36,13 @@ def evolve(
     executor: str = typer.Option("local", "--executor", help="local (in-process / --workers processes) or ray."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
     share_q: bool = typer.Option(
-        False, "--share-q/--no-share-q", help="Learn the Q phase once per generation and scale it by r (exact)."
+        None,
+        "--share-q/--no-share-q",
+        help="Learn the Q phase once per generation and scale it by r (exact). Default: the recipe's, else off.",
     ),
-    fitness_repeats: int = typer.Option(1, "--fitness-repeats", help="Protocol repetitions per fitness (paper: 1)."),
+    fitness_repeats: int = typer.Option(
+        None, "--fitness-repeats", help="Protocol repetitions per fitness (default: the recipe's, else the paper's 1)."
+    ),
     rescore: int = typer.Option(None, "--rescore", min=1, help="Held-out repetitions for the best (default: K)."),
 ) -> None:
     """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses."""
@@ -55,12 +59,13 @@ def evolve(
     else:
         plan = resolve(method, None, recipe, seed, scale, sets=sets)
         quick = scale == "quick"
-        ga = core.GAConfig(
-            population=population if population is not None else (QUICK_SEARCH[0] if quick else 60),
-            generations=generations if generations is not None else (QUICK_SEARCH[1] if quick else 30),
-            fitness_repeats=fitness_repeats,
-            share_q=share_q,
-        )
+        search = dict(plan.recipe.search) if plan.recipe else {}
+        if quick:  # quick searches are always tiny, whatever the recipe's paper-scale sizes
+            search.update(population=QUICK_SEARCH[0], generations=QUICK_SEARCH[1])
+        cli = {"population": population, "generations": generations}
+        cli.update(fitness_repeats=fitness_repeats, share_q=share_q)
+        search.update({k: v for k, v in cli.items() if v is not None})
+        ga = core.GAConfig(**search)
         folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
         if folder.exists() and any(folder.iterdir()):
             raise WlError(f"--out {folder} exists and is not empty; use --resume {folder} to continue it")
