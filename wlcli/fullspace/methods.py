@@ -7,7 +7,7 @@ live in nets (torch, `nets.NetStack`) or in one 10.8-million-entry table.
 
 Both are called through `wlcli.experiment.collection.learn` / `evaluate`, so `wl train`,
 `wl evaluate` and `wl evolve` take these methods like the tabular ones. Seeds: collection c's
-houses come from child(seed_c, 0, ...), its exploration from child(seed_c, 1), its starting
+houses come from child(seed_c, 0, ...), its exploration from child(seed_c, 4), its starting
 weights from child(seed_c, 3); the agents' tables (hierarchical, w-learning-full) from the
 tabular Q phase, seeded as the tabular methods are.
 
@@ -91,7 +91,7 @@ def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: li
         learning.activation,
         learning.device,
     )
-    rngs = [np.random.default_rng(child(s, 1)) for s in seeds]
+    rngs = [np.random.default_rng(child(s, 4)) for s in seeds]  # 0-2 are the tabular phase's
     threads = _threads(C)
     if method.id in (Q_NET, HIERARCHICAL):
         replayed = _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads)
@@ -100,7 +100,8 @@ def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: li
     extra.update(nets.arrays(NET_PREFIX))
     extra["activation"] = np.array(learning.activation)
     extra["replay_updates"] = replayed
-    return Learnt(method.name, strengths, q, np.zeros((C, 0)), counts, extra)
+    used = np.ones_like(strengths) if method.id in (Q_NET, HIERARCHICAL) else strengths  # rewards 1/0, or none
+    return Learnt(method.name, used, q, np.zeros((C, 0)), counts, extra)
 
 
 def _batch(world, seeds, tag: int, C: int) -> HouseBatch:
