@@ -33,7 +33,15 @@ def test_bench_json_shape():
     out = json.loads(result.stdout)
     assert [row["batch"] for row in out["world"]] == [1, 8]
     assert all(row["steps_per_s"] > 0 for row in out["world"])
-    assert out["methods"] == []
+    assert out["methods"] == [] and out["replay"] == []
+
+
+def test_bench_replay_rows_count_real_updates():
+    from wlcli.experiment.bench import bench_replay
+
+    rows = bench_replay(repeats=1)
+    assert [r.impl for r in rows] == ["compiled (cpu)", "torch reference"]
+    assert all(r.updates_per_s > 0 for r in rows)
 
 
 def test_bench_rejects_bad_batches():

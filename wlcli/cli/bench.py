@@ -29,12 +29,14 @@ def bench(
         raise typer.BadParameter(f"{batches!r}: expected positive integers separated by commas") from None
     rows = core.bench_world(batches=sizes, repeats=repeats, budget=budget)
     method_rows = core.bench_methods() if with_methods else []
+    replay_rows = core.bench_replay() if with_methods else []
     if json_out:
         out = {
             "world": [{"batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in rows],
             "methods": [
                 {"method": r.method, "batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in method_rows
             ],
+            "replay": [{"impl": r.impl, "updates_per_s": round(r.updates_per_s)} for r in replay_rows],
             "machine": core.machine(),
         }
         typer.echo(json.dumps(out))
@@ -53,5 +55,14 @@ def bench(
         for r in method_rows:
             mt.add_row(r.method, str(r.batch), f"{r.steps_per_s:,.0f}")
         console.print(mt)
+    if replay_rows:
+        rt = Table(title="Backward replay of q's 9 nets: single-sample updates per second (median)")
+        for col in ("implementation", "updates/s"):
+            rt.add_column(col, justify="right")
+        for r in replay_rows:
+            rt.add_row(r.impl, f"{r.updates_per_s:,.0f}")
+        console.print(rt)
+        ratio = replay_rows[0].updates_per_s / replay_rows[1].updates_per_s
+        console.print(f"[dim]compiled / torch: {ratio:.0f}x[/]")
     m = core.machine()
     console.print(f"[dim]{m['cpus']} CPUs, {m['processor']}, Python {m['python']}, numpy {m['numpy']}[/]")

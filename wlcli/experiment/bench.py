@@ -109,3 +109,35 @@ def bench_methods(
             rates.append(out.counts[:, [0, 2]].sum() / (time.perf_counter() - start))
         rows.append(MethodRow(name, batch, statistics.median(rates)))
     return rows
+
+
+@dataclass
+class ReplayRow:
+    impl: str
+    updates_per_s: float
+
+
+def bench_replay(repeats: int = 3, seed: int = 0) -> list[ReplayRow]:
+    """Backward-replay throughput of one collection's 9 action nets (the `q` chain, docs/neural.md):
+    the compiled kernel the CPU uses, and the torch reference other devices use, on the same data."""
+    from wlcli.fullspace.nets import NetStack, hot_indices
+    from wlcli.world.engine import STATE_NVEC
+
+    rng = np.random.default_rng(seed)
+    T = 1400
+    X, Y = (hot_indices(rng.integers(0, STATE_NVEC, (1, T, 8))) for _ in range(2))
+    A, R = rng.integers(0, 9, (1, T)), rng.normal(size=(1, T))
+    rows = []
+    for impl, sweeps, n in (("compiled (cpu)", 10, T), ("torch reference", 1, 200)):
+        rates = []
+        for rep in range(repeats):
+            nets = NetStack.create(1, 9, 10, 0.1, [np.random.default_rng(rep)], "relu")
+            args = (X[:, :n], A[:, :n], R[:, :n], Y[:, :n], sweeps, 0.005, 0.6)
+            start = time.perf_counter()
+            if impl.startswith("compiled"):
+                writes, _ = nets.replay_q(*args)
+            else:
+                writes, _ = nets._replay_q_torch(*args, np.zeros(1, np.int64), np.full(1, -1, np.int64))
+            rates.append(float(writes[0]) / (time.perf_counter() - start))
+        rows.append(ReplayRow(impl, statistics.median(rates)))
+    return rows
