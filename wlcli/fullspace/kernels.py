@@ -2,7 +2,7 @@
 
 Backward replay (Lin 1992, the paper's §3.2) is one long chain of dependent updates: each
 update's target reads the nets the previous update changed. A chain of 4.2 million single-sample
-updates costs about 140 us each as torch calls on this CPU (docs/neural.md), 10 minutes a run,
+updates costs 140-370 us each as torch calls on this CPU (docs/neural.md), 10-25 minutes a run,
 so on the CPU the chain runs here, in place on the very arrays that back the torch tensors
 (`torch.from_numpy` shares memory). `wlcli.fullspace.nets` holds the torch reference of the
 same arithmetic, used on other devices and tested equal to this one.
