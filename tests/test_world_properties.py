@@ -25,6 +25,7 @@ BUSY = dict(p_enter=0.3, p_ignite=0.1, p_grow=0.4, p_dirt=0.5)
 CONFIGS = {
     "default": WorldConfig(),
     "busy": WorldConfig(**BUSY),
+    "id-at-2": WorldConfig(**BUSY, id_distance=2),  # identification needs the line of sight too
     "busy-path": WorldConfig(**BUSY, p_path=1.0, max_humans=3),
     "wanderers": WorldConfig(**{**BUSY, "p_dirt": 0.0}, p_path=0.0, bag_capacity=2, large_fire=3),
     "small": WorldConfig(**BUSY, height=9, width=11, wall_length_max=5, vision_radius=3, smoke_radius=6),

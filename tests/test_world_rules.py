@@ -532,6 +532,15 @@ class TestIdentification:
         assert not hidden.humans()[0]["identified"]
         assert "made_id" in seen.step(8)[2] and seen.humans()[0]["identified"]
 
+    @pytest.mark.parametrize("wall, identified", [((4, 4), True), ((3, 4), False)])
+    def test_a_line_through_a_cell_corner_keeps_the_animats_row(self, room, wall, identified):
+        """Offset (+1, +2): the line crosses row 3.5 at column 4; at such a tie Bresenham keeps the
+        start's row, so cell (3, 4) lies between them and (4, 4) does not (docs/engine.md)."""
+        r = room(sealed({(3, 3): "A", (5, 7): "P", (4, 5): "S"}, walls=[wall]), id_distance=2)
+        _, _, events = r.step(8)
+        assert ("made_id" in events) is identified
+        assert r.obs["c"] == (2 if identified else 0)
+
     def test_diagonal_neighbour_is_identified(self, room):
         r = room(sealed({(3, 2): "A", (5, 7): "P", (4, 3): "F"}, walls=[(3, 3), (4, 2)]))
         _, _, events = r.step(8)
