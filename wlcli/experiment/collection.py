@@ -355,8 +355,15 @@ def evaluate(
         ta,
     )
     _run(loops.exploit_range, batch, args)
+    return gather(method, protocol, C, totals, steps, wins, switches, comp, updates, tw, ta)
+
+
+def gather(method: Method, protocol: Protocol, C: int, totals, steps, wins, switches, comp, updates, tw, ta):
+    """Per-world counters of C x K x H protocol worlds -> one Evaluation (sums per collection)."""
+    K_, H = protocol.repeats, protocol.houses
     per_rep = totals.reshape(C, K_, H).sum(axis=2) / steps.reshape(C, K_, H).sum(axis=2) * 100.0
     by_c = lambda a: a.reshape((C, K_ * H) + a.shape[1:]).sum(axis=1)  # noqa: E731
+    traced = tw.shape[1] > 0
     return Evaluation(
         method=method.name,
         protocol=protocol,
@@ -366,7 +373,7 @@ def evaluate(
         steps_run=by_c(steps),
         comp_hist=by_c(comp),
         updates=by_c(updates),
-        trace={"winner": tw[:: K_ * H] if n_trace else None, "action": ta[:: K_ * H] if n_trace else None},
+        trace={"winner": tw[:: K_ * H] if traced else None, "action": ta[:: K_ * H] if traced else None},
     )
 
 

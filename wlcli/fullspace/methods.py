@@ -269,7 +269,7 @@ def _activation(learnt) -> str:
 
 def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: int = 0, device: str = "cpu"):
     """The paper's protocol for full-space collections, on the same houses `evaluate` gives the tabular ones."""
-    from wlcli.experiment.collection import MAX_ROUNDS, Evaluation, _root, _threads, child
+    from wlcli.experiment.collection import MAX_ROUNDS, _root, _threads, child, gather
     from wlcli.results.stats import split_steps
 
     C = learnt.strengths.shape[0]
@@ -303,19 +303,8 @@ def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: in
                 prev = agent
             if t < n_trace:
                 tw[:, t], ta[:, t] = agent, action
-    per_rep = totals.reshape(C, K_, H).sum(axis=2) / steps.reshape(C, K_, H).sum(axis=2) * 100.0
-    by_c = lambda a: a.reshape((C, K_ * H) + a.shape[1:]).sum(axis=1)  # noqa: E731
-    return Evaluation(
-        method=method.name,
-        protocol=protocol,
-        scores=per_rep,
-        wins=by_c(wins),
-        switches=by_c(switches),
-        steps_run=by_c(steps),
-        comp_hist=np.zeros((C, MAX_ROUNDS), np.int64),
-        updates=np.zeros(C, np.int64),
-        trace={"winner": tw[:: K_ * H] if n_trace else None, "action": ta[:: K_ * H] if n_trace else None},
-    )
+    comp = np.zeros((B, MAX_ROUNDS), np.int64)
+    return gather(method, protocol, C, totals, steps, wins, switches, comp, np.zeros(B, np.int64), tw, ta)
 
 
 __all__ = ["learn_full", "evaluate_full", "paper_memory", "Policy", "FULL_STATES", "world_ranges"]
