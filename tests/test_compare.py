@@ -87,7 +87,7 @@ def test_competition_lengths_beside_the_paper(tmp_path):
 def test_cli_writes_markdown_and_csv(tmp_path):
     runs = fixture(tmp_path)
     out = tmp_path / "tables"
-    result = runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(out)])
+    result = runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(out), "--figures", str(tmp_path / "f")])
     assert result.exit_code == 0, result.output
     assert "skipped" in result.output
     for name in ("general", "house_robot", "winners", "competition_length"):

@@ -62,10 +62,14 @@ def test_figures_from_records_and_skips_named(tmp_path):
     assert not list((tmp_path / "figs").glob(".*"))  # no temporary file left behind
 
 
-def test_compare_cli_draws_figures_unless_told_not(tmp_path):
+def test_compare_cli_draws_figures_unless_told_not(tmp_path, monkeypatch):
     runs = fixture(tmp_path)
+    monkeypatch.chdir(tmp_path)  # so the default results/figures would land here
     result = runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(tmp_path / "t"), "--no-figures"])
-    assert result.exit_code == 0 and not (tmp_path / "results").exists()
+    assert result.exit_code == 0 and (tmp_path / "t" / "house_robot.md").is_file()
+    assert not (tmp_path / "results").exists()
+    assert runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(tmp_path / "t")]).exit_code == 0
+    assert (tmp_path / "results" / "figures" / "scores.png").is_file()  # the default
     figs = tmp_path / "f"
     result = runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(tmp_path / "t"), "--figures", str(figs)])
     assert result.exit_code == 0, result.output
