@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from wlcli.agents.collection import N_AGENTS, Q_OFFSET, agent_signal, agent_state, best_action
+from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
 from wlcli.world import kernels as K
 
 N_HOT = 8
@@ -147,9 +147,7 @@ def agents_learn(q, xs, obs, events, actions, r, alpha, gamma, ys, signals):
         for i in range(N_AGENTS):
             ys[b, i] = agent_state(i, obs, b)
             signals[b, i] = agent_signal(i, events, b)
-            k = Q_OFFSET[i] + xs[b, i] * K.N_ACTIONS + actions[b]
-            _, nxt = best_action(q, b, i, ys[b, i])
-            q[b, k] += alpha * (r[b, i] * signals[b, i] + gamma * nxt - q[b, k])
+            q_update(q, b, i, xs[b, i], actions[b], r[b, i] * signals[b, i], ys[b, i], alpha, gamma)
 
 
 @njit(cache=True)
@@ -173,6 +171,18 @@ def full_index(obs, b):
     return x
 
 
+@njit(cache=True, inline="always")
+def _row_best(table, c, base):
+    """(argmax, max) over the 9 actions of table[c, base:base + 9] (ties: lowest action)."""
+    best = 0
+    value = table[c, base]
+    for a in range(1, K.N_ACTIONS):
+        if table[c, base + a] > value:
+            value = table[c, base + a]
+            best = a
+    return best, value
+
+
 @K.hot
 def table_learn_range(
     lo, hi, steps, house_steps, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr, table, alpha, gamma, rng
@@ -187,13 +197,8 @@ def table_learn_range(
                     return b
             x = full_index(obs, b)
             a = K.rand_int(rng, b, A)
-            K.step_world(b, a, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
-            reward = K.global_reward(events, b, gr)
-            y = full_index(obs, b)
-            best = table[b, y * A]
-            for a2 in range(1, A):
-                if table[b, y * A + a2] > best:
-                    best = table[b, y * A + a2]
+            reward = K.step_world(b, a, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            _, best = _row_best(table, b, full_index(obs, b) * A)
             k = x * A + a
             table[b, k] += alpha * (reward + gamma * best - table[b, k])
     return -1
@@ -202,17 +207,8 @@ def table_learn_range(
 @njit(cache=True)
 def table_actions(table, cid, obs, out):
     """out[b] = argmax_a table[cid[b]][x_b, a] (ties: lowest action)."""
-    A = K.N_ACTIONS
     for b in range(obs.shape[0]):
-        base = full_index(obs, b) * A
-        c = cid[b]
-        best = 0
-        v = table[c, base]
-        for a in range(1, A):
-            if table[c, base + a] > v:
-                v = table[c, base + a]
-                best = a
-        out[b] = best
+        out[b], _ = _row_best(table, cid[b], full_index(obs, b) * K.N_ACTIONS)
 
 
 @K.hot
@@ -261,7 +257,5 @@ def wfull_collect_range(
                 s = agent_signal(i, events, b)
                 YS[b, t, i] = y
                 SIG[b, t, i] = s
-                idx = Q_OFFSET[i] + XS[b, t, i] * K.N_ACTIONS + action
-                _, nxt = best_action(q, b, i, y)
-                q[b, idx] += alpha * (r[b, i] * s + gamma * nxt - q[b, idx])
+                q_update(q, b, i, XS[b, t, i], action, r[b, i] * s, y, alpha, gamma)
     return -1
