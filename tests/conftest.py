@@ -14,8 +14,8 @@ from wlcli.config import WorldConfig
 from wlcli.world import kernels as K
 from wlcli.world.engine import EVENT_NAMES, STATE_NAMES, HouseBatch
 
-DETERMINISTIC = WorldConfig(p_enter=0.0, p_ignite=0.0, p_grow=0.0, p_path=1.0, p_dirt=0.0)
-"""No entries, no fire, no dirt trails, humans always on a shortest path: a step is deterministic."""
+DETERMINISTIC = WorldConfig(p_enter=0.0, p_ignite=0.0, p_grow=0.0, p_path=1.0, p_dirt=0.0, action_noise=0.0)
+"""No entries, no fire, no dirt trails, humans always on a shortest path, no action noise: a step is deterministic."""
 
 SPEC_POINTS = {
     "in_way_of_family": -1.0,

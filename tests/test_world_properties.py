@@ -29,6 +29,9 @@ CONFIGS = {
     "busy-path": WorldConfig(**BUSY, p_path=1.0, max_humans=3),
     "wanderers": WorldConfig(**{**BUSY, "p_dirt": 0.0}, p_path=0.0, bag_capacity=2, large_fire=3),
     "small": WorldConfig(**BUSY, height=9, width=11, wall_length_max=5, vision_radius=3, smoke_radius=6),
+    "exact": WorldConfig(**BUSY, action_noise=0.0),
+    "slide": WorldConfig(**BUSY, action_noise=0.0, wall_slide=True, internal_walls=6),
+    "noisy-slide": WorldConfig(**BUSY, action_noise=0.5, wall_slide=True),
 }
 PROP = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -55,6 +58,23 @@ def path_lengths(walls: np.ndarray, start: tuple[int, int]) -> dict[tuple[int, i
                     nxt.append(cell)
         frontier = nxt
     return dist
+
+
+def move_outcomes(start, action, walls, cfg) -> set:
+    """SPEC §2.1: where `action` may take the animat from `start` (a set: a slide may go either way)."""
+    dr, dc = MOVES[action]
+
+    def free(r, c):
+        return 0 <= r < cfg.height and 0 <= c < cfg.width and not walls[r, c]
+
+    target = (start[0] + dr, start[1] + dc)
+    if free(*target):
+        return {target}
+    if cfg.wall_slide and dr and dc:
+        slides = {cell for cell in ((start[0] + dr, start[1]), (start[0], start[1] + dc)) if free(*cell)}
+        if slides:
+            return slides
+    return {start}
 
 
 def cells_of(mask: np.ndarray) -> set[tuple[int, int]]:
@@ -167,13 +187,16 @@ def check_step(hb: HouseBatch, before: Before, action: int, ref, spec_points, di
     assert set(np.unique(ev[[i for i in range(len(ev)) if i != E["made_id"]]])) <= {0, 1}
     assert s1.step == s0.step + 1
 
-    # --- 1. the move ---
-    dr, dc = MOVES[action]
-    target = (s0.animat[0] + dr, s0.animat[1] + dc)
-    inside = 0 <= target[0] < cfg.height and 0 <= target[1] < width
-    a1 = target if inside and not walls[target] else s0.animat
-    assert s1.animat == a1
+    # --- 1. the move: the chosen action's outcomes, or with action noise any action's ---
+    executed = range(len(MOVES)) if cfg.action_noise > 0 else [action]
+    allowed = set().union(*(move_outcomes(s0.animat, a, walls, cfg) for a in executed))
+    assert s1.animat in allowed, (action, s0.animat, s1.animat)
+    if cfg.action_noise == 0:
+        assert len(allowed) == 1 or (cfg.wall_slide and MOVES[action][0] and MOVES[action][1])
+    a1 = s1.animat
     moved = a1 != s0.animat
+    assert ev[E["stayed"]] == (action == 8)
+    assert ev[E["stuck"]] == (action != 8 and not moved)
 
     # --- 2. its effects ---
     picked = bool(s0.dirt[a1]) and s0.bag < cfg.bag_capacity

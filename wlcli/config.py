@@ -78,6 +78,10 @@ class WorldConfig:
     """Chebyshev radius within which smoke is sensed, through walls [ours]."""
     id_distance: int = 1
     """Chebyshev distance at which a visible human is identified [ours]."""
+    action_noise: float = 0.3
+    """Chance per step that the executed action is a uniform draw over the 9 actions instead of the chosen one [ours, SPEC §2.1; calibrated, docs/calibration.md]."""
+    wall_slide: bool = False
+    """A diagonal move blocked by a wall moves along its free axis instead, if one is free [ours, SPEC §2.1]."""
     house_attempts: int = 1000
     """Layouts drawn before giving up on a house that passes the connectivity check."""
     reward: GlobalReward = field(default_factory=GlobalReward)
@@ -90,7 +94,7 @@ class WorldConfig:
 
     def validate(self) -> None:
         """Raise ConfigError naming the first field out of its allowed range."""
-        for name in ("p_enter", "p_family", "p_path", "p_dirt", "p_ignite", "p_grow"):
+        for name in ("p_enter", "p_family", "p_path", "p_dirt", "p_ignite", "p_grow", "action_noise"):
             value = getattr(self, name)
             _check(0.0 <= value <= 1.0, name, value, "a probability in [0, 1]")
         _check(self.height >= 5, "height", self.height, "at least 5")

@@ -53,7 +53,7 @@ def evaluate(
     m = get_method(plan.method.name)
     with console.status(f"scoring {m.name}: {plan.protocol.repeats} x {plan.protocol.steps} steps"):
         ev = run_evaluation(m, learnt, plan.world, plan.protocol, plan.seed, device=plan.learn.device)
-    out = summary(m, learnt, ev, 0, plan.seed)
+    out = summary(m, learnt, ev, 0, plan.seed, plan.world)
     out["seed"] = plan.seed
     out["scale"] = plan.scale
     out["config"] = plan.to_dict()

@@ -21,7 +21,7 @@ from wlcli.errors import ConfigError, WlError
 from wlcli.experiment import loops
 from wlcli.results.stats import bootstrap_ci, split_steps
 from wlcli.selection.registry import Method
-from wlcli.world.engine import HouseBatch, compiled_entry, default_threads, run_split, world_ranges
+from wlcli.world.engine import N_EVENTS, HouseBatch, breakdown, compiled_entry, default_threads, run_split, world_ranges
 
 MAX_ROUNDS = N_AGENTS + 2  # competition-length histogram bins 0..n+1
 
@@ -188,6 +188,7 @@ class Evaluation:
     steps_run: np.ndarray  # [C]
     comp_hist: np.ndarray  # [C, MAX_ROUNDS]
     updates: np.ndarray  # [C] per-agent updates while exploiting
+    events: np.ndarray  # [C, N_EVENTS] events summed over the protocol (columns: EVENT_NAMES)
     trace: dict = field(default_factory=dict)
 
 
@@ -334,6 +335,7 @@ def evaluate(
     n_trace = min(trace_steps, int(steps.min()))
     tw = np.zeros((B, n_trace), np.int64)
     ta = np.zeros((B, n_trace), np.int64)
+    event_totals = np.zeros((B, N_EVENTS), np.int64)
     args = (
         method.id,
         steps,
@@ -353,12 +355,15 @@ def evaluate(
         updates,
         tw,
         ta,
+        event_totals,
     )
     _run(loops.exploit_range, batch, args)
-    return gather(method, protocol, C, totals, steps, wins, switches, comp, updates, tw, ta)
+    return gather(method, protocol, C, totals, steps, wins, switches, comp, updates, tw, ta, event_totals)
 
 
-def gather(method: Method, protocol: Protocol, C: int, totals, steps, wins, switches, comp, updates, tw, ta):
+def gather(
+    method: Method, protocol: Protocol, C: int, totals, steps, wins, switches, comp, updates, tw, ta, event_totals
+):
     """Per-world counters of C x K x H protocol worlds -> one Evaluation (sums per collection)."""
     K_, H = protocol.repeats, protocol.houses
     per_rep = totals.reshape(C, K_, H).sum(axis=2) / steps.reshape(C, K_, H).sum(axis=2) * 100.0
@@ -373,11 +378,12 @@ def gather(method: Method, protocol: Protocol, C: int, totals, steps, wins, swit
         steps_run=by_c(steps),
         comp_hist=by_c(comp),
         updates=by_c(updates),
+        events=by_c(event_totals),
         trace={"winner": tw[:: K_ * H] if traced else None, "action": ta[:: K_ * H] if traced else None},
     )
 
 
-def summary(method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int) -> dict:
+def summary(method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int, world: WorldConfig | None = None) -> dict:
     """The JSON object of `wl evaluate --json` for collection c."""
     scores = ev.scores[c]
     low, high = bootstrap_ci(scores, np.random.default_rng(child(_root(seed), 2)))
@@ -403,6 +409,7 @@ def summary(method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int) -
         "updates_exploiting": float(ev.updates[c] / steps),
         "win_share": {name: float(ev.wins[c, i] / steps) for i, name in enumerate(AGENT_NAMES)},
         "leader_switch_rate": float(ev.switches[c] / max(1, steps - ev.protocol.houses * ev.protocol.repeats)),
+        **breakdown(ev.events[c], steps, (world or WorldConfig()).reward),
         "weights": {k: float(v) for k, v in zip(AGENT_KEYS, learnt.strengths[c])},
         "paper": {
             "memory": method.paper_memory,

@@ -315,7 +315,7 @@ def rescore(state: State, repeats: int):
         learnt.counts[:, :2] = unit_counts[:2]  # the shared Q phase's steps and updates
     protocol = Protocol(**{**state.protocol, "repeats": repeats})
     ev = evaluate(m, learnt, world, protocol, child(root, 12))
-    return learnt, summary(m, learnt, ev, 0, state.seed)
+    return learnt, summary(m, learnt, ev, 0, state.seed, world)
 
 
 # --- the run folder -----------------------------------------------------------------------

@@ -16,11 +16,12 @@ from __future__ import annotations
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
 from wlcli.selection import collective_happiness as ch
 from wlcli.selection import collective_unhappiness as cu
-from wlcli.selection import hand_coded, negotiated, random_policy, w_learning, wq
+from wlcli.selection import hand_coded, hand_coded_plus, negotiated, random_policy, w_learning, wq
 from wlcli.selection.registry import (
     COLLECTIVE_HAPPINESS,
     COLLECTIVE_UNHAPPINESS,
     HAND_CODED,
+    HAND_CODED_PLUS,
     NEGOTIATED,
     RANDOM,
     W_LEARNING,
@@ -135,6 +136,7 @@ def exploit_range(
     updates,
     trace_winner,
     trace_action,
+    event_totals,
 ):
     """Worlds lo..hi-1 run collection cid[b] with no learning for steps[b] steps.
 
@@ -142,6 +144,7 @@ def exploit_range(
     switches[b] (steps whose winner differs from the step before), comp_hist[b, L]
     (negotiated: steps whose competition took L rounds), updates[b] (per-agent updates made).
     If trace_winner has columns, world b's first columns' worth of winners and actions are kept.
+    event_totals[b, e] adds up event e over the steps (the score's breakdown).
     """
     n_trace = trace_winner.shape[1]
     for b in range(lo, hi):
@@ -156,6 +159,8 @@ def exploit_range(
                 action, k = random_policy.choose(rng, b)
             elif method == HAND_CODED:
                 action, k = hand_coded.choose(obs, b, rng)
+            elif method == HAND_CODED_PLUS:
+                action, k = hand_coded_plus.choose(obs, b, rng)
             elif method == W_LEARNING:
                 action, k = w_learning.choose(q, wt, c, xs, b)
             elif method == WQ:
@@ -179,5 +184,7 @@ def exploit_range(
                 trace_winner[b, t] = k
                 trace_action[b, t] = action
             total += K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            for e in range(K.N_EVENTS):
+                event_totals[b, e] += events[b, e]
         totals[b] = total
     return -1

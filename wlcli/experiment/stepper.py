@@ -17,7 +17,7 @@ from wlcli.agents.collection import AGENT_NAMES, N_AGENTS, W_SIZE
 from wlcli.experiment import loops
 from wlcli.experiment.collection import MAX_ROUNDS, Learnt, _root, child
 from wlcli.selection.registry import Method
-from wlcli.world.engine import HouseBatch, compiled_entry
+from wlcli.world.engine import N_EVENTS, HouseBatch, compiled_entry
 
 
 @dataclass
@@ -51,6 +51,7 @@ class Stepper:
         self.comp = np.zeros((1, MAX_ROUNDS), np.int64)
         self.tw = np.zeros((1, 1), np.int64)
         self.ta = np.zeros((1, 1), np.int64)
+        self.event_totals = np.zeros((1, N_EVENTS), np.int64)
         self.args = (
             method.id,
             np.ones(1, np.int64),
@@ -70,6 +71,7 @@ class Stepper:
             np.zeros(1, np.int64),
             self.tw,
             self.ta,
+            self.event_totals,
         )
         self.entry = compiled_entry(loops.exploit_range, (0, 1, *self.args))
 

@@ -291,12 +291,14 @@ def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: in
     tw = np.zeros((B, n_trace), np.int64)
     ta = np.zeros((B, n_trace), np.int64)
     rows = np.arange(B)
+    event_totals = np.zeros((B, batch.events.shape[1]), np.int64)
     with torch.inference_mode():
         for t in range(int(steps.max())):
             live = t < steps
             action, agent = policy(batch.obs, cid, C)
             batch.step(action)
             totals += np.where(live, batch.reward, 0.0)
+            event_totals += np.where(live[:, None], batch.events, 0)
             if method.id in (HIERARCHICAL, W_FULL):
                 np.add.at(wins, (rows[live], agent[live]), 1)
                 switches += live & (prev >= 0) & (agent != prev)
@@ -304,7 +306,9 @@ def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: in
             if t < n_trace:
                 tw[:, t], ta[:, t] = agent, action
     comp = np.zeros((B, MAX_ROUNDS), np.int64)
-    return gather(method, protocol, C, totals, steps, wins, switches, comp, np.zeros(B, np.int64), tw, ta)
+    return gather(
+        method, protocol, C, totals, steps, wins, switches, comp, np.zeros(B, np.int64), tw, ta, event_totals
+    )
 
 
 __all__ = ["learn_full", "evaluate_full", "paper_memory", "Policy", "FULL_STATES", "world_ranges"]

@@ -1,64 +1,38 @@
-"""`hand-coded`: the paper's strict hierarchy (§3.2), written by hand from the state alone.
+"""`hand-coded`: the paper's strict hierarchy (§3.2), exactly as SPEC §8 writes it.
 
-Fire first (head for the smoke); then humans, only when there is no fire (approach an
-unidentified one to identify it, follow a stranger, step away from family); then, only when
-there is neither, dirt, with the plug when the bag is full. With nothing to do it wanders
-(a uniform move) [ours].
+Fire first; humans only when there is no fire; then the plug when the bag is full; dirt only
+when there is neither fire nor human. Every step goes straight toward (or, from family,
+straight away from) its target's direction code; "a uniform move" is one of the 8 moves at
+random. It reads the state x alone, never sidesteps and has no rule for walls: this is the
+program that calibrates the world (SPEC §8). `hand_coded_plus` is the one with our extra rules.
 
-Being purely reactive, a program that always steps straight at its target sticks for good
-against a wall corner (the state does not change, so neither does the move). So every
-approach steps straight with probability 0.8 and 45° either side otherwise; smoke seen
-through a wall, half and half, and when the nearest wall lies within 45° of the smoke it
-steps 90° aside to go round it (a lone fire then lasts ~40 steps instead of ~200) [ours].
 The 'winner' it names is the goal it served, as an agent index of `wlcli.agents.collection`
-(A_f, A_u, A_s, A_m, A_p, A_d), or -1 when wandering.
+(A_f 7, A_u 4, A_s 5, A_m 6, A_p 1, A_d 0), or -1 when it moves at random with nothing to do.
 """
 
 from numba import njit
 
 from wlcli.world import kernels as K
 
-
-@njit(cache=True, inline="always")
-def _toward(direction, rng, b, straight):
-    """A move toward `direction` (0-7): straight with probability `straight`, else 45° off."""
-    u = K.rand_float(rng, b)
-    if u < straight:
-        return direction
-    if u < straight + (1.0 - straight) / 2.0:
-        return (direction + 1) % 8
-    return (direction + 7) % 8
+A_D, A_P, A_U, A_S, A_M, A_F = 0, 1, 4, 5, 6, 7
 
 
 @njit(cache=True, inline="always")
 def choose(obs, b, rng):
-    """(action, goal agent) for world b's state obs[b]."""
+    """(action, goal agent) for world b's state obs[b]; rng[b] draws the uniform moves."""
     f = obs[b, K.S_F]
     if f != K.NONE_VISIBLE:
-        if f == K.HERE:
-            return 8, 7
-        if obs[b, K.S_WF] == 1:
-            w = obs[b, K.S_W]
-            if w < 8 and ((w - f) % 8 <= 1 or (f - w) % 8 <= 1):  # the wall is in the way: go round it
-                return (f + (2 if K.rand_int(rng, b, 2) == 0 else 6)) % 8, 7
-            return _toward(f, rng, b, 0.5), 7
-        return _toward(f, rng, b, 0.8), 7
+        return (K.STAY if f == K.HERE else f), A_F
     h = obs[b, K.S_H]
     if h != K.NONE_VISIBLE:
         c = obs[b, K.S_C]
-        if h == K.HERE:
-            return K.rand_int(rng, b, 8), (6 if c == 1 else 5)  # on its cell: step off
-        if c == 0:
-            return _toward(h, rng, b, 0.8), 4  # approach to identify
-        if c == 2:
-            return _toward(h, rng, b, 0.8), 5  # follow the stranger
-        return _toward((h + 4) % 8, rng, b, 0.8), 6  # keep out of family's way
+        if c == 1:  # family: straight away from it
+            return (K.rand_int(rng, b, 8) if h == K.HERE else (h + 4) % 8), A_M
+        return (K.STAY if h == K.HERE else h), (A_S if c == 2 else A_U)
     if obs[b, K.S_I] == 1:
         p = obs[b, K.S_P]
-        if p < 8:
-            return _toward(p, rng, b, 0.8), 1
-        return K.rand_int(rng, b, 8), 1  # plug out of sight: search
+        return (p if p < 8 else K.rand_int(rng, b, 8)), A_P
     d = obs[b, K.S_D]
     if d < 8:
-        return _toward(d, rng, b, 0.8), 0
+        return d, A_D
     return K.rand_int(rng, b, 8), -1

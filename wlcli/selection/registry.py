@@ -13,6 +13,8 @@ from wlcli.errors import WlError
 RANDOM, HAND_CODED, W_LEARNING, WQ, NEGOTIATED, COLLECTIVE_HAPPINESS, COLLECTIVE_UNHAPPINESS = range(7)
 Q_NET, HIERARCHICAL, W_FULL, Q_TABLE = range(7, 11)
 """The full-space methods (`wlcli.fullspace`): they learn over the 1.2-million-state space."""
+HAND_CODED_PLUS = 11
+"""The strict hierarchy with our sidesteps and go-round-walls rule: a row beyond the paper."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,20 @@ METHODS: dict[str, Method] = {
             "n/applicable",
             "n/applicable",
             8.612,
+        ),
+        Method(
+            "hand-coded-plus",
+            HAND_CODED_PLUS,
+            "Hand-coded program with sidesteps [beyond the paper]",
+            "§3.2",
+            False,
+            False,
+            False,
+            "n/applicable",
+            None,
+            "n/applicable",
+            "n/applicable",
+            None,
         ),
         Method(
             "w-learning",

@@ -37,7 +37,7 @@ Params = namedtuple(
     "Params",
     "height width doors_min doors_max internal_walls wall_length_min wall_length_max initial_dirt "
     "bag_capacity p_enter p_family p_path p_dirt p_ignite p_grow large_fire vision_radius "
-    "smoke_radius id_distance house_attempts code_radius",
+    "smoke_radius id_distance house_attempts action_noise wall_slide code_radius",
 )
 """The scalars of a WorldConfig, as the kernels read them."""
 
@@ -55,8 +55,41 @@ EVENT_NAMES = (
     "stranger_unseen",
     "fire_exists",
     "fire_large",
+    "stuck",
+    "stayed",
 )
 """Column names of `events`, in column order (the E_* constants of `kernels`)."""
+
+REWARD_TERMS = (
+    ("family_in_the_way", "in_way_of_family", "in_way_of_family"),
+    ("dirt", "picked_up_dirt", "picked_up_dirt"),
+    ("fire_put_out", "put_out_fire", "put_out_fire"),
+    ("plug", "arrived_at_plug", "emptied_bag"),
+    ("stranger_unseen", "stranger_unseen", "stranger_unseen"),
+    ("fire_exists", "fire_exists", "fire_exists"),
+    ("fire_large", "fire_large", "fire_large"),
+)
+"""The global reward's terms (SPEC §4): (term, its `GlobalReward` field, the event that earns it)."""
+
+
+def breakdown(event_totals: np.ndarray, steps: int, reward: GlobalReward) -> dict:
+    """Where the score comes from: per reward term, events and points per 100 steps.
+
+    `event_totals` [N_EVENTS] sums a run's events (columns EVENT_NAMES) over `steps` steps; the
+    terms' points add up to the run's score per 100 steps. Also `stuck_rate` (steps whose chosen
+    move left the animat where it was) and `stay_rate` (steps whose chosen action was stay).
+    """
+    per_100 = 100.0 / max(1, steps)
+    terms = {}
+    for term, field_name, event in REWARD_TERMS:
+        rate = float(event_totals[EVENT_NAMES.index(event)]) * per_100
+        terms[term] = {"events_per_100": rate, "points_per_100": rate * getattr(reward, field_name)}
+    return {
+        "breakdown": terms,
+        "stuck_rate": float(event_totals[EVENT_NAMES.index("stuck")]) / max(1, steps),
+        "stay_rate": float(event_totals[EVENT_NAMES.index("stayed")]) / max(1, steps),
+    }
+
 
 STATE_NAMES = ("d", "i", "p", "w", "h", "c", "f", "w_f")
 STATE_NVEC = K.STATE_NVEC
@@ -99,8 +132,9 @@ def make_params(config: WorldConfig) -> Params:
     """Kernel parameters from a config."""
     values = {f.name: getattr(config, f.name) for f in fields(config) if f.name in Params._fields}
     values["code_radius"] = max(config.vision_radius, config.smoke_radius)
-    for name in ("p_enter", "p_family", "p_path", "p_dirt", "p_ignite", "p_grow"):
-        values[name] = float(values[name])  # one compiled signature whatever the user typed
+    for name in ("p_enter", "p_family", "p_path", "p_dirt", "p_ignite", "p_grow", "action_noise"):
+        values[name] = float(values[name])
+    values["wall_slide"] = bool(values["wall_slide"])  # one compiled signature whatever the user typed
     return Params(**values)
 
 

@@ -67,12 +67,15 @@ E_FAMILY_HERE = 9  # an identified family member within distance 1
 E_STRANGER_UNSEEN = 10
 E_FIRE_EXISTS = 11
 E_FIRE_LARGE = 12
-N_EVENTS = 13
+E_STUCK = 13  # the chosen action was a move, and the animat is where it was
+E_STAYED = 14  # the chosen action was 8, stay still
+N_EVENTS = 15
 
 # Action a in 0..7 moves by (DR[a], DC[a]); 8 stays still.
 DR = np.array([-1, -1, 0, 1, 1, 1, 0, -1, 0], dtype=np.int64)
 DC = np.array([0, 1, 1, 1, 0, -1, -1, -1, 0], dtype=np.int64)
 N_ACTIONS = 9
+STAY = 8
 
 
 # --- random numbers ---------------------------------------------------------------------
@@ -551,6 +554,12 @@ def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
 
 
 @njit(cache=True, inline="always")
+def _free(cells, b, height, width, r, c):
+    """Whether (r, c) lies in the grid and is not a wall."""
+    return 0 <= r < height and 0 <= c < width and not (cells[b, r * width + c] & WALL)
+
+
+@njit(cache=True, inline="always")
 def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr):
     """One time step of world b in the order of SPEC §2. Writes obs[b] and events[b]; returns the global reward.
 
@@ -561,16 +570,40 @@ def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, even
     for e in range(N_EVENTS):
         events[b, e] = 0
     prev_w = w.ws[b, WS_PREV_W]
-    # 1. The animat moves; a wall (or the grid's edge) leaves it where it is.
-    animat = w.ws[b, WS_ANIMAT]
-    if action < 8:
-        rr = animat // width + DR[action]
-        cc = animat % width + DC[action]
-        if 0 <= rr < height and 0 <= cc < width and not (w.cells[b, rr * width + cc] & WALL):
+    # 1. The animat moves: with chance action_noise a uniform action replaces the chosen one;
+    #    a wall (or the grid's edge) leaves it where it is, or, with wall_slide, a blocked
+    #    diagonal moves along whichever of its two axes is free (a random one if both are).
+    chosen = action
+    if prm.action_noise > 0.0 and rand_float(w.rng, b) < prm.action_noise:
+        action = rand_int(w.rng, b, N_ACTIONS)
+    start = w.ws[b, WS_ANIMAT]
+    animat = start
+    if action < STAY:
+        r0 = start // width
+        c0 = start % width
+        rr = r0 + DR[action]
+        cc = c0 + DC[action]
+        if _free(w.cells, b, height, width, rr, cc):
             animat = rr * width + cc
-    moved = animat != w.ws[b, WS_ANIMAT]
+        elif prm.wall_slide and DR[action] != 0 and DC[action] != 0:
+            vertical = _free(w.cells, b, height, width, rr, c0)
+            horizontal = _free(w.cells, b, height, width, r0, cc)
+            if vertical and horizontal:
+                if rand_int(w.rng, b, 2) == 0:
+                    horizontal = False
+                else:
+                    vertical = False
+            if vertical:
+                animat = rr * width + c0
+            elif horizontal:
+                animat = r0 * width + cc
+    moved = animat != start
+    if chosen < STAY and not moved:
+        events[b, E_STUCK] = 1
+    elif chosen == STAY:
+        events[b, E_STAYED] = 1
     w.ws[b, WS_ANIMAT] = animat
-    w.ws[b, WS_LAST_ACTION] = action
+    w.ws[b, WS_LAST_ACTION] = chosen
     # 2. Its effects: dirt, fire, plug.
     flags = w.cells[b, animat]
     if (flags & DIRT) and w.ws[b, WS_BAG] < prm.bag_capacity:
