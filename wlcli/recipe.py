@@ -3,7 +3,8 @@
     method = "negotiated"            # a name of wlcli.selection.registry.METHODS
     [weights]                        # the strengths r_i in (0, 1], all eight (searched methods)
     d = 0.87 ...
-    [world]    ...                   # WorldConfig fields to override
+    world = "open"                   # a world preset (recipes/worlds/NAME.toml) or file; or, as a table,
+    [world]    ...                   # WorldConfig fields to override (`preset = "open"` names the base)
     [learn]    ...                   # LearnConfig fields to override
     [evaluate] ...                   # Protocol fields to override
     [search]   ...                   # GAConfig fields for `wl evolve` (population, generations, share_q, ...);
@@ -29,6 +30,64 @@ from wlcli.experiment.collection import LearnConfig, Protocol, strengths_from_ma
 from wlcli.selection.registry import get_method
 
 TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "search", "paper")
+WORLD_FILE_KEYS = ("description", "world", "calibration")
+DEFAULT_WORLD = "default"
+
+
+def recipes_dir() -> Path:
+    """The recipe folder that ships beside the package (a source checkout), else ./recipes."""
+    shipped = Path(__file__).resolve().parent.parent / "recipes"
+    return shipped if shipped.is_dir() else Path("recipes")
+
+
+def world_names() -> list[str]:
+    """The names of the world presets, recipes/worlds/NAME.toml."""
+    return sorted(p.stem for p in (recipes_dir() / "worlds").glob("*.toml"))
+
+
+@dataclass(frozen=True)
+class World:
+    """A resolved world: its name (a preset's, or the file's path) and its config."""
+
+    name: str
+    config: WorldConfig
+    description: str = ""
+    calibration: dict = field(default_factory=dict)
+
+
+def load_world(name_or_path: str | None) -> World:
+    """A world preset by NAME (recipes/worlds/NAME.toml) or a world FILE; None is the default preset.
+
+    A world file holds `description`, a `[world]` table of WorldConfig fields (over the
+    defaults) and a `[calibration]` table that is reported, never read. Unknown keys and values
+    out of range are one WlError naming the file and the key.
+    """
+    spec = name_or_path or DEFAULT_WORLD
+    path = Path(spec)
+    if spec.endswith(".toml") or path.is_file() or "/" in spec:
+        name = str(path)
+    else:
+        name = spec
+        path = recipes_dir() / "worlds" / f"{spec}.toml"
+        if not path.is_file():
+            raise WlError(f"--world {spec!r}: no such preset or file; presets: {', '.join(world_names()) or 'none'}")
+    if not path.is_file():
+        raise WlError(f"world file {path}: no such file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise WlError(f"world file {path}: not valid TOML: {err}") from None
+    unknown = [k for k in data if k not in WORLD_FILE_KEYS]
+    if unknown:
+        raise WlError(f"world file {path}: unknown key {unknown[0]!r}; allowed: {', '.join(WORLD_FILE_KEYS)}")
+    table = data.get("world", {})
+    if not isinstance(table, dict) or not isinstance(data.get("calibration", {}), dict):
+        raise WlError(f"world file {path}: [world] and [calibration] must be tables")
+    try:
+        config = WorldConfig.from_dict(table, f"world file {path} [world]")
+    except ConfigError as err:
+        raise WlError(str(err)) from None
+    return World(name, config, str(data.get("description", "")), dict(data.get("calibration", {})))
 PAPER_KEYS = ("memory", "updates_learning", "updates_exploiting", "score", "section", "note")
 
 
@@ -45,6 +104,8 @@ class Recipe:
     search: dict = field(default_factory=dict)
     paper: dict = field(default_factory=dict)
     description: str = ""
+    world_preset: str | None = None
+    """The world it names (`world = "NAME"`, or `preset` in its [world] table); None: the default."""
 
 
 def load_recipe(path: str | Path) -> Recipe:
@@ -62,6 +123,18 @@ def load_recipe(path: str | Path) -> Recipe:
         raise WlError(f"recipe {where}: unknown key {unknown[0]!r}; allowed: {', '.join(TOP_KEYS)}")
     if "method" not in data or not isinstance(data["method"], str):
         raise WlError(f"recipe {where}: 'method' must name a method")
+    world_table = data.get("world", {})
+    preset = None
+    if isinstance(world_table, str):
+        preset, world_table = world_table, {}
+    elif isinstance(world_table, dict) and "preset" in world_table:
+        world_table = dict(world_table)
+        preset = world_table.pop("preset")
+        if not isinstance(preset, str):
+            raise WlError(f"recipe {where} [world]: preset = {preset!r} must name a world preset or file")
+    data = {**data, "world": world_table}
+    if preset is not None:
+        load_world(preset)  # refuse an unknown preset now, naming the recipe
     try:
         get_method(data["method"])
         weights = None
@@ -88,6 +161,7 @@ def load_recipe(path: str | Path) -> Recipe:
         search=data.get("search", {}),
         paper=paper,
         description=data.get("description", ""),
+        world_preset=preset,
     )
 
 

@@ -33,6 +33,7 @@ def evaluate(
     seed: int = options.SEED,
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
+    world: str = options.WORLD,
     device: str = options.DEVICE,
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
     out_dir: Path = typer.Option(None, "--out", help="Also save the result record here (for `wl compare`)."),
@@ -40,14 +41,17 @@ def evaluate(
     """Score per 100 steps with a 95% bootstrap interval, memory, updates, win shares."""
     start = time.perf_counter()
     if run is not None:
+        if world is not None:
+            raise WlError(f"--world {world}: a run is scored in the world it learnt in; give no --world with --run")
         learnt, saved = load_run(run)
         if method and method != saved["method"]:
             raise WlError(f"--method {method} contradicts the run's method {saved['method']}")
         plan = resolve(saved["method"], None, None, seed, scale, steps, houses, seeds, sets, device)
         plan.world = WorldConfig.from_dict(saved["world"], f"{run}/config.json world")
+        plan.world_name = saved.get("world_name", "default")
         plan.weights = np.asarray(saved["weights"])
     else:
-        plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds, sets, device)
+        plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds, sets, device, world)
         with console.status(f"learning {plan.method.name} ({describe(plan)})"):
             learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
     m = get_method(plan.method.name)
@@ -64,6 +68,22 @@ def evaluate(
         typer.echo(json.dumps(out))
         return
     _print(out)
+
+
+def breakdown_table(out: dict) -> Table:
+    """Where the score comes from: events and points per 100 steps for each reward term."""
+    table = Table(title="where the points come from (per 100 steps)")
+    table.add_column("reward term")
+    table.add_column("events", justify="right")
+    table.add_column("points", justify="right")
+    for term, v in out["breakdown"].items():
+        table.add_row(term.replace("_", " "), f"{v['events_per_100']:.2f}", f"{v['points_per_100']:+.2f}")
+    total = sum(v["points_per_100"] for v in out["breakdown"].values())
+    table.add_row("[bold]score[/]", "", f"[bold]{total:+.2f}[/]")
+    table.add_row("stuck: a chosen move left it in place", f"{out['stuck_rate']:.1%}", "")
+    table.add_row("stay: it chose to stay", f"{out['stay_rate']:.1%}", "")
+    table.caption = f"world {out.get('config', {}).get('world_name', '?')}"
+    return table
 
 
 def _print(out: dict) -> None:
@@ -84,4 +104,5 @@ def _print(out: dict) -> None:
     if "competition_length" in out:
         table.add_row("competition length (mean)", f"{out['competition_length_mean']:.2f}", "2.3")
     console.print(table)
+    console.print(breakdown_table(out))
     console.print(f"[dim]seed {out['seed']}, scale {out['scale']}, {out['wall_s']:.1f} s[/]")

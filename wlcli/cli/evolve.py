@@ -31,6 +31,7 @@ def evolve(
     recipe: str = options.RECIPE,
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
+    world: str = options.WORLD,
     resume: Path = typer.Option(None, "--resume", help="Continue the search in this run folder."),
     workers: int = typer.Option(0, "--workers", min=0, help="Worker processes (local) or tasks per generation (ray)."),
     executor: str = typer.Option("local", "--executor", help="local (in-process / --workers processes) or ray."),
@@ -49,15 +50,15 @@ def evolve(
     if executor not in ("local", "ray"):
         raise WlError(f"--executor {executor!r}: allowed are local, ray")
     if resume is not None:
-        if any(v is not None for v in (method, population, generations, recipe, out)):
+        if any(v is not None for v in (method, population, generations, recipe, out, world)):
             raise WlError(
                 "--resume continues a run with its own settings; give no --method/--population/"
-                "--generations/--recipe/--out with it"
+                "--generations/--recipe/--out/--world with it"
             )
         folder = resume
         state = core.load_state(folder)
     else:
-        plan = resolve(method, None, recipe, seed, scale, sets=sets)
+        plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world)
         quick = scale == "quick"
         search = dict(plan.recipe.search) if plan.recipe else {}
         if quick:  # quick searches are always tiny, whatever the recipe's paper-scale sizes
@@ -69,7 +70,9 @@ def evolve(
         folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
         if folder.exists() and any(folder.iterdir()):
             raise WlError(f"--out {folder} exists and is not empty; use --resume {folder} to continue it")
-        state = core.initial_state(plan.method.name, seed, ga, plan.world, plan.learn, plan.protocol)
+        state = core.initial_state(
+            plan.method.name, seed, ga, plan.world, plan.learn, plan.protocol, world_name=plan.world_name
+        )
         core.save_state(folder, state)
         (folder / "config.json").write_text(
             json.dumps({**plan.to_dict(), "ga": state.ga, "provenance": provenance()}, indent=2)
@@ -111,6 +114,7 @@ def evolve(
             "method": state.method,
             "weights": [g / 100 for g in best["genes"]],
             "seed": state.seed,
+            "world_name": state.world_name,
             "world": state.world,
             "learn": state.learn,
             "evaluate": state.protocol,
@@ -131,6 +135,7 @@ def evolve(
         held_out,
         {
             "ga": state.ga,
+            "world_name": state.world_name,
             "world": state.world,
             "learn": state.learn,
             "evaluate": state.protocol,

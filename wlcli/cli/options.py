@@ -15,6 +15,12 @@ SET = typer.Option(
     help="Override a recipe value: SECTION.KEY=VALUE, SECTION world, learn or evaluate "
     "(e.g. --set learn.net_lr=0.001); repeatable.",
 )
+WORLD = typer.Option(
+    None,
+    "--world",
+    help="World preset NAME (recipes/worlds/NAME.toml: default, spec-1, open, slide) or a world FILE. "
+    "Default: the recipe's, else default.",
+)
 DEVICE = typer.Option(
     None, "--device", help="torch device for the full-space methods' nets (cpu, cuda, ...); default cpu."
 )

@@ -23,11 +23,12 @@ def train(
     seed: int = options.SEED,
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
+    world: str = options.WORLD,
     device: str = options.DEVICE,
     out: Path = typer.Option(None, "--out", help="Run folder to create (default runs/<method>-<time>)."),
 ) -> None:
     """Learn a collection's Q (and W) tables; save them with their config and seed."""
-    plan = resolve(method, weights, recipe, seed, scale, sets=sets, device=device)
+    plan = resolve(method, weights, recipe, seed, scale, sets=sets, device=device, world=world)
     folder = out or Path("runs") / f"{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
     start = time.perf_counter()
     with console.status(f"learning {plan.method.name} ({describe(plan)})"):

@@ -91,10 +91,17 @@ class State:
     history: list = field(default_factory=list)  # [generation, individual, genes[8], fitness]
     seconds: list = field(default_factory=list)  # wall time per finished generation
     format: int = FORMAT
+    world_name: str = "default"  # the world preset's name or the world file's path
 
 
 def initial_state(
-    method: str, seed: int, ga: GAConfig, world: WorldConfig, learning: LearnConfig, protocol: Protocol
+    method: str,
+    seed: int,
+    ga: GAConfig,
+    world: WorldConfig,
+    learning: LearnConfig,
+    protocol: Protocol,
+    world_name: str = "default",
 ) -> State:
     """Generation 0: a uniformly random population."""
     method_ = get_method(method)
@@ -115,6 +122,7 @@ def initial_state(
         0,
         genes.tolist(),
         rng.bit_generator.state,
+        world_name=world_name,
     )
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.experiment.collection import SCALES, LearnConfig, Protocol, configs_dict, parse_weights
-from wlcli.recipe import Recipe, build, load_recipe
+from wlcli.recipe import Recipe, build, load_recipe, load_world
 from wlcli.selection.registry import Method, get_method
 
 DEFAULT_WEIGHTS = np.full(8, 1.0)
@@ -29,6 +29,8 @@ class Plan:
     scale: str
     recipe: Recipe | None
     sets: list | None = None
+    world_name: str = "default"
+    """The world preset's name, or the world file's path."""
 
     def to_dict(self) -> dict:
         return {
@@ -38,6 +40,7 @@ class Plan:
             "scale": self.scale,
             "recipe": self.recipe.path if self.recipe else None,
             "sets": list(self.sets or []),
+            "world_name": self.world_name,
             **configs_dict(self.world, self.learn, self.protocol),
         }
 
@@ -53,10 +56,13 @@ def resolve(
     repeats: int | None = None,
     sets: list[str] | None = None,
     device: str | None = None,
+    world: str | None = None,
 ) -> Plan:
     """Options beat the recipe, the recipe beats the scale's sizes, which beat the defaults.
 
-    `sets` are `--set SECTION.KEY=VALUE` overrides, applied over the recipe's sections.
+    `sets` are `--set SECTION.KEY=VALUE` overrides, applied over the recipe's sections. The world
+    is `world` (a preset name or a world file), else the recipe's preset, else `default`; the
+    recipe's [world] values and then `--set world.KEY=...` apply over it.
     """
     if scale not in SCALES:
         raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
@@ -75,7 +81,8 @@ def resolve(
         r = DEFAULT_WEIGHTS
     learn0, protocol0 = SCALES[scale]
     where = recipe.path if recipe else "recipe"
-    world = build(WorldConfig, WorldConfig(), recipe.world if recipe else {}, f"{where} [world]")
+    base = load_world(world or (recipe.world_preset if recipe else None))
+    world = build(WorldConfig, base.config, recipe.world if recipe else {}, f"{where} [world]")
     learn = build(LearnConfig, learn0, recipe.learn if recipe else {}, f"{where} [learn]")
     protocol = build(Protocol, protocol0, recipe.evaluate if recipe else {}, f"{where} [evaluate]")
     over = parse_sets(sets or [])
@@ -90,7 +97,9 @@ def resolve(
         device_of(learn.device)
     cli = {k: v for k, v in (("steps", steps), ("houses", houses), ("repeats", repeats)) if v is not None}
     protocol = build(Protocol, protocol, cli, "options")
-    return Plan(m, np.asarray(r, dtype=np.float64), world, learn, protocol, seed, scale, recipe, list(sets or []))
+    plan = Plan(m, np.asarray(r, dtype=np.float64), world, learn, protocol, seed, scale, recipe, list(sets or []))
+    plan.world_name = base.name
+    return plan
 
 
 SET_SECTIONS = ("world", "learn", "evaluate")

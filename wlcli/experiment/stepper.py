@@ -29,6 +29,8 @@ class Transition:
     rounds: int | None
     reward: float
     next_state: np.ndarray
+    events: np.ndarray
+    """[N_EVENTS] this step's events (columns EVENT_NAMES)."""
 
 
 class Stepper:
@@ -93,6 +95,7 @@ class Stepper:
             action, k, reward = int(self.ta[0, 0]), int(self.tw[0, 0]), float(self.totals[0])
             if self.comp.sum() > before.sum():
                 rounds = int(np.flatnonzero(self.comp[0] - hist[0])[0])
-        t = Transition(self.t, state, action, AGENT_NAMES[k] if k >= 0 else None, rounds, reward, self.obs)
+        events = self.batch.events[0].copy()
+        t = Transition(self.t, state, action, AGENT_NAMES[k] if k >= 0 else None, rounds, reward, self.obs, events)
         self.t += 1
         return t
