@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce
+.PHONY: install test bench lint clean reproduce sensitivity $(addprefix sensitivity-,$(SENSITIVITY_WORLDS))
 
 install: $(STAMP)
 
@@ -27,21 +27,32 @@ lint: install
 clean:
 	rm -rf $(VENV) build *.egg-info
 
-# The paper-scale comparison from nothing: scores the fixed programs and the unsearched learners
-# (q, hierarchical, q-table), searches every W-method's strengths (--share-q, docs/evolve.md),
-# then rebuilds results/tables and results/figures. Writes into results/runs.new and swaps it
-# in only when every run finished.
-# The search settings are the recipes' [search] sections: 60 x 30 with --share-q, and a
-# population of 30 for w-learning-full (the paper: "population <= 60"), whose 30,000-step
-# replay makes a generation of 60 take 19 s here.
+# The paper-scale comparison from nothing, in one world: scores the fixed programs and the
+# unsearched learners (q, hierarchical, q-table), searches every W-method's strengths with the
+# recipes' [search] settings (docs/evolve.md), writing into DIR.new and swapping it in only when
+# every run finished. $(call comparison,DIR,WORLD)
+FIXED := hand-coded hand-coded-plus random
 SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness w-learning-full
 TRAINED := q hierarchical q-table
+define comparison
+	rm -rf $(1).new
+	for m in $(FIXED); do $(BIN)/wl evaluate --method $$m --seed 1 --world $(2) --out $(1).new/$$m || exit 1; done
+	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/paper/$$m.toml --seed 1 --world $(2) --out $(1).new/$$m || exit 1; done
+	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/paper/$$m.toml --seed 1 --world $(2) --out $(1).new/evolve-$$m || exit 1; done
+	rm -rf $(1).old; [ ! -d $(1) ] || mv $(1) $(1).old
+	mv $(1).new $(1) && rm -rf $(1).old
+endef
+
+# The paper's comparison in the calibrated default world; then the tables and figures.
 reproduce: install
-	rm -rf results/runs.new
-	$(BIN)/wl evaluate --method hand-coded --seed 1 --out results/runs.new/hand-coded
-	$(BIN)/wl evaluate --method random --seed 1 --out results/runs.new/random
-	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/paper/$$m.toml --seed 1 --out results/runs.new/$$m || exit 1; done
-	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/paper/$$m.toml --seed 1 --out results/runs.new/evolve-$$m || exit 1; done
-	rm -rf results/runs.old; [ ! -d results/runs ] || mv results/runs results/runs.old
-	mv results/runs.new results/runs && rm -rf results/runs.old
-	$(BIN)/wl compare --runs results/runs --out results/tables
+	$(call comparison,results/runs,default)
+	$(BIN)/wl compare --out results/tables
+
+# SPEC §9: the same comparison in every other world preset (each calibrated on its own by the
+# plain hand-coded program, and spec-1 as it was), then the tables with results/tables/sensitivity.md.
+SENSITIVITY_WORLDS := spec-1 open slide
+sensitivity: install $(addprefix sensitivity-,$(SENSITIVITY_WORLDS))
+	$(BIN)/wl compare --out results/tables
+
+sensitivity-%: install
+	$(call comparison,results/sensitivity/$*,$*)

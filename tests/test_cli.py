@@ -63,7 +63,7 @@ def test_search_and_compare_have_help(command):
     assert result.exit_code == 0 and "Usage" in result.output
 
 
-RECIPES = sorted(str(p) for p in Path("recipes").rglob("*.toml"))
+RECIPES = sorted(str(p) for p in Path("recipes").rglob("*.toml") if p.parent.name != "worlds")  # worlds: test_worlds
 
 
 @pytest.mark.parametrize("recipe", RECIPES)

@@ -90,10 +90,12 @@ def test_cli_writes_markdown_and_csv(tmp_path):
     result = runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(out), "--figures", str(tmp_path / "f")])
     assert result.exit_code == 0, result.output
     assert "skipped" in result.output
-    for name in ("general", "house_robot", "winners", "competition_length"):
+    for name in ("general", "house_robot", "breakdown", "winners", "competition_length"):
         assert (out / f"{name}.md").is_file() and (out / f"{name}.csv").is_file()
-    csv = pd.read_csv(out / "house_robot.csv")
-    assert csv.loc[csv["method"] == "W=Q", "score [95% CI]"].item() == "12.500 [11.00, 14.00]"
+    csv = pd.read_csv(out / "house_robot.csv").set_index("method")  # tidy: ids, one number per cell
+    assert (csv.loc["wq", "score"], csv.loc["wq", "ci_low"], csv.loc["wq", "ci_high"]) == (12.5, 11.0, 14.0)
+    assert csv.loc["wq", "best_found"] == 15.25 and csv.loc["wq", "title"] == "W=Q"
+    assert csv.loc["hand-coded-plus", "beyond_paper"]
     md = (out / "house_robot.md").read_text().splitlines()
     assert md[0].startswith("| method | memory |")
     assert len([line for line in md if line.startswith("|")]) == 2 + len(core.ROW_ORDER)

@@ -79,7 +79,7 @@ class WorldConfig:
     id_distance: int = 1
     """Chebyshev distance at which a visible human is identified [ours]."""
     action_noise: float = 0.3
-    """Chance per step that the executed action is a uniform draw over the 9 actions instead of the chosen one [ours, SPEC §2.1; calibrated, docs/calibration.md]."""
+    """Chance that a uniform one of the 9 actions is executed, not the chosen [ours, SPEC §2.1; calibrated]."""
     wall_slide: bool = False
     """A diagonal move blocked by a wall moves along its free axis instead, if one is free [ours, SPEC §2.1]."""
     house_attempts: int = 1000

@@ -88,6 +88,8 @@ def load_world(name_or_path: str | None) -> World:
     except ConfigError as err:
         raise WlError(str(err)) from None
     return World(name, config, str(data.get("description", "")), dict(data.get("calibration", {})))
+
+
 PAPER_KEYS = ("memory", "updates_learning", "updates_exploiting", "score", "section", "note")
 
 

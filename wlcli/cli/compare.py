@@ -13,12 +13,21 @@ from rich.table import Table
 from wlcli.cli import app
 from wlcli.cli.console import console, err_console
 from wlcli.errors import WlError
+from wlcli.recipe import load_world, recipes_dir
 from wlcli.results import compare as core
 
 
 @app.command()
 def compare(
-    runs: Path = typer.Option(Path("results/runs"), "--runs", help="Folder holding run folders with result.json."),
+    runs: list[Path] = typer.Option(
+        None,
+        "--runs",
+        help="Folder holding run folders with result.json; repeatable. Default: results/runs, and "
+        "results/sensitivity when it exists (the other worlds' runs, for the sensitivity table).",
+    ),
+    world: str = typer.Option(
+        "default", "--world", help="The world whose records the paper's tables show (a preset name or file)."
+    ),
     out: Path = typer.Option(Path("results/tables"), "--out", help="Where the .md and .csv tables go."),
     figures: Path = typer.Option(
         Path("results/figures"), "--figures", help="Where the PNG figures go (the paper's Figures 1 and 3, ours)."
@@ -31,28 +40,51 @@ def compare(
     executor: str = typer.Option("local", "--executor", help="--rerun's searches: local or ray."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
 ) -> None:
-    """Build the paper's comparison tables (memory, updates, scores beside the paper's) with pandas."""
+    """Build the paper's comparison tables (memory, updates, scores beside the paper's) with pandas.
+
+    Each table is written twice: Markdown for reading (display names, combined cells) and a tidy
+    CSV for programs (method ids, one number per cell). With records from several worlds it also
+    writes the sensitivity table: every method's score per world and which of the paper's
+    orderings hold there.
+    """
+    given = bool(runs)
+    runs = list(runs) if given else [Path("results/runs")]
+    if not given and Path("results/sensitivity").is_dir():
+        runs.append(Path("results/sensitivity"))
     if rerun:
-        _rerun(runs, scale, seed, workers, executor, ray_address)
-    if not runs.is_dir():
-        raise WlError(f"--runs {runs}: no such folder")
-    loaded = core.load_records(runs)
+        _rerun(runs[0], scale, seed, workers, executor, ray_address, world)
+    for folder in runs:
+        if not folder.is_dir():
+            raise WlError(f"--runs {folder}: no such folder")
+    by_world = core.load_by_world(runs)
+    world_key = load_world(world).name
+    loaded = core.load_records(runs, world_key)
     for folder, why in loaded.skipped:
         err_console.print(f"[yellow]skipped[/] {folder}: {why}", soft_wrap=True, highlight=False)
+    # name: (table for reading, tidy table for programs)
     tables = {
-        "general": core.general_table(),
-        "house_robot": core.house_robot_table(loaded),
-        "winners": core.winners_table(loaded),
+        "general": (core.general_table(), core.general_table()),
+        "house_robot": (core.house_robot_table(loaded), core.house_robot_tidy(loaded, world_key)),
+        "breakdown": (core.breakdown_table(loaded), core.breakdown_tidy(loaded, world_key)),
+        "winners": (core.winners_table(loaded), core.winners_table(loaded)),
     }
     competition = core.competition_table(loaded)
     if competition is not None:
-        tables["competition_length"] = competition
+        tables["competition_length"] = (competition, competition)
     out.mkdir(parents=True, exist_ok=True)
-    for name, df in tables.items():
-        _atomic(out / f"{name}.csv", df.to_csv(index=False))
+    for name, (readable, tidy) in tables.items():
+        _atomic(out / f"{name}.csv", tidy.to_csv(index=False))
         notes = "".join(f"\n{line}\n" for line in core.house_robot_notes()) if name == "house_robot" else ""
-        _atomic(out / f"{name}.md", core.to_markdown(df) + notes)
-        _show(name, df)
+        _atomic(out / f"{name}.md", core.to_markdown(readable) + notes)
+        _show(name, readable)
+    worlds = sorted(w for w in by_world if w and by_world[w].records)
+    if len(worlds) > 1:
+        sens = core.sensitivity_tidy(by_world)
+        orders = core.orderings_tidy(by_world)
+        _atomic(out / "sensitivity.csv", sens.to_csv(index=False))
+        _atomic(out / "orderings.csv", orders.to_csv(index=False))
+        _atomic(out / "sensitivity.md", core.sensitivity_markdown(by_world))
+        console.print(f"[dim]sensitivity over {len(worlds)} worlds: {', '.join(worlds)}[/]")
     if not no_figures:
         from wlcli.results.figures import write_figures
 
@@ -61,10 +93,12 @@ def compare(
         for note in notes:
             err_console.print(f"[yellow]{note}[/]")
         console.print(f"[dim]{len(written)} figures in {figures}[/]")
-    console.print(f"[dim]{len(loaded.records)} records from {runs}; tables in {out}[/]")
+    console.print(
+        f"[dim]{len(loaded.records)} records of world {world_key} from {', '.join(map(str, runs))}; tables in {out}[/]"
+    )
 
 
-def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_address: str | None) -> None:
+def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_address: str | None, world: str) -> None:
     """Run what `runs` lacks: a search for the searched methods, a train-and-score for the rest."""
     from wlcli.cli.evaluate import evaluate
     from wlcli.cli.evolve import evolve
@@ -75,19 +109,21 @@ def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_a
         raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
     if executor not in ("local", "ray"):
         raise WlError(f"--executor {executor!r}: allowed are local, ray")
-    have = core.load_records(runs).records if runs.is_dir() else {}
+    world_key = load_world(world).name
+    have = core.load_records(runs, world_key).records if runs.is_dir() else {}
     missing = [name for name in core.ROW_ORDER if name not in have]
     console.print(f"--rerun: {len(missing)} missing ({', '.join(missing) or 'none'}), scale {scale}")
     for name in missing:
-        recipe = Path("recipes/paper") / f"{name}.toml"
+        recipe = recipes_dir() / "paper" / f"{name}.toml"
         recipe_arg = str(recipe) if recipe.is_file() else None
         method = None if recipe_arg else name
         if METHODS[name].searched:
             folder = runs / f"evolve-{name}"
             search = dict(seed=seed, scale=scale, sets=[], workers=workers, executor=executor, ray_address=ray_address)
+            search["world"] = world
             search.update(share_q=True, fitness_repeats=1, rescore=None, population=None, generations=None)
             if folder.exists():  # an interrupted search: continue it
-                evolve(method=None, out=None, recipe=None, resume=folder, **search)
+                evolve(method=None, out=None, recipe=None, resume=folder, **{**search, "world": None})
             else:
                 evolve(method=method, out=folder, recipe=recipe_arg, resume=None, **search)
         else:
@@ -102,6 +138,7 @@ def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_a
                 seed=seed,
                 scale=scale,
                 sets=[],
+                world=world,
                 device=None,
                 json_out=False,
                 out_dir=runs / name,

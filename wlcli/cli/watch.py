@@ -64,7 +64,9 @@ def watch(
         raise WlError(f"--fps {fps}: allowed is 0 or more")
     if run is not None:
         if world_opt is not None:
-            raise WlError(f"--world {world_opt}: a run is watched in the world it learnt in; give no --world with --run")
+            raise WlError(
+                f"--world {world_opt}: a run is watched in the world it learnt in; give no --world with --run"
+            )
         learnt, saved = load_run(run)
         if method and method != saved["method"]:
             raise WlError(f"--method {method} contradicts the run's method {saved['method']}")

@@ -383,7 +383,9 @@ def gather(
     )
 
 
-def summary(method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int, world: WorldConfig | None = None) -> dict:
+def summary(
+    method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int, world: WorldConfig | None = None
+) -> dict:
     """The JSON object of `wl evaluate --json` for collection c."""
     scores = ev.scores[c]
     low, high = bootstrap_ci(scores, np.random.default_rng(child(_root(seed), 2)))

@@ -306,9 +306,7 @@ def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: in
             if t < n_trace:
                 tw[:, t], ta[:, t] = agent, action
     comp = np.zeros((B, MAX_ROUNDS), np.int64)
-    return gather(
-        method, protocol, C, totals, steps, wins, switches, comp, np.zeros(B, np.int64), tw, ta, event_totals
-    )
+    return gather(method, protocol, C, totals, steps, wins, switches, comp, np.zeros(B, np.int64), tw, ta, event_totals)
 
 
 __all__ = ["learn_full", "evaluate_full", "paper_memory", "Policy", "FULL_STATES", "world_ranges"]

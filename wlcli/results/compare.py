@@ -34,6 +34,7 @@ SUMMARY_REQUIRED = (
 )
 ROW_ORDER = (
     "hand-coded",
+    "hand-coded-plus",
     "q",
     "hierarchical",
     "wq",
@@ -56,9 +57,40 @@ class Loaded:
     skipped: list[tuple[str, str]] = field(default_factory=list)
 
 
-def load_records(root: str | Path) -> Loaded:
-    """Every result record below `root` (one level of run folders, or deeper)."""
-    out = Loaded()
+DEFAULT_WORLD = "default"
+
+
+def record_world(rec: dict) -> str:
+    """The world a record was made in: its preset's name or file (records before presets: default)."""
+    return str((rec.get("config") or {}).get("world_name") or DEFAULT_WORLD)
+
+
+def load_records(roots, world: str = DEFAULT_WORLD) -> Loaded:
+    """Every result record below `roots` (a folder or several) made in `world`; the newest per method."""
+    by_world = load_by_world(roots)
+    out = by_world.get(world, Loaded())
+    out.skipped = by_world[""].skipped
+    return out
+
+
+def load_by_world(roots) -> dict[str, Loaded]:
+    """Records below `roots`, grouped by world; key "" holds only the folders skipped, with why."""
+    roots = [roots] if isinstance(roots, (str, Path)) else list(roots)
+    groups: dict[str, Loaded] = {"": Loaded()}
+    for root in roots:
+        for world, loaded in _load_root(root).items():
+            group = groups.setdefault(world, Loaded())
+            group.skipped += loaded.skipped
+            for name, rec in loaded.records.items():
+                old = group.records.get(name)
+                if old is None or rec["created"] > old["created"]:
+                    group.records[name] = rec
+    return groups
+
+
+def _load_root(root: str | Path) -> dict[str, Loaded]:
+    groups: dict[str, Loaded] = {"": Loaded()}
+    out = groups[""]
     for path in sorted(Path(root).rglob(RESULT_FILE)):
         try:
             rec = json.loads(path.read_text())
@@ -74,10 +106,11 @@ def load_records(root: str | Path) -> Loaded:
             out.skipped.append((str(path.parent), str(err)))
             continue
         rec["_folder"] = str(path.parent)
-        old = out.records.get(rec["method"])
+        group = groups.setdefault(record_world(rec), Loaded())
+        old = group.records.get(rec["method"])
         if old is None or rec["created"] > old["created"]:
-            out.records[rec["method"]] = rec
-    return out
+            group.records[rec["method"]] = rec
+    return groups
 
 
 def general_table() -> pd.DataFrame:
@@ -101,7 +134,8 @@ def general_table() -> pd.DataFrame:
             learn = "n"
         rows.append(
             {
-                "method": m.title,
+                "method": name,
+                "title": m.title,
                 "memory": m.symbol,
                 "updates learning (per agent)": learn,
                 "updates exploiting": exploit,
@@ -174,6 +208,206 @@ def house_robot_notes() -> list[str]:
     return [
         f"(*) {m.title}: {m.paper_memory_note}." for m in METHODS.values() if m.paper_memory_note and m.paper_memory
     ]
+
+
+def _paper_number(text) -> float | None:
+    """The paper's updates-per-step cell as a number ("average 2.3" -> 2.3), None if it has none."""
+    for word in str(text).split():
+        try:
+            return float(word)
+        except ValueError:
+            continue
+    return None
+
+
+def house_robot_tidy(loaded: Loaded, world: str = DEFAULT_WORLD) -> pd.DataFrame:
+    """The house-robot table for programs: one row per method id, one number per cell."""
+    rows = []
+    for name in ROW_ORDER:
+        m = METHODS[name]
+        rec = loaded.records.get(name)
+        s = rec["summary"] if rec else {}
+        learns = m.uses_q or m.full_space
+        row = {
+            "world": world,
+            "method": name,
+            "title": m.title,
+            "section": m.section,
+            "beyond_paper": "[beyond the paper]" in m.title or name == "random",
+            "source": rec["kind"] if rec else None,
+            "repeats": s.get("repeats"),
+            "steps": s.get("steps"),
+            "score": s.get("score_per_100"),
+            "ci_low": s["ci95"][0] if rec else None,
+            "ci_high": s["ci95"][1] if rec else None,
+            "best_found": rec.get("search_best") if rec else None,
+            "best_found_ci_low": None,
+            "best_found_ci_high": None,
+            "memory": s.get("memory") if learns else None,
+            "parameters": s.get("parameters", s.get("memory")) if learns and rec else None,
+            "updates_learning": s.get("updates_learning") if learns else None,
+            "updates_exploiting": s.get("updates_exploiting") if learns else None,
+            "stuck_rate": s.get("stuck_rate"),
+            "stay_rate": s.get("stay_rate"),
+            "paper_memory": m.paper_memory,
+            "paper_updates_learning": _paper_number(m.paper_updates_learning),
+            "paper_updates_exploiting": _paper_number(m.paper_updates_exploiting),
+            "paper_score": m.paper_score,
+        }
+        band = (rec or {}).get("search_best_ci")
+        if band:
+            row["best_found_ci_low"], row["best_found_ci_high"] = band
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def breakdown_tidy(loaded: Loaded, world: str = DEFAULT_WORLD) -> pd.DataFrame:
+    """Where each method's points come from: one row per method x reward term (long format)."""
+    rows = []
+    for name in ROW_ORDER:
+        rec = loaded.records.get(name)
+        if rec is None or "breakdown" not in rec["summary"]:
+            continue
+        for term, v in rec["summary"]["breakdown"].items():
+            rows.append(
+                {
+                    "world": world,
+                    "method": name,
+                    "term": term,
+                    "events_per_100": v["events_per_100"],
+                    "points_per_100": v["points_per_100"],
+                }
+            )
+    return pd.DataFrame(rows, columns=["world", "method", "term", "events_per_100", "points_per_100"])
+
+
+def breakdown_table(loaded: Loaded) -> pd.DataFrame:
+    """The breakdown for reading: a row per method, points per 100 steps by term, stuck and stay rates."""
+    rows = []
+    for name in ROW_ORDER:
+        rec = loaded.records.get(name)
+        if rec is None or "breakdown" not in rec["summary"]:
+            continue
+        s = rec["summary"]
+        row = {"method": METHODS[name].title}
+        for term, v in s["breakdown"].items():
+            row[term.replace("_", " ")] = f"{v['points_per_100']:+.2f} ({v['events_per_100']:.2f})"
+        row["score"] = f"{s['score_per_100']:.2f}"
+        row["stuck"] = f"{s['stuck_rate']:.1%}"
+        row["stay"] = f"{s['stay_rate']:.1%}"
+        rows.append(row)
+    return pd.DataFrame(rows, dtype=object)
+
+
+PAPER_ORDERINGS = (
+    ("negotiated", ">", "wq"),
+    ("wq", ">", "w-learning-full"),
+    ("w-learning-full", ">", "hierarchical"),
+    ("w-learning-full", ">", "w-learning"),
+    ("hierarchical", "~", "w-learning"),
+    ("hierarchical", ">", "hand-coded"),
+    ("w-learning", ">", "hand-coded"),
+    ("wq", ">", "hand-coded"),
+    ("negotiated", ">", "hand-coded"),
+    ("hand-coded", ">", "q"),
+)
+"""The paper's orderings (its house-robot table): negotiated > W=Q > W-full > hierarchical ≈
+W-subspaces > hand-coded > monolithic Q, as pairs, with every W-method above hand-coded."""
+
+
+def ordering_verdict(a: dict | None, relation: str, b: dict | None) -> str:
+    """Whether a paper ordering holds between two summaries, judged where their 95% intervals separate.
+
+    '>' : "holds" (a's interval above b's), "reversed" (below), "not separated" (they overlap).
+    '~' : "holds" (they overlap), "differs" (separated). "not run" when either is missing.
+    """
+    if a is None or b is None:
+        return "not run"
+    (a_lo, a_hi), (b_lo, b_hi) = a["ci95"], b["ci95"]
+    above, below = a_lo > b_hi, a_hi < b_lo
+    if relation == "~":
+        return "differs" if (above or below) else "holds"
+    return "holds" if above else ("reversed" if below else "not separated")
+
+
+def sensitivity_tidy(by_world: dict[str, Loaded]) -> pd.DataFrame:
+    """Per world and method: the held-out score, its interval, and the ratio to that world's hand-coded."""
+    rows = []
+    for world in sorted(w for w in by_world if w):
+        loaded = by_world[world]
+        hand = loaded.records.get("hand-coded")
+        hand_score = hand["summary"]["score_per_100"] if hand else None
+        for name in ROW_ORDER:
+            rec = loaded.records.get(name)
+            if rec is None:
+                continue
+            s = rec["summary"]
+            ratio = s["score_per_100"] / hand_score if hand_score not in (None, 0) else None
+            rows.append(
+                {
+                    "world": world,
+                    "method": name,
+                    "score": s["score_per_100"],
+                    "ci_low": s["ci95"][0],
+                    "ci_high": s["ci95"][1],
+                    "ratio_to_hand_coded": ratio,
+                    "above_hand_coded": ordering_verdict(s, ">", hand["summary"] if hand else None)
+                    if name != "hand-coded"
+                    else None,
+                    "paper_score": METHODS[name].paper_score,
+                }
+            )
+    return pd.DataFrame(
+        rows,
+        columns=[
+            "world",
+            "method",
+            "score",
+            "ci_low",
+            "ci_high",
+            "ratio_to_hand_coded",
+            "above_hand_coded",
+            "paper_score",
+        ],
+    )
+
+
+def orderings_tidy(by_world: dict[str, Loaded]) -> pd.DataFrame:
+    """Per world, each of the paper's orderings and whether it holds where intervals separate."""
+    rows = []
+    for world in sorted(w for w in by_world if w):
+        recs = by_world[world].records
+        for a, rel, b in PAPER_ORDERINGS:
+            sa, sb = (recs[n]["summary"] if n in recs else None for n in (a, b))
+            rows.append({"world": world, "ordering": f"{a} {rel} {b}", "verdict": ordering_verdict(sa, rel, sb)})
+    return pd.DataFrame(rows, columns=["world", "ordering", "verdict"])
+
+
+def sensitivity_markdown(by_world: dict[str, Loaded]) -> str:
+    """Two tables for reading: scores (ratio to hand-coded) per method x world, and the orderings."""
+    tidy = sensitivity_tidy(by_world)
+    worlds = sorted(w for w in by_world if w)
+    lines = ["Held-out score per 100 steps [95% CI] (ratio to that world's hand-coded)\n"]
+    rows = []
+    for name in ROW_ORDER:
+        row = {"method": METHODS[name].title, "paper": METHODS[name].paper_score}
+        for world in worlds:
+            hit = tidy[(tidy.world == world) & (tidy.method == name)]
+            if hit.empty:
+                row[world] = None
+                continue
+            r = hit.iloc[0]
+            ratio = "" if pd.isna(r.ratio_to_hand_coded) else f" ({r.ratio_to_hand_coded:.2f})"
+            row[world] = f"{r.score:.2f} [{r.ci_low:.2f}, {r.ci_high:.2f}]{ratio}"
+        rows.append(row)
+    lines.append(to_markdown(pd.DataFrame(rows, dtype=object)))
+    lines.append("\nThe paper's orderings, judged where the 95% intervals separate\n")
+    orders = orderings_tidy(by_world)
+    wide = orders.pivot(index="ordering", columns="world", values="verdict").reindex(
+        [f"{a} {r} {b}" for a, r, b in PAPER_ORDERINGS]
+    )
+    lines.append(to_markdown(wide.reset_index()))
+    return "\n".join(lines)
 
 
 def competition_table(loaded: Loaded) -> pd.DataFrame | None:
