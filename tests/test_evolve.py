@@ -21,7 +21,7 @@ from wlcli.experiment.collection import LearnConfig, Protocol
 runner = CliRunner()
 TINY_LEARN = LearnConfig(q_steps=2_000, w_steps=1_000)
 TINY_PROTOCOL = Protocol(steps=600, houses=3, repeats=2)
-GA = core.GAConfig(population=6, generations=3)
+GA = core.GAConfig(population=6, generations=3, finalists=2, final_repeats=2)
 
 
 def fresh(method="negotiated", seed=4):
@@ -74,7 +74,12 @@ def test_worker_processes_give_the_same_history(tmp_path):
 
 
 def test_each_generation_carries_the_last_ones_best(tmp_path):
-    state = core.run(tmp_path / "s", fresh(seed=2), core.Executor())
+    ga = core.GAConfig(population=6, generations=3, rank="draw", finalists=0)
+    state = core.run(
+        tmp_path / "s",
+        core.initial_state("negotiated", 2, ga, WorldConfig(), TINY_LEARN, TINY_PROTOCOL),
+        core.Executor(),
+    )
     assert len(state.history) == GA.generations * GA.population
     for g in range(GA.generations - 1):
         rows = sorted((r for r in state.history if r[0] == g), key=lambda r: -r[3])
@@ -235,3 +240,117 @@ def test_share_q_search_resumes_and_splits_identically(tmp_path, method):
     assert split.history == local.history
     _, held_out = core.rescore(local, 2)
     assert held_out["updates_learning"] > 0
+
+
+# --- noise control: ranking by every draw, the final round, an honest estimate ---------------
+class ToyExecutor:
+    """A known fitness plus Normal(0, sd) noise per repetition, seeded like the real executor."""
+
+    def __init__(self, sd: float = 3.0) -> None:
+        self.sd = sd
+
+    @staticmethod
+    def truth(genes: np.ndarray) -> np.ndarray:
+        return -np.abs(np.asarray(genes, float) - 60.0).sum(axis=-1) / 40.0  # best: every gene 60, truth 0
+
+    def __call__(self, state, genes, generation=None, repeats=None, houses=None, per_repeat=False, individuals=None):
+        g = state.generation if generation is None else generation
+        reps = repeats or state.ga["fitness_repeats"]
+        h = g if houses is None else houses
+        ids = range(len(genes)) if individuals is None else individuals
+        out = np.array(
+            [
+                self.truth(genes[j]) + np.random.default_rng([state.seed, g, h, int(i)]).normal(0.0, self.sd, reps)
+                for j, i in enumerate(ids)
+            ]
+        )
+        return out if per_repeat else out.mean(axis=1)
+
+
+def toy_state(seed: int, **ga):
+    config = core.GAConfig(**{"population": 10, "generations": 4, **ga})
+    return core.initial_state("wq", seed, config, WorldConfig(), TINY_LEARN, TINY_PROTOCOL)
+
+
+def test_genotype_means_pool_every_draw():
+    history = [[0, 0, [1] * 8, 4.0], [0, 1, [2] * 8, 9.0], [1, 0, [1] * 8, 6.0], [1, 1, [3] * 8, 5.0]]
+    means = core.genotype_means(history)
+    assert means[(1,) * 8] == (5.0, 2) and means[(2,) * 8] == (9.0, 1)
+    assert [k for k, _m, _n in core.ranked_genotypes(history)] == [(2,) * 8, (1,) * 8, (3,) * 8]
+
+
+def test_the_estimate_covers_the_truth_at_its_stated_rate(tmp_path):
+    """Over many toy searches the pick's 95% interval covers its true fitness ~95% of the time,
+    and the estimate is unbiased, while the best single draw (the old report) overstates it."""
+    toy = ToyExecutor(sd=3.0)
+    covered, errors, old_errors = 0, [], []
+    n = 120
+    for seed in range(n):
+        state = core.run(tmp_path / f"s{seed}", toy_state(seed, final_repeats=12), toy)
+        best = core.best_of(state)
+        true = float(toy.truth(np.array(best["genes"])))
+        lo, hi = best["estimate_ci95"]
+        covered += lo <= true <= hi
+        errors.append(best["estimate"] - true)
+        g, i, genes, fit = max(state.history, key=lambda row: row[3])
+        old_errors.append(fit - float(toy.truth(np.array(genes))))
+    assert 0.86 <= covered / n <= 1.0
+    assert abs(np.mean(errors)) < 0.35  # se of the mean error: 3 / sqrt(12 * 120) ~ 0.08
+    assert np.mean(old_errors) > 3.0  # the max of 40 draws of sd 3 sits ~2 sd above its truth
+
+
+def test_the_final_round_picks_better_than_the_best_single_draw(tmp_path):
+    toy = ToyExecutor(sd=3.0)
+    new, old = [], []
+    for seed in range(40):
+        state = core.run(tmp_path / f"s{seed}", toy_state(seed, generations=6), toy)
+        new.append(float(toy.truth(np.array(core.best_of(state)["genes"]))))
+        g, i, genes, fit = max(state.history, key=lambda row: row[3])
+        old.append(float(toy.truth(np.array(genes))))
+    assert np.mean(new) > np.mean(old)
+
+
+def test_resume_after_the_last_generation_runs_the_final_round_once(tmp_path):
+    whole = core.run(tmp_path / "whole", fresh(seed=5), core.Executor())
+    assert whole.final is not None and len(whole.seconds) == GA.generations + 1
+
+    def stop_at_the_end(state, fitness, seconds):
+        if state.generation == GA.generations:
+            raise KeyboardInterrupt  # after the last generation's checkpoint, before the final round
+
+    with pytest.raises(KeyboardInterrupt):
+        core.run(tmp_path / "cut", fresh(seed=5), core.Executor(), stop_at_the_end)
+    assert core.load_state(tmp_path / "cut").final is None
+    resumed = core.run(tmp_path / "cut", core.load_state(tmp_path / "cut"), core.Executor())
+    assert resumed.final == whole.final and core.best_of(resumed) == core.best_of(whole)
+    again = core.run(tmp_path / "cut", core.load_state(tmp_path / "cut"), core.Executor())
+    assert again.final == whole.final and len(again.seconds) == len(resumed.seconds)  # not run twice
+
+
+def test_worker_processes_give_the_same_final_round(tmp_path):
+    local = core.run(tmp_path / "a", fresh(seed=7), core.Executor())
+    pool = core.Executor(workers=2)
+    try:
+        split = core.run(tmp_path / "b", fresh(seed=7), pool)
+    finally:
+        pool.close()
+    assert split.final == local.final
+
+
+def test_rescore_relearns_the_pick_from_its_final_seed(tmp_path):
+    state = core.run(tmp_path / "s", fresh(seed=3), core.Executor())
+    best = core.best_of(state)
+    assert best["generation"] == core.FINAL and best["individual"] == state.final["pick"]
+    learnt, held = core.rescore(state, 2)
+    again = core.Executor()(state, np.array([best["genes"]]), core.FINAL, 2, 12345, True, [best["individual"]])
+    assert learnt.strengths[0].tolist() == [g / 100 for g in best["genes"]] and again.shape == (1, 2)
+    assert held["scores"] != state.final["estimate_scores"][:2]  # held-out houses are not the confirmation ones
+
+
+@pytest.mark.parametrize(
+    "settings, message",
+    [({"finalists": -1}, "finalists -1"), ({"rank": "best"}, "rank 'best'"), ({"final_repeats": 1}, "final_repeats 1")],
+)
+def test_bad_final_round_settings(settings, message):
+    with pytest.raises(core.WlError, match=message):
+        core.GAConfig(**settings)

@@ -121,7 +121,8 @@ def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_a
             folder = runs / f"evolve-{name}"
             search = dict(seed=seed, scale=scale, sets=[], workers=workers, executor=executor, ray_address=ray_address)
             search["world"] = world
-            search.update(share_q=True, fitness_repeats=1, rescore=None, population=None, generations=None)
+            search.update(share_q=None, fitness_repeats=None, rescore=None, population=None, generations=None)
+            search.update(finalists=None, rank=None)  # the recipe's [search] settings, as make reproduce uses them
             if folder.exists():  # an interrupted search: continue it
                 evolve(method=None, out=None, recipe=None, resume=folder, **{**search, "world": None})
             else:

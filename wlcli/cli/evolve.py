@@ -44,13 +44,24 @@ def evolve(
     fitness_repeats: int = typer.Option(
         None, "--fitness-repeats", help="Protocol repetitions per fitness (default: the recipe's, else the paper's 1)."
     ),
-    rescore: int = typer.Option(None, "--rescore", min=1, help="Held-out repetitions for the best (default: K)."),
+    rescore: int = typer.Option(
+        None,
+        "--rescore",
+        min=1,
+        help="Held-out repetitions for the best (default: final_repeats after a final round, else K).",
+    ),
+    rank: str = typer.Option(
+        None, "--rank", help="Rank by each genotype's mean over all its draws (mean) or by this generation's (draw)."
+    ),
+    finalists: int = typer.Option(
+        None, "--finalists", help="Best-ranked genotypes re-scored at the end to pick one (0: the best single draw)."
+    ),
 ) -> None:
     """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses."""
     if executor not in ("local", "ray"):
         raise WlError(f"--executor {executor!r}: allowed are local, ray")
     if resume is not None:
-        if any(v is not None for v in (method, population, generations, recipe, out, world)):
+        if any(v is not None for v in (method, population, generations, recipe, out, world, finalists, rank)):
             raise WlError(
                 "--resume continues a run with its own settings; give no --method/--population/"
                 "--generations/--recipe/--out/--world with it"
@@ -64,7 +75,7 @@ def evolve(
         if quick:  # quick searches are always tiny, whatever the recipe's paper-scale sizes
             search.update(population=QUICK_SEARCH[0], generations=QUICK_SEARCH[1])
         cli = {"population": population, "generations": generations}
-        cli.update(fitness_repeats=fitness_repeats, share_q=share_q)
+        cli.update(fitness_repeats=fitness_repeats, share_q=share_q, finalists=finalists, rank=rank)
         search.update({k: v for k, v in cli.items() if v is not None})
         ga = core.GAConfig(**search)
         folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
@@ -101,7 +112,7 @@ def evolve(
     finally:
         pool.close()
     best = core.best_of(state)
-    repeats = rescore or state.protocol["repeats"]
+    repeats = rescore or (state.ga["final_repeats"] if state.final is not None else state.protocol["repeats"])
     with console.status(f"re-scoring the best on {repeats} held-out repetitions"):
         learnt, held_out = core.rescore(state, repeats)
     best_dir = folder / "best"
@@ -143,11 +154,20 @@ def evolve(
             "found": best,
         },
         search_best=best["fitness"],
+        search_best_ci=best.get("estimate_ci95"),
     )
     table = Table(title=f"{state.method}: best of {total} generations x {state.ga['population']}")
     table.add_column("measure")
     table.add_column("value", justify="right")
-    table.add_row("search's best fitness (a max over noisy scores)", f"{best['fitness']:.3f}")
+    if "estimate" in best:
+        lo, hi = best["estimate_ci95"]
+        n = state.ga["final_repeats"]
+        table.add_row(
+            f"the pick's estimate, {n} confirmation repetitions", f"{best['estimate']:.3f} [{lo:.3f}, {hi:.3f}]"
+        )
+        table.add_row("its mean fitness in the search", f"{best['search_mean']:.3f} over {best['search_draws']} draws")
+    else:
+        table.add_row("search's best fitness (a max over noisy scores)", f"{best['fitness']:.3f}")
     low, high = held_out["ci95"]
     table.add_row(f"held-out score, {repeats} repetitions", f"{held_out['score_per_100']:.3f} [{low:.3f}, {high:.3f}]")
     table.add_row("strengths", ", ".join(f"{k}={v:.2f}" for k, v in best["weights"].items()))

@@ -2,14 +2,27 @@
 
 Genes are the eight r_i in hundredths, 1..100 (r in [0.01, 1.00] by steps of 0.01, as the
 paper's). Fitness is the score of the collection those strengths learn, under the protocol
-with one repetition; the agents never see it. Each generation is evaluated as one batch: all
-P collections learn side by side (one per world), then play the same houses.
+with `fitness_repeats` repetitions; the agents never see it. Each generation is evaluated as one
+batch: all P collections learn side by side (one per world), then play the same houses.
+
+Noise control (docs/evolve.md): one repetition's score has a standard deviation of about 3,
+so the best single draw of a search is mostly luck. Three things keep the reported figure
+honest and the pick good:
+    - a genotype's fitness is its mean over every draw it has had (each appearance is a new
+      learning and new houses), and selection and elitism rank by that mean, so elites that
+      survive pile up draws and a lucky one regresses;
+    - at the end the `finalists` genotypes with the best means are learnt afresh and scored on
+      `final_repeats` repetitions of selection houses; the best of them is the pick;
+    - the pick's reported estimate is its score on as many repetitions of confirmation houses,
+      never seen by any choice, with a 95% interval; the held-out re-score is a third set.
 
 Seeds, all below one root `SeedSequence(seed)` and independent of how a generation is split
 into batches or processes:
     (10, g, i)  the learning of individual i of generation g
     (11, g)     the houses of generation g (common to its individuals)
     (12,)       the held-out houses of the final re-score, never used by the search
+    (10, FINAL, f), (14, FINAL)   the finalists' learning (FINAL = 100000)
+    (11, FINAL), (11, FINAL + 1)  the finalists' selection houses, the pick's confirmation houses
     the GA's own draws: one numpy Generator, its state saved in every checkpoint.
 
 Operators (our own; docs/evolve.md says why no library): tournament selection of size 3,
@@ -37,12 +50,15 @@ from wlcli.agents.collection import AGENT_KEYS, N_ACTIONS, N_AGENTS, N_STATES
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.experiment.collection import LearnConfig, Protocol, child, evaluate, learn, summary
+from wlcli.results.stats import bootstrap_ci
 from wlcli.selection.registry import get_method
 
 CHECKPOINT = "checkpoint.json"
 Q_AGENT = np.repeat(np.arange(N_AGENTS), N_STATES * N_ACTIONS)  # the agent of each Q entry
 FORMAT = 1
 GENE_MIN, GENE_MAX = 1, 100
+FINAL = 100_000
+"""The generation number of the final round's seeds (no search reaches it)."""
 
 
 @dataclass(frozen=True)
@@ -63,8 +79,20 @@ class GAConfig:
     """Protocol repetitions per fitness (the paper: one); more cut the noise the best feeds on."""
     share_q: bool = False
     """Learn the Q phase once per generation at r = 1 and scale it by each r_i (exact, docs/evolve.md)."""
+    rank: str = "mean"
+    """Selection and elitism rank by `mean` (a genotype's mean over all its draws) or this generation's `draw`."""
+    finalists: int = 5
+    """Genotypes with the best mean fitness re-scored at the end to pick one (0: the best single draw)."""
+    final_repeats: int = 20
+    """Repetitions for each finalist's selection score, and again for the pick's confirmation estimate."""
 
     def __post_init__(self) -> None:
+        if self.rank not in ("mean", "draw"):
+            raise WlError(f"rank {self.rank!r} is not allowed: allowed are mean, draw")
+        if self.finalists < 0:
+            raise WlError(f"finalists {self.finalists} is out of range: allowed is 0 or more")
+        if self.final_repeats < 2:
+            raise WlError(f"final_repeats {self.final_repeats} is out of range: allowed is at least 2")
         if self.fitness_repeats < 1:
             raise WlError(f"--fitness-repeats {self.fitness_repeats} is out of range: allowed is at least 1")
         if self.population < 2:
@@ -92,6 +120,7 @@ class State:
     seconds: list = field(default_factory=list)  # wall time per finished generation
     format: int = FORMAT
     world_name: str = "default"  # the world preset's name or the world file's path
+    final: dict | None = None  # the final round, once run: finalists, their scores, the pick, its estimate
 
 
 def initial_state(
@@ -132,11 +161,40 @@ def _searched() -> list[str]:
     return [m.name for m in METHODS.values() if m.searched]
 
 
-def next_generation(genes: np.ndarray, fitness: np.ndarray, ga: GAConfig, rng: np.random.Generator) -> np.ndarray:
-    """Selection, crossover, mutation, elitism: genes [P, 8] ints with fitness [P] -> the next [P, 8]."""
+def genotype_means(history: list) -> dict[tuple, tuple[float, int]]:
+    """Every genotype's mean fitness over all its draws in `history`, and their number."""
+    sums: dict[tuple, list] = {}
+    for _g, _i, genes, fit in history:
+        entry = sums.setdefault(tuple(genes), [0.0, 0])
+        entry[0] += fit
+        entry[1] += 1
+    return {k: (total / n, n) for k, (total, n) in sums.items()}
+
+
+def ranked_genotypes(history: list) -> list[tuple[tuple, float, int]]:
+    """Genotypes by mean fitness, best first (ties: more draws, then first seen): (genes, mean, draws)."""
+    means = genotype_means(history)
+    order = {}
+    for _g, _i, genes, _f in history:
+        order.setdefault(tuple(genes), len(order))
+    return sorted(((k, m, n) for k, (m, n) in means.items()), key=lambda t: (-t[1], -t[2], order[t[0]]))
+
+
+def next_generation(
+    genes: np.ndarray,
+    fitness: np.ndarray,
+    ga: GAConfig,
+    rng: np.random.Generator,
+    elite_genes: np.ndarray | None = None,
+) -> np.ndarray:
+    """Selection, crossover, mutation, elitism: genes [P, 8] ints with fitness [P] -> the next [P, 8].
+
+    `elite_genes` [E, 8] are carried over unchanged (default: the `ga.elites` fittest of `genes`).
+    """
     P = genes.shape[0]
     order = np.argsort(-fitness, kind="stable")
-    children = [genes[i].copy() for i in order[: ga.elites]]
+    elites = genes[order[: ga.elites]] if elite_genes is None else np.asarray(elite_genes)[: ga.elites]
+    children = [g.copy() for g in elites]
     while len(children) < P:
         a, b = (genes[_tournament(fitness, ga.tournament, rng)] for _ in range(2))
         if rng.random() < ga.crossover:
@@ -185,10 +243,13 @@ def fitness_of(
     protocol: dict,
     repeats: int = 1,
     share_q: bool = False,
+    houses: int | None = None,
+    per_repeat: bool = False,
 ) -> np.ndarray:
     """Mean score over `repeats` protocol repetitions of some individuals of one generation.
 
-    One batch; pure given its arguments.
+    One batch; pure given its arguments. `houses` names the generation whose houses are played
+    (default `generation`); `per_repeat` returns the scores [n, repeats] instead of their mean.
 
     Top-level and plain-argument, so a worker process (or a Ray task) can run any slice of a
     generation and return exactly what the whole batch would have.
@@ -205,7 +266,8 @@ def fitness_of(
         )
     learnt = learn(m, strengths, world_cfg, LearnConfig(**learning), seeds, start_q=start_q)
     fitness = Protocol(**{**protocol, "repeats": repeats})
-    return evaluate(m, learnt, world_cfg, fitness, child(root, 11, generation)).scores.mean(axis=1)
+    scores = evaluate(m, learnt, world_cfg, fitness, child(root, 11, generation if houses is None else houses)).scores
+    return scores if per_repeat else scores.mean(axis=1)
 
 
 class Executor:
@@ -231,20 +293,32 @@ class Executor:
             context = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
-    def __call__(self, state: State, genes: np.ndarray) -> np.ndarray:
-        repeats = state.ga.get("fitness_repeats", 1)
+    def __call__(
+        self,
+        state: State,
+        genes: np.ndarray,
+        generation: int | None = None,
+        repeats: int | None = None,
+        houses: int | None = None,
+        per_repeat: bool = False,
+        individuals: list[int] | None = None,
+    ) -> np.ndarray:
+        """Fitness of `genes` as `individuals` (default 0..P-1) of `generation` (default: the state's next one)."""
+        repeats = repeats or state.ga.get("fitness_repeats", 1)
         share = state.ga.get("share_q", False)
-        rest = (state.generation, state.seed, state.world, state.learn, state.protocol, repeats, share)
+        g = state.generation if generation is None else generation
+        rest = (g, state.seed, state.world, state.learn, state.protocol, repeats, share, houses, per_repeat)
         P = genes.shape[0]
+        ids = np.arange(P) if individuals is None else np.asarray(individuals, dtype=np.int64)
         if self._pool is None and self._remote is None:
-            return fitness_of(state.method, genes, list(range(P)), *rest)
+            return fitness_of(state.method, genes, ids.tolist(), *rest)
         chunks = [c for c in np.array_split(np.arange(P), max(1, self.workers)) if c.size]
         if self._remote is not None:
             import ray
 
-            refs = [self._remote.remote(state.method, genes[c], c.tolist(), *rest) for c in chunks]
+            refs = [self._remote.remote(state.method, genes[c], ids[c].tolist(), *rest) for c in chunks]
             return np.concatenate(ray.get(refs))
-        futures = [self._pool.submit(fitness_of, state.method, genes[c], c.tolist(), *rest) for c in chunks]
+        futures = [self._pool.submit(fitness_of, state.method, genes[c], ids[c].tolist(), *rest) for c in chunks]
         return np.concatenate([f.result() for f in futures])
 
     def close(self) -> None:
@@ -282,7 +356,13 @@ def run(
         rng = np.random.default_rng()
         rng.bit_generator.state = state.rng_state
         state.history.extend([state.generation, i, genes[i].tolist(), float(fitness[i])] for i in range(genes.shape[0]))
-        nxt = next_generation(genes, fitness, ga, rng)
+        if ga.rank == "mean":  # rank by every draw so far: survivors pile up draws, luck regresses
+            means = genotype_means(state.history)
+            ranked = np.array([means[tuple(g)][0] for g in genes.tolist()])
+            elite = np.array([k for k, _m, _n in ranked_genotypes(state.history)[: ga.elites]], dtype=np.int64)
+            nxt = next_generation(genes, ranked, ga, rng, elite_genes=elite.reshape(-1, N_AGENTS))
+        else:
+            nxt = next_generation(genes, fitness, ga, rng)
         state.genes = nxt.tolist()
         state.rng_state = rng.bit_generator.state
         state.seconds.append(time.perf_counter() - start)
@@ -290,11 +370,54 @@ def run(
         save_state(folder, state)
         if on_generation is not None:
             on_generation(state, fitness, state.seconds[-1])
+    if ga.finalists > 0 and state.final is None:
+        start = time.perf_counter()
+        state.final = final_round(state, executor)
+        state.seconds.append(time.perf_counter() - start)
+        save_state(folder, state)
     return state
 
 
+def final_round(state: State, executor: Executor) -> dict:
+    """Learn the best-ranked genotypes afresh, pick one on selection houses, estimate it on confirmation houses.
+
+    Pure given the state (seeds (10/14, FINAL, f) and houses (11, FINAL), (11, FINAL + 1)).
+    """
+    ga = GAConfig(**state.ga)
+    top = ranked_genotypes(state.history)[: ga.finalists]
+    genes = np.array([k for k, _m, _n in top], dtype=np.int64)
+    selection = executor(state, genes, FINAL, ga.final_repeats, FINAL, per_repeat=True)
+    pick = int(np.argmax(selection.mean(axis=1)))
+    confirm = executor(state, genes[pick : pick + 1], FINAL, ga.final_repeats, FINAL + 1, True, [pick])[0]
+    low, high = bootstrap_ci(confirm, np.random.default_rng(child(np.random.SeedSequence(state.seed), 15)))
+    return {
+        "finalists": [
+            {"genes": [int(v) for v in k], "search_mean": m, "search_draws": n, "selection": float(sel.mean())}
+            for (k, m, n), sel in zip(top, selection)
+        ],
+        "pick": pick,
+        "estimate": float(confirm.mean()),
+        "estimate_ci95": [float(low), float(high)],
+        "estimate_scores": [float(v) for v in confirm],
+    }
+
+
 def best_of(state: State) -> dict:
-    """The individual with the highest fitness in the whole history (first found on ties)."""
+    """The search's pick: the final round's (with its estimate), else the best single draw in the history."""
+    if state.final is not None:
+        f = state.final
+        chosen = f["finalists"][f["pick"]]
+        return {
+            "generation": FINAL,
+            "individual": f["pick"],
+            "genes": chosen["genes"],
+            "fitness": f["estimate"],
+            "estimate": f["estimate"],
+            "estimate_ci95": f["estimate_ci95"],
+            "search_mean": chosen["search_mean"],
+            "search_draws": chosen["search_draws"],
+            "weights": {k: v / 100.0 for k, v in zip(AGENT_KEYS, chosen["genes"])},
+        }
     g, i, genes, fit = max(state.history, key=lambda row: row[3])
     return {
         "generation": g,

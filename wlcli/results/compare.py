@@ -193,7 +193,7 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
                     "updates L / E": (
                         f"{s['updates_learning']:.2f} / {s['updates_exploiting']:.2f}" if learns else "n/applicable"
                     ),
-                    "best found": None if best is None else f"{best:.3f}",
+                    "best found": _best_cell(best, rec.get("search_best_ci")),
                     "score [95% CI]": f"{s['score_per_100']:.3f} [{s['ci95'][0]:.2f}, {s['ci95'][1]:.2f}]",
                     "from": f"{rec['kind']}, {s.get('repeats', '?')} x {s.get('steps', '?')} steps",
                 }
@@ -201,6 +201,12 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
         row.update({"paper memory": p_mem, "paper updates L / E": f"{p_learn} / {p_exploit}", "paper score": p_score})
         rows.append(row)
     return pd.DataFrame(rows, dtype=object)
+
+
+def _best_cell(best: float | None, band: list | None) -> str | None:
+    if best is None:
+        return None
+    return f"{best:.3f}" if not band else f"{best:.3f} [{band[0]:.2f}, {band[1]:.2f}]"
 
 
 def house_robot_notes() -> list[str]:

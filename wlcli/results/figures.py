@@ -6,7 +6,8 @@
   from the best negotiated collection (or the hand-coded program when none was searched).
 - figure3_competition.png: negotiated W-learning's competition length over 200 steps of its
   best collection, and the histogram over the evaluation (the paper's Figure 3).
-- search_curves.png: best and mean fitness per generation, one panel per searched method.
+- search_curves.png: per generation the leader's mean over its draws and the generation's mean, then
+  the pick's estimate and its held-out score with 95% intervals, one panel per searched method.
 - scores.png: score per 100 steps with 95% intervals per method, the paper's figure beside.
 
 A figure whose runs are missing is skipped (and named in the returned notes), not faked.
@@ -104,12 +105,28 @@ def figure3(loaded: Loaded, path: Path, seed: int = 1) -> Path | None:
     return _save(fig, path)
 
 
+def leader_curve(history: pd.DataFrame) -> pd.Series:
+    """Per generation g, the best genotype mean over all draws up to g (what the search ranks by).
+
+    `history` has columns generation, r_d ... r_f, fitness (generations.csv).
+    """
+    genes = [c for c in history.columns if c.startswith("r_")]
+    out = {}
+    for g in sorted(history["generation"].unique()):
+        upto = history[history["generation"] <= g]
+        out[g] = upto.groupby(genes)["fitness"].mean().max()
+    return pd.Series(out)
+
+
 def search_curves(loaded: Loaded, path: Path) -> Path | None:
     panels = []
     for name, rec in loaded.records.items():
         csv = Path(rec.get("_folder", "")) / "generations.csv"
         if rec["kind"] == "evolve" and csv.is_file():
-            panels.append((name, pd.read_csv(csv).groupby("generation")["fitness"].agg(["max", "mean"])))
+            history = pd.read_csv(csv)
+            curves = history.groupby("generation")["fitness"].agg(["mean"])
+            curves["leader"] = leader_curve(history)
+            panels.append((name, curves, rec))
     if not panels:
         return None
     panels.sort(key=lambda p: ROW_ORDER.index(p[0]) if p[0] in ROW_ORDER else 99)
@@ -118,17 +135,32 @@ def search_curves(loaded: Loaded, path: Path) -> Path | None:
     fig, axes = plt.subplots(
         rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False, sharey=True, layout="constrained"
     )
-    for ax, (name, g) in zip(axes.flat, panels):
-        ax.plot(g.index, g["max"], label="best")
-        ax.plot(g.index, g["mean"], label="mean")
-        held = loaded.records[name]["summary"]["score_per_100"]
-        ax.axhline(held, color="k", ls=":", lw=1, label="best, held out")
+    for ax, (name, g, rec) in zip(axes.flat, panels):
+        ax.plot(g.index, g["leader"], label="leader's mean over its draws")
+        ax.plot(g.index, g["mean"], label="generation mean")
+        band = rec.get("search_best_ci")
+        end = g.index.max() + 1
+        if band:
+            best = rec["search_best"]
+            ax.errorbar([end], [best], yerr=[[best - band[0]], [band[1] - best]], fmt="o", color="C3", capsize=3)
+            ax.plot([], [], "o", color="C3", label="pick's estimate [95% CI]")
+        s = rec["summary"]
+        lo, hi = s["ci95"]
+        ax.errorbar(
+            [end + 0.6],
+            [s["score_per_100"]],
+            yerr=[[s["score_per_100"] - lo], [hi - s["score_per_100"]]],
+            fmt="s",
+            color="k",
+            capsize=3,
+        )
+        ax.plot([], [], "s", color="k", label="pick, held out [95% CI]")
         ax.set_title(METHODS[name].title, fontsize=9)
         ax.set_xlabel("generation")
     for ax in list(axes.flat)[len(panels) :]:
         ax.set_axis_off()
     axes[0, 0].set_ylabel("fitness (score per 100 steps)")
-    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].legend(fontsize=7)
     return _save(fig, path)
 
 

@@ -93,7 +93,14 @@ def load_run(folder: str | Path) -> tuple[Learnt, dict]:
     return learnt, config
 
 
-def save_result(folder: str | Path, kind: str, summary: dict, config: dict, search_best: float | None = None) -> Path:
+def save_result(
+    folder: str | Path,
+    kind: str,
+    summary: dict,
+    config: dict,
+    search_best: float | None = None,
+    search_best_ci: list | None = None,
+) -> Path:
     """Write `folder/result.json` (the record `wl compare` reads), via a temporary file and a rename."""
     from datetime import datetime
 
@@ -107,6 +114,7 @@ def save_result(folder: str | Path, kind: str, summary: dict, config: dict, sear
         "method": summary["method"],
         "summary": summary,
         "search_best": search_best,
+        "search_best_ci": search_best_ci,
         "config": config,
         "provenance": provenance(),
         "created": datetime.now(UTC).isoformat(),
