@@ -126,3 +126,13 @@ def test_evolve_takes_its_search_settings_from_the_recipe(tmp_path):
     assert runner.invoke(app, args).exit_code == 0
     ga = json.loads((out2 / "checkpoint.json").read_text())["ga"]
     assert (ga["population"], ga["share_q"]) == (10, False)
+
+
+@pytest.mark.parametrize(
+    "command",
+    [["evaluate", "-m", "wq"], ["train", "-m", "wq"], ["evolve", "-m", "wq"], ["watch", "-m", "wq"], ["compare"]],
+)
+def test_a_negative_seed_is_one_line_and_exit_2(command, tmp_path):
+    result = runner.invoke(app, [*command, "--seed", "-1", "--scale", "quick"])
+    assert result.exit_code == 2
+    assert result.output.strip() == "error: --seed -1 is out of range: allowed is 0 or more"

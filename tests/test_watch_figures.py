@@ -125,3 +125,10 @@ def _record(name: str) -> str:
     return json.dumps(
         {"kind": "evaluate", "format": core.RESULT_FORMAT, "method": name, "summary": summary, "created": "2026-01-01"}
     )
+
+
+def test_figure1_legend_names_every_colour_of_the_picture():
+    from wlcli.results.figures import LEGEND_NAMES
+    from wlcli.world import render as R
+
+    assert set(LEGEND_NAMES) == set(R.COLOURS) - {R.FREE}

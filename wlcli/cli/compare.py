@@ -10,7 +10,7 @@ import pandas as pd
 import typer
 from rich.table import Table
 
-from wlcli.cli import app
+from wlcli.cli import app, options
 from wlcli.cli.console import console, err_console
 from wlcli.errors import WlError
 from wlcli.recipe import load_world, recipes_dir
@@ -35,7 +35,7 @@ def compare(
     no_figures: bool = typer.Option(False, "--no-figures", help="Tables only."),
     rerun: bool = typer.Option(False, "--rerun", help="First run every method that has no record under --runs."),
     scale: str = typer.Option("paper", "--scale", help="Sizes for --rerun: paper, or quick (a pass in minutes)."),
-    seed: int = typer.Option(1, "--seed", help="Root seed of the runs --rerun makes."),
+    seed: int = typer.Option(1, "--seed", callback=options.check_seed, help="Root seed of the runs --rerun makes."),
     workers: int = typer.Option(0, "--workers", min=0, help="--rerun's searches: worker processes or Ray tasks."),
     executor: str = typer.Option("local", "--executor", help="--rerun's searches: local or ray."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),

@@ -4,10 +4,20 @@ from __future__ import annotations
 
 import typer
 
+from wlcli.errors import WlError
+
+
+def check_seed(value: int | None) -> int | None:
+    """A root seed must be a non-negative integer (numpy's SeedSequence takes no other)."""
+    if value is not None and value < 0:
+        raise WlError(f"--seed {value} is out of range: allowed is 0 or more")
+    return value
+
+
 METHOD = typer.Option(None, "--method", "-m", help="Selection method (see `wl methods`).")
 WEIGHTS = typer.Option(None, "--weights", help="Strengths, e.g. d=0.87,p=0.01,c=0.54,w=0.01,u=1,s=0.08,m=0.74,f=0.34")
 RECIPE = typer.Option(None, "--recipe", help="A recipe TOML (recipes/paper/*.toml).")
-SEED = typer.Option(0, "--seed", help="Root seed: same seed, same result.")
+SEED = typer.Option(0, "--seed", callback=check_seed, help="Root seed (0 or more): same seed, same result.")
 SCALE = typer.Option("paper", "--scale", help="paper: the paper's sizes; quick: the same pipeline in seconds.")
 SET = typer.Option(
     None,

@@ -21,6 +21,7 @@ import tempfile
 from pathlib import Path
 
 import matplotlib
+import matplotlib.patches
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -32,7 +33,21 @@ from wlcli.experiment.collection import Learnt  # noqa: E402
 from wlcli.experiment.stepper import Stepper  # noqa: E402
 from wlcli.results.compare import PAPER_COMPETITION, ROW_ORDER, Loaded  # noqa: E402
 from wlcli.selection.registry import METHODS, get_method  # noqa: E402
+from wlcli.world import render as R  # noqa: E402
 from wlcli.world.render import render_rgb, status_line  # noqa: E402
+
+LEGEND_NAMES = {
+    R.WALL: "wall",
+    R.DOOR: "door",
+    R.PLUG: "plug",
+    R.DIRT: "dirt",
+    R.FIRE: "fire",
+    R.ANIMAT: "animat",
+    R.FAMILY: "family (identified)",
+    R.STRANGER: "stranger (identified)",
+    R.UNKNOWN_HUMAN: "human, not yet identified",
+}
+"""What each colour of the house picture means (the colours are `render.COLOURS`)."""
 
 FIG3_STEPS = 200
 SNAPSHOT_STEP = 100
@@ -76,6 +91,11 @@ def figure1(loaded: Loaded, path: Path, seed: int = 1) -> Path | None:
     ax.set_title(f"{method.title}: the house at step {t.step}", fontsize=10)
     line = status_line(t.step, t.state, t.action, t.next_state, t.winner)
     fig.text(0.5, 0.04, line, ha="center", family="monospace", fontsize=10)
+    handles = [
+        matplotlib.patches.Patch(facecolor=np.array(R.COLOURS[ch]) / 255.0, edgecolor="0.3", label=name)
+        for ch, name in LEGEND_NAMES.items()
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     return _save(fig, path)
 
 
