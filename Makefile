@@ -4,7 +4,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity $(addprefix sensitivity-,$(SENSITIVITY_WORLDS))
+.PHONY: install test bench lint clean reproduce sensitivity
+# (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
 

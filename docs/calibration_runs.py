@@ -23,14 +23,19 @@ ORDERS = {
     "open (no internal walls, p_grow down)": [
         (f"p_grow {g:.3f}", replace(TODAY, internal_walls=0, p_grow=g)) for g in np.arange(0.2, -0.001, -0.025)
     ]
-    + [(f"p_grow 0.2, p_ignite {i:.3f}", replace(TODAY, internal_walls=0, p_ignite=i)) for i in (0.008, 0.006, 0.004, 0.002)],
+    + [
+        (f"p_grow 0.2, p_ignite {i:.3f}", replace(TODAY, internal_walls=0, p_ignite=i))
+        for i in (0.008, 0.006, 0.004, 0.002)
+    ],
     "spec-1 (today's world, not calibrated)": [("as it is", TODAY)],
 }
 
 if __name__ == "__main__":
     for name, candidates in ORDERS.items():
         rows, taken = calibrate(candidates)
-        print(f"\n### {name}\n\n| candidate | hand-coded mean | s.e. | n | in 8.6 ± 1.0 |\n| --- | ---: | ---: | ---: | --- |")
+        print(
+            f"\n### {name}\n\n| candidate | hand-coded mean | s.e. | n | in 8.6 ± 1.0 |\n| --- | ---: | ---: | ---: | --- |"
+        )
         for r in rows:
             mark = "**taken**" if r is taken else ("yes" if r.lands else "no")
             print(f"| {r.label} | {r.mean:.2f} | {r.se:.2f} | {r.n} | {mark} |")

@@ -91,8 +91,12 @@ def test_a_recipe_may_name_a_world(tmp_path):
     loaded = load_recipe(recipe)
     assert loaded.world_preset == "slide" and loaded.world == {"p_grow": 0.1}
     out = json.loads(runner.invoke(app, ["evaluate", "--recipe", str(recipe), "--scale", "quick", "--json"]).stdout)
-    assert out["config"]["world_name"] == "slide"
+    assert out["config"]["world_name"] == "slide+changes"  # never mistaken for the preset itself
     assert out["config"]["world"]["wall_slide"] is True and out["config"]["world"]["p_grow"] == 0.1
+    (tmp_path / "mine.toml").write_text("[world]\naction_noise = 0.1\n")
+    recipe.write_text('method = "random"\nworld = "mine.toml"\n')  # beside the recipe
+    out = json.loads(runner.invoke(app, ["evaluate", "--recipe", str(recipe), "--scale", "quick", "--json"]).stdout)
+    assert out["config"]["world"]["action_noise"] == 0.1 and out["config"]["world_name"].endswith("mine.toml")
     recipe.write_text('method = "random"\nworld = "atlantis"\n')
     result = runner.invoke(app, ["evaluate", "--recipe", str(recipe), "--scale", "quick"])
     assert result.exit_code == 2 and "atlantis" in result.output

@@ -135,6 +135,8 @@ def load_recipe(path: str | Path) -> Recipe:
         if not isinstance(preset, str):
             raise WlError(f"recipe {where} [world]: preset = {preset!r} must name a world preset or file")
     data = {**data, "world": world_table}
+    if preset is not None and (path.parent / preset).is_file() and not Path(preset).is_absolute():
+        preset = str(path.parent / preset)  # a world file named by a recipe is beside the recipe
     if preset is not None:
         load_world(preset)  # refuse an unknown preset now, naming the recipe
     try:

@@ -99,7 +99,10 @@ def compare(
 
 
 def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_address: str | None, world: str) -> None:
-    """Run what `runs` lacks: a search for the searched methods, a train-and-score for the rest."""
+    """Run what `runs` lacks: a search for the searched methods, a train-and-score for the rest.
+
+    The default world's runs go in `runs`, another world's in `runs/<world>`.
+    """
     from wlcli.cli.evaluate import evaluate
     from wlcli.cli.evolve import evolve
     from wlcli.experiment.collection import SCALES
@@ -110,6 +113,8 @@ def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_a
     if executor not in ("local", "ray"):
         raise WlError(f"--executor {executor!r}: allowed are local, ray")
     world_key = load_world(world).name
+    if world_key != core.DEFAULT_WORLD:  # another world's runs go in a folder of their own, never over these
+        runs = runs / Path(world_key).stem
     have = core.load_records(runs, world_key).records if runs.is_dir() else {}
     missing = [name for name in core.ROW_ORDER if name not in have]
     console.print(f"--rerun: {len(missing)} missing ({', '.join(missing) or 'none'}), scale {scale}")

@@ -138,6 +138,7 @@ def evolve(
         "held_out": held_out,
         "seconds_per_generation": state.seconds,
         "wall_s": sum(state.seconds),
+        **core.search_cost(state),
     }
     (folder / "search.json").write_text(json.dumps(result, indent=2))
     save_result(

@@ -55,7 +55,7 @@ from wlcli.selection.registry import get_method
 
 CHECKPOINT = "checkpoint.json"
 Q_AGENT = np.repeat(np.arange(N_AGENTS), N_STATES * N_ACTIONS)  # the agent of each Q entry
-FORMAT = 1
+FORMAT = 2  # 2: rank, finalists and the final round; worlds with movement noise
 GENE_MIN, GENE_MAX = 1, 100
 FINAL = 100_000
 """The generation number of the final round's seeds (no search reaches it)."""
@@ -400,6 +400,27 @@ def final_round(state: State, executor: Executor) -> dict:
         "estimate_ci95": [float(low), float(high)],
         "estimate_scores": [float(v) for v in confirm],
     }
+
+
+def search_cost(state: State) -> dict:
+    """World steps a search spent (learning and scoring, its final round included), from its configs.
+
+    Learning per collection: the Q phase (once per generation with share_q), then the W phase
+    (w-learning, collective-unhappiness) or the remembered run of w-learning-full. Replays of
+    remembered steps are updates, not world steps, and are not counted.
+    """
+    ga, learning, protocol = GAConfig(**state.ga), LearnConfig(**state.learn), Protocol(**state.protocol)
+    m = get_method(state.method)
+    own = learning.wfull_steps if m.full_space else (learning.w_steps if m.uses_w else 0)
+    per_batch_q = learning.q_steps if ga.share_q else 0
+    per_collection = own + (0 if ga.share_q else learning.q_steps)
+    generations = state.generation
+    learn_steps = generations * (per_batch_q + ga.population * per_collection)
+    score_steps = generations * ga.population * ga.fitness_repeats * protocol.steps
+    if state.final is not None:  # the finalists learn once, and the pick again for its confirmation
+        learn_steps += 2 * per_batch_q + (ga.finalists + 1) * per_collection
+        score_steps += (ga.finalists + 1) * ga.final_repeats * protocol.steps
+    return {"world_steps_learning": int(learn_steps), "world_steps_scoring": int(score_steps)}
 
 
 def best_of(state: State) -> dict:

@@ -20,7 +20,7 @@ import pandas as pd
 
 from wlcli.selection.registry import METHODS
 
-RESULT_FORMAT = 1
+RESULT_FORMAT = 2  # 2: records name their world and carry the breakdown
 RESULT_FILE = "result.json"
 REQUIRED = ("kind", "format", "method", "summary", "created")
 SUMMARY_REQUIRED = (
@@ -337,7 +337,10 @@ def ordering_verdict(a: dict | None, relation: str, b: dict | None) -> str:
 
 
 def sensitivity_tidy(by_world: dict[str, Loaded]) -> pd.DataFrame:
-    """Per world and method: the held-out score, its interval, and the ratio to that world's hand-coded."""
+    """Per world and method: the held-out score, its interval, and the ratio to that world's hand-coded.
+
+    The ratio is left empty where hand-coded scores 0 or less (spec-1): it would flip sign.
+    """
     rows = []
     for world in sorted(w for w in by_world if w):
         loaded = by_world[world]
@@ -348,7 +351,7 @@ def sensitivity_tidy(by_world: dict[str, Loaded]) -> pd.DataFrame:
             if rec is None:
                 continue
             s = rec["summary"]
-            ratio = s["score_per_100"] / hand_score if hand_score not in (None, 0) else None
+            ratio = s["score_per_100"] / hand_score if hand_score is not None and hand_score > 0 else None
             rows.append(
                 {
                     "world": world,

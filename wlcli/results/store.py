@@ -27,7 +27,8 @@ from wlcli import __version__
 from wlcli.errors import WlError
 from wlcli.experiment.collection import Learnt
 
-FORMAT = 1
+FORMAT = 2
+"""2: worlds with action_noise and wall_slide (runs of format 1 moved deterministically)."""
 
 
 def provenance() -> dict:
