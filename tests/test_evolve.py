@@ -337,19 +337,35 @@ def test_worker_processes_give_the_same_final_round(tmp_path):
     assert split.final == local.final
 
 
-def test_rescore_relearns_the_pick_from_its_final_seed(tmp_path):
+def test_the_pick_is_a_draw_of_the_search_relearnt_from_its_own_seeds(tmp_path):
     state = core.run(tmp_path / "s", fresh(seed=3), core.Executor())
     best = core.best_of(state)
-    assert best["generation"] == core.FINAL and best["individual"] == state.final["pick"]
+    g, i = best["generation"], best["individual"]
+    assert [g, i, best["genes"]] in [row[:3] for row in state.history]  # final_pool "draws"
+    again = core.Executor()(state, np.array([best["genes"]]), g, GA.final_repeats, core.FINAL + 1, True, [i])
+    assert again[0].tolist() == state.final["estimate_scores"]  # the same collection, the same houses
     learnt, held = core.rescore(state, 2)
-    again = core.Executor()(state, np.array([best["genes"]]), core.FINAL, 2, 12345, True, [best["individual"]])
-    assert learnt.strengths[0].tolist() == [g / 100 for g in best["genes"]] and again.shape == (1, 2)
+    assert learnt.strengths[0].tolist() == [v / 100 for v in best["genes"]]
     assert held["scores"] != state.final["estimate_scores"][:2]  # held-out houses are not the confirmation ones
+
+
+def test_genotype_pool_learns_afresh(tmp_path):
+    ga = core.GAConfig(population=6, generations=2, finalists=2, final_repeats=2, final_pool="genotypes")
+    state = core.run(
+        tmp_path / "g", core.initial_state("wq", 1, ga, WorldConfig(), TINY_LEARN, TINY_PROTOCOL), core.Executor()
+    )
+    best = core.best_of(state)
+    assert best["generation"] == core.FINAL and best["individual"] == state.final["pick"]
 
 
 @pytest.mark.parametrize(
     "settings, message",
-    [({"finalists": -1}, "finalists -1"), ({"rank": "best"}, "rank 'best'"), ({"final_repeats": 1}, "final_repeats 1")],
+    [
+        ({"finalists": -1}, "finalists -1"),
+        ({"rank": "best"}, "rank 'best'"),
+        ({"final_repeats": 1}, "final_repeats 1"),
+        ({"final_pool": "all"}, "final_pool 'all'"),
+    ],
 )
 def test_bad_final_round_settings(settings, message):
     with pytest.raises(core.WlError, match=message):

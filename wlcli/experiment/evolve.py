@@ -11,8 +11,10 @@ honest and the pick good:
     - a genotype's fitness is its mean over every draw it has had (each appearance is a new
       learning and new houses), and selection and elitism rank by that mean, so elites that
       survive pile up draws and a lucky one regresses;
-    - at the end the `finalists` genotypes with the best means are learnt afresh and scored on
-      `final_repeats` repetitions of selection houses; the best of them is the pick;
+    - at the end the `finalists` best single draws (each the collection as the search learnt
+      it, from its own seeds; or, with final_pool "genotypes", the best genotypes by mean,
+      learnt afresh) are scored on `final_repeats` repetitions of selection houses; the best of
+      them is the pick;
     - the pick's reported estimate is its score on as many repetitions of confirmation houses,
       never seen by any choice, with a 95% interval; the held-out re-score is a third set.
 
@@ -21,7 +23,7 @@ into batches or processes:
     (10, g, i)  the learning of individual i of generation g
     (11, g)     the houses of generation g (common to its individuals)
     (12,)       the held-out houses of the final re-score, never used by the search
-    (10, FINAL, f), (14, FINAL)   the finalists' learning (FINAL = 100000)
+    (10, FINAL, f), (14, FINAL)   final_pool "genotypes": the finalists' fresh learning (FINAL = 100000)
     (11, FINAL), (11, FINAL + 1)  the finalists' selection houses, the pick's confirmation houses
     the GA's own draws: one numpy Generator, its state saved in every checkpoint.
 
@@ -83,12 +85,17 @@ class GAConfig:
     """Selection and elitism rank by `mean` (a genotype's mean over all its draws) or this generation's `draw`."""
     finalists: int = 5
     """Genotypes with the best mean fitness re-scored at the end to pick one (0: the best single draw)."""
+    final_pool: str = "draws"
+    """Finalists are the best single `draws` (learnt collections, re-scored as they were learnt) or the best
+    `genotypes` by mean (learnt afresh)."""
     final_repeats: int = 20
     """Repetitions for each finalist's selection score, and again for the pick's confirmation estimate."""
 
     def __post_init__(self) -> None:
         if self.rank not in ("mean", "draw"):
             raise WlError(f"rank {self.rank!r} is not allowed: allowed are mean, draw")
+        if self.final_pool not in ("draws", "genotypes"):
+            raise WlError(f"final_pool {self.final_pool!r} is not allowed: allowed are draws, genotypes")
         if self.finalists < 0:
             raise WlError(f"finalists {self.finalists} is out of range: allowed is 0 or more")
         if self.final_repeats < 2:
@@ -379,21 +386,45 @@ def run(
 
 
 def final_round(state: State, executor: Executor) -> dict:
-    """Learn the best-ranked genotypes afresh, pick one on selection houses, estimate it on confirmation houses.
+    """Re-score the best candidates on selection houses, pick one, estimate it on confirmation houses.
 
-    Pure given the state (seeds (10/14, FINAL, f) and houses (11, FINAL), (11, FINAL + 1)).
+    Candidates (`final_pool`): the best single draws, each re-learnt from its own seeds (10, g, i)
+    and (14, g), so the very collection the search scored; or the best genotypes by mean, learnt
+    afresh from (10, FINAL, f). Houses: (11, FINAL) to select, (11, FINAL + 1) to confirm. Pure
+    given the state.
     """
     ga = GAConfig(**state.ga)
-    top = ranked_genotypes(state.history)[: ga.finalists]
-    genes = np.array([k for k, _m, _n in top], dtype=np.int64)
-    selection = executor(state, genes, FINAL, ga.final_repeats, FINAL, per_repeat=True)
+    if ga.final_pool == "draws":
+        rows = sorted(state.history, key=lambda row: (-row[3], row[0], row[1]))[: ga.finalists]
+        means = genotype_means(state.history)
+        cands = [(int(g), int(i), list(genes), *means[tuple(genes)]) for g, i, genes, _f in rows]
+    else:
+        top = ranked_genotypes(state.history)[: ga.finalists]
+        cands = [(FINAL, f, list(k), m, n) for f, (k, m, n) in enumerate(top)]
+
+    def score(cand, houses):
+        g, i, genes = cand[0], cand[1], np.array([cand[2]], dtype=np.int64)
+        return executor(state, genes, g, ga.final_repeats, houses, True, [i])[0]
+
+    if ga.final_pool == "genotypes":  # one batch: the same generation's seeds
+        genes = np.array([c[2] for c in cands], dtype=np.int64)
+        selection = executor(state, genes, FINAL, ga.final_repeats, FINAL, True, [c[1] for c in cands])
+    else:
+        selection = np.array([score(c, FINAL) for c in cands])
     pick = int(np.argmax(selection.mean(axis=1)))
-    confirm = executor(state, genes[pick : pick + 1], FINAL, ga.final_repeats, FINAL + 1, True, [pick])[0]
+    confirm = score(cands[pick], FINAL + 1)
     low, high = bootstrap_ci(confirm, np.random.default_rng(child(np.random.SeedSequence(state.seed), 15)))
     return {
         "finalists": [
-            {"genes": [int(v) for v in k], "search_mean": m, "search_draws": n, "selection": float(sel.mean())}
-            for (k, m, n), sel in zip(top, selection)
+            {
+                "generation": g,
+                "individual": i,
+                "genes": [int(v) for v in genes],
+                "search_mean": m,
+                "search_draws": n,
+                "selection": float(sel.mean()),
+            }
+            for (g, i, genes, m, n), sel in zip(cands, selection)
         ],
         "pick": pick,
         "estimate": float(confirm.mean()),
@@ -418,7 +449,8 @@ def search_cost(state: State) -> dict:
     learn_steps = generations * (per_batch_q + ga.population * per_collection)
     score_steps = generations * ga.population * ga.fitness_repeats * protocol.steps
     if state.final is not None:  # the finalists learn once, and the pick again for its confirmation
-        learn_steps += 2 * per_batch_q + (ga.finalists + 1) * per_collection
+        shared = (ga.finalists + 1) if ga.final_pool == "draws" else 2  # draws: one Q phase each
+        learn_steps += shared * per_batch_q + (ga.finalists + 1) * per_collection
         score_steps += (ga.finalists + 1) * ga.final_repeats * protocol.steps
     return {"world_steps_learning": int(learn_steps), "world_steps_scoring": int(score_steps)}
 
@@ -429,8 +461,8 @@ def best_of(state: State) -> dict:
         f = state.final
         chosen = f["finalists"][f["pick"]]
         return {
-            "generation": FINAL,
-            "individual": f["pick"],
+            "generation": chosen.get("generation", FINAL),
+            "individual": chosen.get("individual", f["pick"]),
             "genes": chosen["genes"],
             "fitness": f["estimate"],
             "estimate": f["estimate"],
