@@ -136,3 +136,18 @@ def test_a_negative_seed_is_one_line_and_exit_2(command, tmp_path):
     result = runner.invoke(app, [*command, "--seed", "-1", "--scale", "quick"])
     assert result.exit_code == 2
     assert result.output.strip() == "error: --seed -1 is out of range: allowed is 0 or more"
+
+
+def test_the_command_line_loads_no_numba_torch_or_pandas_until_a_command_needs_them():
+    """`wl --help` and `wl methods` stay fast: the engine, the nets and the tables load lazily."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from wlcli.cli import app; from typer.testing import CliRunner; "
+        "r = CliRunner().invoke(app, ['methods']); assert r.exit_code == 0, r.output; "
+        "print(sorted(m for m in ('numba', 'torch', 'pandas', 'matplotlib') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"

@@ -7,6 +7,6 @@ _numba_cache.configure()  # before anything imports numba
 __version__ = "0.1.0"
 
 # Registers "wl/HouseRobot-v0" with Gymnasium, so that gymnasium.make / make_vec find it.
-from wlcli.world.env import register_envs  # noqa: E402
+from wlcli._gym import register_envs  # noqa: E402
 
 register_envs()

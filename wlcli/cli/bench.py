@@ -9,7 +9,6 @@ from rich.table import Table
 
 from wlcli.cli import app
 from wlcli.cli.console import console
-from wlcli.experiment import bench as core
 
 
 @app.command()
@@ -21,6 +20,8 @@ def bench(
     with_methods: bool = typer.Option(True, "--methods/--no-methods", help="Also time the methods' learning loops."),
 ) -> None:
     """World-steps per second with random actions, full sensing and rewards, at several batch sizes."""
+    from wlcli.experiment import bench as core
+
     try:
         sizes = tuple(int(b) for b in batches.split(","))
         if any(b < 1 for b in sizes):

@@ -6,15 +6,12 @@ import os
 import tempfile
 from pathlib import Path
 
-import pandas as pd
 import typer
 from rich.table import Table
 
 from wlcli.cli import app, options
 from wlcli.cli.console import console, err_console
 from wlcli.errors import WlError
-from wlcli.recipe import load_world, recipes_dir
-from wlcli.results import compare as core
 
 
 @app.command()
@@ -47,6 +44,9 @@ def compare(
     writes the sensitivity table: every method's score per world and which of the paper's
     orderings hold there.
     """
+    from wlcli.recipe import load_world
+    from wlcli.results import compare as core
+
     given = bool(runs)
     runs = list(runs) if given else [Path("results/runs")]
     if not given and Path("results/sensitivity").is_dir():
@@ -106,6 +106,8 @@ def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_a
     from wlcli.cli.evaluate import evaluate
     from wlcli.cli.evolve import evolve
     from wlcli.experiment.collection import SCALES
+    from wlcli.recipe import load_world, recipes_dir
+    from wlcli.results import compare as core
     from wlcli.selection.registry import METHODS
 
     if scale not in SCALES:
@@ -151,7 +153,9 @@ def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_a
             )
 
 
-def _show(name: str, df: pd.DataFrame) -> None:
+def _show(name: str, df) -> None:
+    import pandas as pd
+
     table = Table(title=name.replace("_", " "))
     for col in df.columns:
         table.add_column(str(col), overflow="fold")

@@ -6,19 +6,12 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
 import typer
 from rich.table import Table
 
 from wlcli.cli import app, options
 from wlcli.cli.console import console
-from wlcli.config import WorldConfig
 from wlcli.errors import WlError
-from wlcli.experiment.collection import evaluate as run_evaluation
-from wlcli.experiment.collection import learn, summary
-from wlcli.experiment.plan import describe, resolve
-from wlcli.results.store import load_run, save_result
-from wlcli.selection.registry import get_method
 
 
 @app.command()
@@ -39,6 +32,15 @@ def evaluate(
     out_dir: Path = typer.Option(None, "--out", help="Also save the result record here (for `wl compare`)."),
 ) -> None:
     """Score per 100 steps with a 95% bootstrap interval, memory, updates, win shares."""
+    import numpy as np
+
+    from wlcli.config import WorldConfig
+    from wlcli.experiment.collection import evaluate as run_evaluation
+    from wlcli.experiment.collection import learn, summary
+    from wlcli.experiment.plan import describe, resolve
+    from wlcli.results.store import load_run, save_result
+    from wlcli.selection.registry import get_method
+
     start = time.perf_counter()
     if run is not None:
         if world is not None:

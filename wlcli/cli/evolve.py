@@ -14,9 +14,6 @@ from rich.table import Table
 from wlcli.cli import app, options
 from wlcli.cli.console import console
 from wlcli.errors import WlError
-from wlcli.experiment import evolve as core
-from wlcli.experiment.plan import resolve
-from wlcli.results.store import provenance, save_result, save_run
 
 QUICK_SEARCH = (10, 3)  # population, generations at --scale quick
 
@@ -58,6 +55,10 @@ def evolve(
     ),
 ) -> None:
     """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses."""
+    from wlcli.experiment import evolve as core
+    from wlcli.experiment.plan import resolve
+    from wlcli.results.store import provenance, save_result, save_run
+
     if executor not in ("local", "ray"):
         raise WlError(f"--executor {executor!r}: allowed are local, ray")
     if resume is not None:

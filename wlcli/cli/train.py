@@ -10,9 +10,6 @@ import typer
 
 from wlcli.cli import app, options
 from wlcli.cli.console import console
-from wlcli.experiment.collection import learn
-from wlcli.experiment.plan import describe, resolve
-from wlcli.results.store import save_run
 
 
 @app.command()
@@ -28,6 +25,10 @@ def train(
     out: Path = typer.Option(None, "--out", help="Run folder to create (default runs/<method>-<time>)."),
 ) -> None:
     """Learn a collection's Q (and W) tables; save them with their config and seed."""
+    from wlcli.experiment.collection import learn
+    from wlcli.experiment.plan import describe, resolve
+    from wlcli.results.store import save_run
+
     plan = resolve(method, weights, recipe, seed, scale, sets=sets, device=device, world=world)
     folder = out or Path("runs") / f"{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
     start = time.perf_counter()

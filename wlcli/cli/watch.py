@@ -5,28 +5,23 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
 import typer
 from rich.live import Live
 from rich.text import Text
 
 from wlcli.cli import app, options
 from wlcli.cli.console import console
-from wlcli.config import WorldConfig
 from wlcli.errors import WlError
-from wlcli.experiment.collection import learn
-from wlcli.experiment.plan import describe, resolve
-from wlcli.experiment.stepper import Stepper
-from wlcli.results.store import load_run
-from wlcli.selection.registry import get_method
-from wlcli.world import render as R
-from wlcli.world.engine import N_EVENTS, breakdown
-from wlcli.world.render import render_ansi, status_line
 
-LEGEND = (
-    f"{R.WALL} wall  {R.DOOR} door  {R.PLUG} plug  {R.DIRT} dirt  {R.FIRE} fire  {R.ANIMAT} animat  "
-    f"{R.FAMILY}/{R.STRANGER} family/stranger (identified)  {R.UNKNOWN_HUMAN} human not yet identified"
-)
+
+def legend() -> str:
+    """What the map's characters mean."""
+    from wlcli.world import render as R
+
+    return (
+        f"{R.WALL} wall  {R.DOOR} door  {R.PLUG} plug  {R.DIRT} dirt  {R.FIRE} fire  {R.ANIMAT} animat  "
+        f"{R.FAMILY}/{R.STRANGER} family/stranger (identified)  {R.UNKNOWN_HUMAN} human not yet identified"
+    )
 
 
 SHORT = {
@@ -60,6 +55,17 @@ def watch(
     steps: int = typer.Option(400, "--steps", min=1, help="Steps to show."),
 ) -> None:
     """Animate a collection in one house: the map, then step, state, winning agent, action, next state."""
+    import numpy as np
+
+    from wlcli.config import WorldConfig
+    from wlcli.experiment.collection import learn
+    from wlcli.experiment.plan import describe, resolve
+    from wlcli.experiment.stepper import Stepper
+    from wlcli.results.store import load_run
+    from wlcli.selection.registry import get_method
+    from wlcli.world.engine import N_EVENTS, breakdown
+    from wlcli.world.render import render_ansi, status_line
+
     if fps < 0:
         raise WlError(f"--fps {fps}: allowed is 0 or more")
     if run is not None:
@@ -91,7 +97,7 @@ def watch(
             extra += "\n" + breakdown_line(breakdown(counts, t.step + 1, world.reward))
             if t.rounds is not None:
                 extra += f"   competition length {t.rounds}"
-            live.update(Text(f"{m.title}\n{frame}{extra}\n{LEGEND}\n"), refresh=True)
+            live.update(Text(f"{m.title}\n{frame}{extra}\n{legend()}\n"), refresh=True)
             if fps > 0:
                 time.sleep(1.0 / fps)
     console.print(f"[dim]{m.name}: {steps} steps, {100 * total / steps:.2f} per 100 steps, seed {seed}[/]")

@@ -24,21 +24,11 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from wlcli._gym import ENV_ID, MAX_EPISODE_STEPS  # noqa: F401  (re-exported: the env's id and truncation)
+from wlcli._gym import register_envs as _register
 from wlcli.config import WorldConfig
 from wlcli.world.engine import EVENT_NAMES, N_ACTIONS, STATE_NVEC, HouseBatch
 from wlcli.world.render import format_state, render_ansi, render_rgb, status_line
-
-ENV_ID = "wl/HouseRobot-v0"
-
-MAX_EPISODE_STEPS = 1000
-"""Truncation of `gymnasium.make(ENV_ID)` and `make_vec`: the world itself never ends (SPEC §2).
-
-The limit exists so that Gymnasium's generic loops keep drawing new houses, as the paper
-randomises the house on each run. 1000 steps hold, at the default rates, about ten waits for a
-fire (p_ignite = 0.01) and forty for a human (p_enter = 0.04), so an episode meets every event.
-The paper's protocols set their own lengths (20,000 steps over 30 houses; trials of 1,400
-steps): pass `max_episode_steps=` to `make`/`make_vec`, or use `HouseBatch` directly.
-"""
 
 RENDER_MODES = ("ansi", "rgb_array")
 RENDER_FPS = 4
@@ -371,11 +361,4 @@ class HouseRobotVectorEnv(VectorEnv):
 
 def register_envs() -> None:
     """Register `ENV_ID` with Gymnasium (once; later calls do nothing). `import wlcli` calls it."""
-    if ENV_ID in gym.registry:
-        return
-    gym.register(
-        ENV_ID,
-        entry_point="wlcli.world.env:HouseRobotEnv",
-        vector_entry_point="wlcli.world.env:HouseRobotVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+    _register()
