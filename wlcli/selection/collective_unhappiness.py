@@ -8,28 +8,21 @@ n updates per step the paper counts. W starts at zero or random negative.
 
 from numba import njit
 
-from wlcli.agents.collection import N_AGENTS, W_OFFSET, best_action
+from wlcli.agents.collection import N_AGENTS, W_OFFSET
+from wlcli.selection.w_values import loss, obey
+from wlcli.selection.w_values import winner as _winner
 
 
 @njit(cache=True, inline="always")
 def winner(wt, c, xs, b):
     """Agent with the lowest W_i(x_i) (ties: lowest index)."""
-    k = 0
-    low = wt[c, W_OFFSET[0] + xs[b, 0]]
-    for i in range(1, N_AGENTS):
-        v = wt[c, W_OFFSET[i] + xs[b, i]]
-        if v < low:
-            low = v
-            k = i
-    return k
+    return _winner(wt, c, xs, b, True)
 
 
 @njit(cache=True, inline="always")
 def choose(q, wt, c, xs, b):
     """(action, winner) when exploiting."""
-    k = winner(wt, c, xs, b)
-    a, _ = best_action(q, c, k, xs[b, k])
-    return a, k
+    return obey(q, wt, c, xs, b, True)
 
 
 @njit(cache=True, inline="always")
@@ -40,9 +33,7 @@ def update(q, wt, c, xs, ys, b, k, r, signals, beta, gamma):
     for i in range(N_AGENTS):
         if i == k:
             continue
-        _, predicted = best_action(q, c, i, xs[b, i])
-        _, next_best = best_action(q, c, i, ys[b, i])
-        total += predicted - (r[c, i] * signals[b, i] + gamma * next_best)
+        total += loss(q, c, i, xs, ys, b, r, signals, gamma)
         n += 1
     j = W_OFFSET[k] + xs[b, k]
     wt[c, j] += beta * (total - wt[c, j])

@@ -8,28 +8,21 @@ resolve, §5). Exploiting makes no updates.
 
 from numba import njit
 
-from wlcli.agents.collection import N_AGENTS, W_OFFSET, best_action
+from wlcli.agents.collection import N_AGENTS, W_OFFSET
+from wlcli.selection.w_values import loss, obey
+from wlcli.selection.w_values import winner as _winner
 
 
 @njit(cache=True, inline="always")
 def winner(wt, c, xs, b):
     """Agent with the highest W_i(x_i) (ties: lowest index)."""
-    k = 0
-    top = wt[c, W_OFFSET[0] + xs[b, 0]]
-    for i in range(1, N_AGENTS):
-        v = wt[c, W_OFFSET[i] + xs[b, i]]
-        if v > top:
-            top = v
-            k = i
-    return k
+    return _winner(wt, c, xs, b, False)
 
 
 @njit(cache=True, inline="always")
 def choose(q, wt, c, xs, b):
     """(action, winner) when exploiting."""
-    k = winner(wt, c, xs, b)
-    a, _ = best_action(q, c, k, xs[b, k])
-    return a, k
+    return obey(q, wt, c, xs, b, False)
 
 
 @njit(cache=True, inline="always")
@@ -39,10 +32,7 @@ def update(q, wt, c, xs, ys, b, k, r, signals, beta, gamma):
     for i in range(N_AGENTS):
         if i == k:
             continue
-        _, predicted = best_action(q, c, i, xs[b, i])
-        _, next_best = best_action(q, c, i, ys[b, i])
-        actual = r[c, i] * signals[b, i] + gamma * next_best
         j = W_OFFSET[i] + xs[b, i]
-        wt[c, j] += beta * ((predicted - actual) - wt[c, j])
+        wt[c, j] += beta * (loss(q, c, i, xs, ys, b, r, signals, gamma) - wt[c, j])
         n += 1
     return n
