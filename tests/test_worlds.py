@@ -245,3 +245,11 @@ def test_recipes_resolve_whatever_the_working_directory(tmp_path, monkeypatch):
     assert load_world("open").config.internal_walls == 0
     shutil.copy(Path(__file__).parent.parent / "recipes" / "worlds" / "open.toml", tmp_path / "mine.toml")
     assert load_world("mine.toml").name == "mine.toml"
+
+
+def test_recipes_are_found_from_any_working_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for spec in ("recipes/paper/wq.toml", "paper/wq.toml", "wq"):
+        assert load_recipe(spec).method == "wq", spec
+    result = runner.invoke(app, ["evaluate", "--recipe", "nowhere.toml", "--scale", "quick"])
+    assert result.exit_code == 2 and "no such file" in result.output

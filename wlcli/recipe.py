@@ -110,9 +110,23 @@ class Recipe:
     """The world it names (`world = "NAME"`, or `preset` in its [world] table); None: the default."""
 
 
+def find_recipe(spec: str | Path) -> Path:
+    """A recipe by path, else in the package's recipe folder, whatever the working directory.
+
+    `recipes/paper/wq.toml`, `paper/wq.toml` and the bare name `wq` (a recipe of recipes/paper/)
+    all find the shipped file; a path that exists is taken as it is.
+    """
+    path = Path(spec)
+    shipped = recipes_dir()
+    for candidate in (path, shipped.parent / path, shipped / path, shipped / "paper" / f"{path.name}.toml"):
+        if candidate.is_file():
+            return candidate
+    return path
+
+
 def load_recipe(path: str | Path) -> Recipe:
-    """Read and validate a recipe file."""
-    path = Path(path)
+    """Read and validate a recipe file (found as `find_recipe` says)."""
+    path = find_recipe(path)
     if not path.is_file():
         raise WlError(f"recipe {path}: no such file")
     try:
