@@ -91,7 +91,9 @@ class HouseRobotEnv(gym.Env[np.ndarray, np.int64]):
     ```python
     gymnasium.make("wl/HouseRobot-v0", config=None, render_mode=None, house_map=None, cell_px=16)
     ```
-    * `config`: a `WorldConfig` (SPEC's defaults when None).
+    * `config`: a `WorldConfig` (when None, the calibrated default world, with 30% action noise:
+      the executed action is then a uniform one of the 9; a preset is
+      `wlcli.recipe.load_world("open").config`).
     * `render_mode`: None, "ansi" (the map and the paper's status line) or "rgb_array".
     * `house_map`: a hand-made house in `HouseBatch.from_text`'s characters; every reset then
       restores that house (its random streams still come from the seed).
@@ -106,7 +108,8 @@ class HouseRobotEnv(gym.Env[np.ndarray, np.int64]):
     before `step`; the "ansi" render of that step then prints `[A_d]` in its status line.
 
     ## Version History
-    * v0: Initial version (SPEC §1-§4).
+    * v0: Initial version (SPEC §1-§4). Since the calibration of issue 9 the default config moves
+      with `action_noise` 0.3; `WorldConfig(action_noise=0.0)` gives the deterministic moves of before.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS}
