@@ -29,16 +29,17 @@ clean:
 	rm -rf $(VENV) build *.egg-info
 
 # The paper-scale comparison from nothing, in one world: scores the fixed programs and the
-# unsearched learners (q, hierarchical, q-table), searches every W-method's strengths with the
-# recipes' [search] settings (docs/evolve.md), writing into DIR.new and swapping it in only when
-# every run finished. $(call comparison,DIR,WORLD)
+# unsearched learners (q, hierarchical, q-table) on 20 repetitions (the searched methods' picks
+# are held out on 20 too), searches every W-method's strengths with the recipes' [search]
+# settings (docs/evolve.md), writing into DIR.new and swapping it in only when every run
+# finished. $(call comparison,DIR,WORLD)
 FIXED := hand-coded hand-coded-plus random
 SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness w-learning-full
 TRAINED := q hierarchical q-table
 define comparison
 	rm -rf $(1).new
-	for m in $(FIXED); do $(BIN)/wl evaluate --method $$m --seed 1 --world $(2) --out $(1).new/$$m || exit 1; done
-	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/paper/$$m.toml --seed 1 --world $(2) --out $(1).new/$$m || exit 1; done
+	for m in $(FIXED); do $(BIN)/wl evaluate --method $$m --seed 1 --seeds 20 --world $(2) --out $(1).new/$$m || exit 1; done
+	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/paper/$$m.toml --seed 1 --seeds 20 --world $(2) --out $(1).new/$$m || exit 1; done
 	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/paper/$$m.toml --seed 1 --world $(2) --out $(1).new/evolve-$$m || exit 1; done
 	rm -rf $(1).old; [ ! -d $(1) ] || mv $(1) $(1).old
 	mv $(1).new $(1) && rm -rf $(1).old
