@@ -71,15 +71,7 @@ def load_world(name_or_path: str | None) -> World:
         path = recipes_dir() / "worlds" / f"{spec}.toml"
         if not path.is_file():
             raise WlError(f"--world {spec!r}: no such preset or file; presets: {', '.join(world_names()) or 'none'}")
-    if not path.is_file():
-        raise WlError(f"world file {path}: no such file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise WlError(f"world file {path}: not valid TOML: {err}") from None
-    unknown = [k for k in data if k not in WORLD_FILE_KEYS]
-    if unknown:
-        raise WlError(f"world file {path}: unknown key {unknown[0]!r}; allowed: {', '.join(WORLD_FILE_KEYS)}")
+    data = read_toml(path, "world file", WORLD_FILE_KEYS)
     table = data.get("world", {})
     if not isinstance(table, dict) or not isinstance(data.get("calibration", {}), dict):
         raise WlError(f"world file {path}: [world] and [calibration] must be tables")
@@ -110,6 +102,20 @@ class Recipe:
     """The world it names (`world = "NAME"`, or `preset` in its [world] table); None: the default."""
 
 
+def read_toml(path: Path, kind: str, allowed: tuple[str, ...]) -> dict:
+    """A TOML file's top-level table; a missing file, bad TOML or an unknown key is one WlError naming it."""
+    if not path.is_file():
+        raise WlError(f"{kind} {path}: no such file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise WlError(f"{kind} {path}: not valid TOML: {err}") from None
+    unknown = [k for k in data if k not in allowed]
+    if unknown:
+        raise WlError(f"{kind} {path}: unknown key {unknown[0]!r}; allowed: {', '.join(allowed)}")
+    return data
+
+
 def find_recipe(spec: str | Path) -> Path:
     """A recipe by path, else in the package's recipe folder, whatever the working directory.
 
@@ -127,16 +133,8 @@ def find_recipe(spec: str | Path) -> Path:
 def load_recipe(path: str | Path) -> Recipe:
     """Read and validate a recipe file (found as `find_recipe` says)."""
     path = find_recipe(path)
-    if not path.is_file():
-        raise WlError(f"recipe {path}: no such file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise WlError(f"recipe {path}: not valid TOML: {err}") from None
+    data = read_toml(path, "recipe", TOP_KEYS)
     where = str(path)
-    unknown = [k for k in data if k not in TOP_KEYS]
-    if unknown:
-        raise WlError(f"recipe {where}: unknown key {unknown[0]!r}; allowed: {', '.join(TOP_KEYS)}")
     if "method" not in data or not isinstance(data["method"], str):
         raise WlError(f"recipe {where}: 'method' must name a method")
     world_table = data.get("world", {})
