@@ -178,9 +178,12 @@ def genotype_means(history: list) -> dict[tuple, tuple[float, int]]:
     return {k: (total / n, n) for k, (total, n) in sums.items()}
 
 
-def ranked_genotypes(history: list) -> list[tuple[tuple, float, int]]:
-    """Genotypes by mean fitness, best first (ties: more draws, then first seen): (genes, mean, draws)."""
-    means = genotype_means(history)
+def ranked_genotypes(history: list, means: dict | None = None) -> list[tuple[tuple, float, int]]:
+    """Genotypes by mean fitness, best first (ties: more draws, then first seen): (genes, mean, draws).
+
+    `means` is `genotype_means(history)` when the caller has it already.
+    """
+    means = genotype_means(history) if means is None else means
     order = {}
     for _g, _i, genes, _f in history:
         order.setdefault(tuple(genes), len(order))
@@ -366,7 +369,8 @@ def run(
         if ga.rank == "mean":  # rank by every draw so far: survivors pile up draws, luck regresses
             means = genotype_means(state.history)
             ranked = np.array([means[tuple(g)][0] for g in genes.tolist()])
-            elite = np.array([k for k, _m, _n in ranked_genotypes(state.history)[: ga.elites]], dtype=np.int64)
+            top = ranked_genotypes(state.history, means)[: ga.elites]
+            elite = np.array([k for k, _m, _n in top], dtype=np.int64)
             nxt = next_generation(genes, ranked, ga, rng, elite_genes=elite.reshape(-1, N_AGENTS))
         else:
             nxt = next_generation(genes, fitness, ga, rng)

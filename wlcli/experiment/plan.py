@@ -97,9 +97,9 @@ def resolve(
         device_of(learn.device)
     cli = {k: v for k, v in (("steps", steps), ("houses", houses), ("repeats", repeats)) if v is not None}
     protocol = build(Protocol, protocol, cli, "options")
-    plan = Plan(m, np.asarray(r, dtype=np.float64), world, learn, protocol, seed, scale, recipe, list(sets or []))
-    plan.world_name = base.name if world == base.config else f"{base.name}+changes"
-    return plan
+    world_name = base.name if world == base.config else f"{base.name}+changes"
+    weights = np.asarray(r, dtype=np.float64)
+    return Plan(m, weights, world, learn, protocol, seed, scale, recipe, list(sets or []), world_name)
 
 
 SET_SECTIONS = ("world", "learn", "evaluate")
