@@ -11,7 +11,7 @@ from wlcli.cli import app
 runner = CliRunner()
 
 
-COMMANDS = ["bench", "evaluate", "train", "methods", "evolve", "compare", "watch"]
+COMMANDS = ["bench", "evaluate", "train", "methods", "evolve", "compare", "watch", "tune"]
 
 
 def test_the_list_of_commands_is_complete():

@@ -9,6 +9,8 @@
     [evaluate] ...                   # Protocol fields to override
     [search]   ...                   # GAConfig fields for `wl evolve` (population, generations, share_q, ...);
                                      # used at --scale paper, while --scale quick always searches 10 x 3
+    [tune]     ...                   # `wl tune`'s budget (trials, repeats, held_out), settings and the
+                                     # source of the [learn] values it chose (docs/tune.md)
     [paper]                          # the paper's figures for this row (reported, never used)
     memory = 1440 ...
 
@@ -29,7 +31,7 @@ from wlcli.errors import ConfigError, WlError
 from wlcli.experiment.collection import LearnConfig, Protocol, strengths_from_mapping
 from wlcli.selection.registry import get_method
 
-TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "search", "paper")
+TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "search", "tune", "paper")
 WORLD_FILE_KEYS = ("description", "world", "calibration")
 DEFAULT_WORLD = "default"
 
@@ -96,6 +98,7 @@ class Recipe:
     learn: dict = field(default_factory=dict)
     evaluate: dict = field(default_factory=dict)
     search: dict = field(default_factory=dict)
+    tune: dict = field(default_factory=dict)
     paper: dict = field(default_factory=dict)
     description: str = ""
     world_preset: str | None = None
@@ -161,6 +164,7 @@ def load_recipe(path: str | Path) -> Recipe:
         sections = (("world", WorldConfig), ("learn", LearnConfig), ("evaluate", Protocol), ("search", GAConfig))
         for section, cls in sections:
             _check_section(data.get(section, {}), cls, f"recipe {where} [{section}]")
+        _check_tune(data.get("tune", {}), f"recipe {where} [tune]")
         paper = data.get("paper", {})
         bad = [k for k in paper if k not in PAPER_KEYS]
         if bad:
@@ -175,10 +179,29 @@ def load_recipe(path: str | Path) -> Recipe:
         learn=data.get("learn", {}),
         evaluate=data.get("evaluate", {}),
         search=data.get("search", {}),
+        tune=data.get("tune", {}),
         paper=paper,
         description=data.get("description", ""),
         world_preset=preset,
     )
+
+
+def _check_tune(values: Any, where: str) -> None:
+    from wlcli.experiment.tune import TUNE_KEYS, TuneConfig
+
+    if not isinstance(values, dict):
+        raise WlError(f"{where} must be a table")
+    unknown = [k for k in values if k not in TUNE_KEYS]
+    if unknown:
+        raise WlError(f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(TUNE_KEYS)}")
+    settings = values.get("settings", [])
+    if not isinstance(settings, list) or not all(isinstance(x, str) for x in settings):
+        raise WlError(f"{where}: settings must be a list of LearnConfig field names")
+    budget = {k: values[k] for k in ("trials", "repeats", "held_out", "startup") if k in values}
+    try:
+        TuneConfig(**budget)
+    except WlError as err:
+        raise WlError(f"{where}: {err}") from None
 
 
 def _check_section(values: Any, cls: type, where: str) -> None:

@@ -43,7 +43,7 @@ def _root() -> None:
     """Humphrys (1996) action selection, re-run: world, agents, methods, search, tables."""
 
 
-from wlcli.cli import bench, compare, evaluate, evolve, methods, train, watch  # noqa: E402,F401  (each registers its command)
+from wlcli.cli import bench, compare, evaluate, evolve, methods, train, tune, watch  # noqa: E402,F401  (each registers its command)
 
 
 def main(argv: list[str] | None = None) -> None:

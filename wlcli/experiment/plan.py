@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -31,6 +31,8 @@ class Plan:
     sets: list | None = None
     world_name: str = "default"
     """The world preset's name, or the world file's path."""
+    tune: dict | None = None
+    """The [tune] table of the recipe whose [learn] settings apply: the tuning budget behind them."""
 
     def to_dict(self) -> dict:
         return {
@@ -41,6 +43,7 @@ class Plan:
             "recipe": self.recipe.path if self.recipe else None,
             "sets": list(self.sets or []),
             "world_name": self.world_name,
+            "tune": dict(self.tune or {}),
             **configs_dict(self.world, self.learn, self.protocol),
         }
 
@@ -83,7 +86,13 @@ def resolve(
     where = recipe.path if recipe else "recipe"
     base = load_world(world or (recipe.world_preset if recipe else None))
     world = build(WorldConfig, base.config, recipe.world if recipe else {}, f"{where} [world]")
-    learn = build(LearnConfig, learn0, recipe.learn if recipe else {}, f"{where} [learn]")
+    # The learning settings: the recipe's [learn], else those of the method's own paper recipe
+    # (the tuned ones, docs/tune.md), so `--method M` learns as `--recipe M` does.
+    learn_from = recipe if recipe is not None else method_recipe(m.name)
+    learn_where = learn_from.path if learn_from else where
+    learn = build(LearnConfig, learn0, learn_from.learn if learn_from else {}, f"{learn_where} [learn]")
+    if scale != "paper":  # a recipe describes a paper-scale run: the scale's amounts of experience win
+        learn = replace(learn, **{k: getattr(learn0, k) for k in SIZE_KEYS})
     protocol = build(Protocol, protocol0, recipe.evaluate if recipe else {}, f"{where} [evaluate]")
     over = parse_sets(sets or [])
     if device is not None:
@@ -99,7 +108,20 @@ def resolve(
     protocol = build(Protocol, protocol, cli, "options")
     world_name = base.name if world == base.config else f"{base.name}+changes"
     weights = np.asarray(r, dtype=np.float64)
-    return Plan(m, weights, world, learn, protocol, seed, scale, recipe, list(sets or []), world_name)
+    tune = dict(learn_from.tune) if learn_from is not None and learn_from.learn else None
+    return Plan(m, weights, world, learn, protocol, seed, scale, recipe, list(sets or []), world_name, tune)
+
+
+SIZE_KEYS = ("q_steps", "w_steps", "trials", "trial_steps", "sweeps", "wfull_steps", "wfull_sweeps", "table_steps")
+"""LearnConfig's amounts of experience: at a scale other than paper the scale's values beat a recipe's."""
+
+
+def method_recipe(name: str) -> Recipe | None:
+    """The method's own recipe, recipes/paper/NAME.toml, if it ships one."""
+    from wlcli.recipe import recipes_dir
+
+    path = recipes_dir() / "paper" / f"{name}.toml"
+    return load_recipe(path) if path.is_file() else None
 
 
 SET_SECTIONS = ("world", "learn", "evaluate")

@@ -1,0 +1,186 @@
+"""wl tune: the tuner on a toy objective, its budget, failures, resume, and the command's errors."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+from typer.testing import CliRunner
+
+from wlcli.cli import app
+from wlcli.errors import WlError
+from wlcli.experiment import tune as core
+
+runner = CliRunner()
+
+TOY = {"x": core.Float(-2.0, 2.0), "k": core.Choice((1, 2, 3))}
+
+
+def toy(k, params):
+    """Maximum 0 at x = 0.7, k = 2."""
+    return -((params["x"] - 0.7) ** 2) - (params["k"] != 2), []
+
+
+def _run(objective, trials, seed=0, study=None, start=None):
+    config = core.TuneConfig(trials=trials, repeats=1, held_out=1, startup=5)
+    study = study or core.open_study(None, {"toy": 1})
+    return core.run_trials(TOY, start or {"x": -1.5, "k": 1}, objective, config, seed, study)
+
+
+def test_tuner_finds_the_toy_optimum_and_beats_random_sampling():
+    trials = _run(toy, 40)
+    best = core.best_trial(trials)
+    assert best.params["k"] == 2
+    assert abs(best.params["x"] - 0.7) < 0.25
+    # trial 0 is the starting settings, whatever the sampler would draw
+    assert trials[0].params == {"x": -1.5, "k": 1}
+
+
+def test_budget_is_respected_and_every_trial_is_recorded():
+    calls = []
+
+    def counted(k, params):
+        calls.append(k)
+        return toy(k, params)
+
+    trials = _run(counted, 7)
+    assert calls == list(range(7))
+    assert [t.number for t in trials] == list(range(7))
+
+
+def test_a_nan_trial_is_recorded_as_failed_and_the_tune_goes_on():
+    def sometimes_nan(k, params):
+        if k == 2:
+            return math.nan, []
+        if k == 3:
+            raise WlError("a Q value became NaN")
+        return toy(k, params)
+
+    trials = _run(sometimes_nan, 6)
+    assert [t.state for t in trials] == ["complete", "complete", "failed", "failed", "complete", "complete"]
+    assert "NaN" in trials[3].error
+    assert core.best_trial(trials).state == "complete"
+
+
+def test_resume_after_an_interruption_keeps_finished_trials_and_gives_the_same_tune(tmp_path):
+    whole = _run(toy, 12, seed=3)
+    path = tmp_path / "study.journal"
+    calls = []
+
+    def interrupted(k, params):
+        calls.append(k)
+        if k == 6:
+            raise KeyboardInterrupt
+        return toy(k, params)
+
+    with pytest.raises(KeyboardInterrupt):
+        _run(interrupted, 12, seed=3, study=core.open_study(path, {"toy": 1}))
+    resumed = _run(
+        interrupted_ok := (lambda k, p: (calls.append(k), toy(k, p))[1]),
+        12,
+        seed=3,
+        study=core.open_study(path, {"toy": 1}),
+    )
+    del interrupted_ok
+    assert calls == list(range(7)) + list(range(6, 12))  # 0-5 kept, 6 run again
+    assert [t.params for t in resumed] == [t.params for t in whole]
+    assert [t.value for t in resumed] == [t.value for t in whole]
+
+
+def test_a_study_of_another_tune_is_refused(tmp_path):
+    path = tmp_path / "study.journal"
+    core.open_study(path, {"method": "wq", "seed": 0})
+    with pytest.raises(WlError, match="seed"):
+        core.open_study(path, {"method": "wq", "seed": 1})
+
+
+def test_every_learned_method_has_a_space_of_learnconfig_fields():
+    from wlcli.experiment.collection import LearnConfig
+    from wlcli.selection.registry import METHODS
+
+    names = {f for f in LearnConfig.__dataclass_fields__}
+    for m in METHODS.values():
+        if not m.uses_q and not m.full_space:
+            with pytest.raises(WlError, match="nothing to tune"):
+                core.space_for(m)
+            continue
+        space = core.space_for(m)
+        assert space and set(space) <= names, m.name
+        assert "gamma" not in space  # the paper fixes it
+
+
+def test_with_start_widens_the_space_to_hold_the_starting_settings():
+    space = core.with_start({"a": core.Float(0.1, 0.5, log=True), "b": core.Choice((1, 2))}, {"a": 0.9, "b": 7})
+    assert space["a"].high == 0.9 and space["a"].low == 0.1
+    assert 7 in space["b"].values
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["--budget", "0"], "--budget 0"),
+        (["--budget", "-3"], "--budget -3"),
+        (["--repeats", "0"], "--repeats 0"),
+        (["--settings", "alpha,colour"], "'colour' is not tuned for wq"),
+        (["--settings", "net_lr"], "'net_lr' is not tuned for wq"),
+    ],
+)
+def test_bad_options_are_one_line_and_exit_2(tmp_path, args, says):
+    result = runner.invoke(app, ["tune", "--method", "wq", "--scale", "quick", "--out", str(tmp_path / "t"), *args])
+    assert result.exit_code == 2, result.output
+    assert says in result.output
+    assert "Traceback" not in result.output
+    assert not (tmp_path / "t").exists()
+
+
+def test_a_fixed_program_is_refused():
+    result = runner.invoke(app, ["tune", "--method", "hand-coded", "--scale", "quick"])
+    assert result.exit_code == 2
+    assert "nothing to tune" in result.output
+
+
+def test_wl_tune_end_to_end_saves_the_trial_table_and_is_reproducible(tmp_path):
+    def once(out):
+        args = [
+            "tune",
+            "--method",
+            "wq",
+            "--scale",
+            "quick",
+            "--budget",
+            "4",
+            "--held-out",
+            "3",
+            "--seed",
+            "5",
+            "--out",
+            str(out),
+            "--json",
+        ]
+        result = runner.invoke(app, args)
+        assert result.exit_code == 0, result.output
+        return json.loads(result.output)
+
+    a = once(tmp_path / "a")
+    b = once(tmp_path / "b")
+    assert a["trials"] == [dict(t, wall_s=t["wall_s"]) for t in a["trials"]]
+    assert [t["params"] for t in a["trials"]] == [t["params"] for t in b["trials"]]
+    assert [t["value"] for t in a["trials"]] == [t["value"] for t in b["trials"]]
+    assert a["before"]["score_per_100"] == b["before"]["score_per_100"]
+    assert a["budget"] == {"trials": 4, "repeats": 3, "held_out": 3}
+    # the amounts of experience are fixed by the scale, so quick tunes only the rates and inits
+    assert "q_steps" not in a["space"] and "alpha" in a["space"]
+    # trial 0 is the recipe's settings; the pick is the best search score
+    assert a["trials"][0]["params"]["alpha"] == a["start"]["alpha"]
+    values = [t["value"] for t in a["trials"] if t["state"] == "complete"]
+    assert a["trials"][a["pick"]]["value"] == max(values)
+    import pandas as pd
+
+    frame = pd.read_csv(tmp_path / "a" / "trials.csv")
+    assert list(frame["trial"]) == [0, 1, 2, 3] and frame["chosen"].sum() == 1
+    assert "alpha" in frame.columns and "score_per_100" in frame.columns
+    assert (tmp_path / "a" / "trials.md").read_text().startswith("# wl tune: wq")
+    # the same folder resumes: nothing runs again, the same record comes out
+    c = once(tmp_path / "a")
+    assert [t["value"] for t in c["trials"]] == [t["value"] for t in a["trials"]]

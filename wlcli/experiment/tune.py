@@ -1,0 +1,403 @@
+"""`wl tune`: search a method's own learning settings by one procedure and one budget (docs/tune.md).
+
+The world and the strengths are fixed; only `LearnConfig` fields that the method's learning
+reads are searched, within a space declared here per family (`space_for`). Optuna's TPE
+sampler proposes; each trial learns one collection from its own seed and is scored on R
+repetitions of the *search* houses, which every trial meets (common random numbers). Trial 0
+is always the settings one starts from, so the tune never reports a pick worse than them on
+the search houses. At the end the chosen trial and the starting settings are each re-learnt
+from their own seeds (the same collections the trials scored) and scored on `held_out`
+repetitions of houses no trial saw: before -> after in the same world.
+
+Determinism: trial k draws its settings with a sampler seeded by (seed, k) from the history of
+trials 0..k-1, and learns from seed (seed, k); an interrupted tune resumed from its study file
+therefore gives the same trials as one never interrupted. A trial whose learning blows up
+(NaN, inf) is recorded as failed and the tune goes on.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wlcli.errors import WlError
+
+# -- the spaces ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Float:
+    """A real setting in [low, high], searched on a log scale when `log`."""
+
+    low: float
+    high: float
+    log: bool = False
+
+    def describe(self) -> str:
+        return f"{self.low:g} to {self.high:g}" + (" (log)" if self.log else "")
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A setting that takes one of a few values."""
+
+    values: tuple
+
+    def describe(self) -> str:
+        return ", ".join(str(v) for v in self.values)
+
+
+Param = Float | Choice
+
+TABULAR_Q: dict[str, Param] = {
+    "alpha": Float(0.01, 0.5, log=True),
+    "q_steps": Choice((100_000, 200_000, 400_000)),
+    "house_steps": Choice((250, 1000, 4000)),
+    "q_init": Float(0.0, 1.0),
+}
+"""The agents' Q tables (every tabular method; hierarchical and w-learning-full learn them too)."""
+TABULAR_W: dict[str, Param] = {
+    "beta": Float(0.01, 0.5, log=True),
+    "w_steps": Choice((25_000, 50_000, 100_000)),
+    "w_init": Float(0.0, 1.0),
+}
+"""W-learning's own phase (the methods that learn W tables)."""
+NETS: dict[str, Param] = {
+    "activation": Choice(("tanh", "relu")),
+    "net_lr": Float(1e-4, 0.05, log=True),
+    "net_init": Float(0.03, 1.0, log=True),
+    "hidden": Choice((5, 10, 20)),
+}
+"""Every full-space method's nets."""
+EXPLORE: dict[str, Param] = {"epsilon": Float(0.05, 0.9)}
+"""Exploration while a net acts in its trials (q and hierarchical)."""
+WFULL: dict[str, Param] = {"wfull_sweeps": Choice((5, 10, 20))}
+"""w-learning-full's replays of its remembered steps."""
+TABLE: dict[str, Param] = {
+    "table_alpha": Float(0.01, 0.5, log=True),
+    "house_steps": Choice((250, 1000, 4000)),
+    "q_init": Float(0.0, 1.0),
+}
+"""q-table's full-space table."""
+
+
+def space_for(method) -> dict[str, Param]:
+    """The declared space of a method: the LearnConfig fields its learning reads, with their ranges.
+
+    The amount of experience the paper fixes (the nets' 100 trials x 1400 steps x 30 replays,
+    w-learning-full's 30,000 steps, gamma 0.6) is not searched; the tabular phases' lengths are
+    ours and are (docs/tune.md).
+    """
+    name = method.name
+    if name == "q-table":
+        return dict(TABLE)
+    if name == "q":
+        return {**NETS, **EXPLORE}
+    if name == "hierarchical":
+        return {**TABULAR_Q, **NETS, **EXPLORE}
+    if name == "w-learning-full":
+        return {**TABULAR_Q, **NETS, **WFULL}
+    if not method.uses_q:
+        raise WlError(f"--method {name}: a fixed program learns nothing, so there is nothing to tune")
+    return {**TABULAR_Q, **TABULAR_W} if method.uses_w else dict(TABULAR_Q)
+
+
+def restrict(space: dict[str, Param], names: list[str] | None, method: str) -> dict[str, Param]:
+    """The space cut down to `names` (from --settings or the recipe); an unknown name is a WlError."""
+    if not names:
+        return space
+    unknown = [n for n in names if n not in space]
+    if unknown:
+        raise WlError(f"setting {unknown[0]!r} is not tuned for {method}: allowed are {', '.join(space)}")
+    return {n: space[n] for n in names}
+
+
+def with_start(space: dict[str, Param], start: dict[str, Any]) -> dict[str, Param]:
+    """Widen each range (or choice list) so that the starting settings lie inside it."""
+    out: dict[str, Param] = {}
+    for name, p in space.items():
+        v = start[name]
+        if isinstance(p, Choice):
+            out[name] = p if v in p.values else Choice(tuple(sorted((*p.values, v), key=str)))
+        else:
+            low, high = min(p.low, v), max(p.high, v)
+            if p.log and low <= 0:
+                low = p.low
+            out[name] = Float(low, high, p.log)
+    return out
+
+
+def distributions(space: dict[str, Param]) -> dict:
+    import optuna
+
+    out = {}
+    for name, p in space.items():
+        if isinstance(p, Choice):
+            out[name] = optuna.distributions.CategoricalDistribution(list(p.values))
+        else:
+            out[name] = optuna.distributions.FloatDistribution(p.low, p.high, log=p.log)
+    return out
+
+
+# -- the tuner ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TuneConfig:
+    """The budget of one tune: the same for every method (recipes' [tune])."""
+
+    trials: int = 30
+    """Trials (settings tried), the starting settings included."""
+    repeats: int = 3
+    """Repetitions of the search houses per trial."""
+    held_out: int = 20
+    """Repetitions of the held-out houses for the before and after scores."""
+    startup: int = 8
+    """Trials drawn uniformly before TPE models the history."""
+
+    def __post_init__(self) -> None:
+        for name in ("trials", "repeats", "held_out", "startup"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise WlError(f"tune.{name} = {value!r} is out of range: allowed is a whole number, at least 1")
+
+
+TUNE_KEYS = tuple(f.name for f in dataclasses.fields(TuneConfig)) + ("settings", "source")
+
+
+@dataclass
+class TrialResult:
+    number: int
+    state: str  # complete | failed
+    value: float | None
+    params: dict
+    scores: list
+    wall_s: float
+    error: str = ""
+
+
+Objective = Callable[[int, dict], tuple[float, list]]
+"""objective(k, params) -> (value, per-repetition scores); raise WlError or return NaN to fail."""
+
+
+def _sampler_seed(seed: int, k: int) -> int:
+    return int(np.random.SeedSequence(seed, spawn_key=(7, k)).generate_state(1, np.uint32)[0])
+
+
+def open_study(path: Path | None, fingerprint: dict):
+    """The study (in the journal file `path`, or in memory); a file from a different tune is a WlError."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = None
+    if path is not None:
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        storage = JournalStorage(JournalFileBackend(str(path)))
+    study = optuna.create_study(storage=storage, study_name="wl-tune", direction="maximize", load_if_exists=True)
+    saved = study.user_attrs.get("fingerprint")
+    if saved is None:
+        study.set_user_attr("fingerprint", fingerprint)
+    elif saved != fingerprint:
+        diff = sorted(k for k in set(saved) | set(fingerprint) if saved.get(k) != fingerprint.get(k))
+        raise WlError(
+            f"{path}: holds a tune with other settings ({', '.join(diff)} differ); "
+            "give another --out, or the same options as before to resume"
+        )
+    return study
+
+
+def finished(study) -> list[TrialResult]:
+    """The trials that ended, in order; a trial left running by an interruption is marked failed and dropped."""
+    from optuna.trial import TrialState
+
+    out = []
+    for t in study.get_trials(deepcopy=False):
+        if t.state == TrialState.RUNNING:
+            study.tell(t.number, state=TrialState.FAIL)
+            study.set_user_attr(f"interrupted_{t.number}", True)
+            continue
+        if study.user_attrs.get(f"interrupted_{t.number}"):
+            continue
+        if t.state not in (TrialState.COMPLETE, TrialState.FAIL):
+            continue
+        out.append(
+            TrialResult(
+                number=len(out),
+                state="complete" if t.state == TrialState.COMPLETE else "failed",
+                value=t.value if t.state == TrialState.COMPLETE else None,
+                params=dict(t.params),
+                scores=list(t.user_attrs.get("scores", [])),
+                wall_s=float(t.user_attrs.get("wall_s", 0.0)),
+                error=str(t.user_attrs.get("error", "")),
+            )
+        )
+    return out
+
+
+def run_trials(
+    space: dict[str, Param],
+    start: dict[str, Any],
+    objective: Objective,
+    config: TuneConfig,
+    seed: int,
+    study,
+    progress: Callable[[TrialResult, int], None] | None = None,
+) -> list[TrialResult]:
+    """Run the study up to `config.trials` finished trials (trial 0: `start`); returns every trial."""
+    import optuna
+    from optuna.trial import TrialState
+
+    import warnings
+
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    dists = distributions(space)
+    done = finished(study)
+    for k in range(len(done), config.trials):
+        study.sampler = optuna.samplers.TPESampler(
+            seed=_sampler_seed(seed, k),
+            n_startup_trials=config.startup,
+            multivariate=True,
+        )
+        waiting = study.get_trials(deepcopy=False, states=(TrialState.WAITING,))
+        if k == 0 and not waiting:
+            study.enqueue_trial({n: start[n] for n in space})
+        trial = study.ask(dists)
+        params = dict(trial.params)
+        t0 = time.perf_counter()
+        error = ""
+        try:
+            value, scores = objective(k, params)
+        except WlError as err:
+            value, scores, error = math.nan, [], str(err)
+        wall = time.perf_counter() - t0
+        trial.set_user_attr("wall_s", wall)
+        trial.set_user_attr("scores", [float(s) for s in scores])
+        if value is None or not math.isfinite(value):
+            trial.set_user_attr("error", error or "the score is not a finite number")
+            study.tell(trial, state=TrialState.FAIL)
+            result = TrialResult(k, "failed", None, params, list(scores), wall, error or "not finite")
+        else:
+            study.tell(trial, float(value))
+            result = TrialResult(k, "complete", float(value), params, [float(s) for s in scores], wall)
+        done.append(result)
+        if progress is not None:
+            progress(result, config.trials)
+    return done
+
+
+def best_trial(trials: list[TrialResult]) -> TrialResult:
+    ok = [t for t in trials if t.state == "complete"]
+    if not ok:
+        raise WlError("every trial failed: nothing to choose (see the trial table's errors)")
+    return max(ok, key=lambda t: (t.value, -t.number))
+
+
+# -- the tune of one method --------------------------------------------------------------------
+
+
+def _search_protocol(protocol, repeats):
+    return replace(protocol, repeats=repeats)
+
+
+def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, progress=None) -> dict:
+    """Tune `plan`'s method; returns the record (trials, pick, before -> after on held-out houses)."""
+    from wlcli.experiment.collection import child, evaluate, learn
+    from wlcli.results.stats import bootstrap_ci
+
+    method = plan.method
+    base = plan.learn
+    from wlcli.experiment.plan import SIZE_KEYS
+
+    space0 = restrict(space_for(method), settings, method.name)
+    if plan.scale != "paper":  # the scale fixes the amounts of experience (plan.resolve)
+        space0 = {n: p for n, p in space0.items() if n not in SIZE_KEYS}
+    start = {n: getattr(base, n) for n in space0}
+    space = with_start(space0, start)
+    root = np.random.SeedSequence(plan.seed)
+    search_houses = child(root, 1)
+    held_houses = child(root, 4)
+    strengths = np.atleast_2d(plan.weights)
+
+    def learnt_for(k: int, params: dict):
+        learning = replace(base, **_typed(base, params))
+        return learn(method, strengths, plan.world, learning, [child(root, 2, k)]), learning
+
+    def objective(k: int, params: dict):
+        try:
+            learnt, _ = learnt_for(k, params)
+        except FloatingPointError as err:
+            raise WlError(f"learning diverged: {err}") from None
+        ev = evaluate(method, learnt, plan.world, _search_protocol(plan.protocol, config.repeats), search_houses)
+        scores = ev.scores[0]
+        return float(scores.mean()), list(scores)
+
+    trials = run_trials(space, start, objective, config, plan.seed, study, progress)
+    pick = best_trial(trials)
+    held = _search_protocol(plan.protocol, config.held_out)
+    rng = np.random.default_rng(child(root, 5))
+    out = {}
+    for label, trial in (("before", trials[0]), ("after", pick)):
+        if trial.state != "complete":
+            out[label] = None
+            continue
+        learnt, _ = learnt_for(trial.number, trial.params)
+        scores = evaluate(method, learnt, plan.world, held, held_houses).scores[0]
+        low, high = bootstrap_ci(scores, rng)
+        out[label] = {
+            "trial": trial.number,
+            "score_per_100": float(scores.mean()),
+            "ci95": [low, high],
+            "scores": [float(s) for s in scores],
+            "search_score": trial.value,
+        }
+    chosen = _typed(base, pick.params)
+    return {
+        "method": method.name,
+        "budget": {"trials": config.trials, "repeats": config.repeats, "held_out": config.held_out},
+        "space": {n: p.describe() for n, p in space.items()},
+        "start": start,
+        "chosen": chosen,
+        "changed": {n: v for n, v in chosen.items() if v != start[n]},
+        "pick": pick.number,
+        "before": out["before"],
+        "after": out["after"],
+        "failed": sum(t.state == "failed" for t in trials),
+        "trials": [dataclasses.asdict(t) for t in trials],
+    }
+
+
+def _typed(base, params: dict) -> dict:
+    """Optuna's values in the LearnConfig's own types (choices of ints come back as ints, floats stay floats)."""
+    out = {}
+    for name, value in params.items():
+        kind = type(getattr(base, name))
+        out[name] = kind(value) if kind in (int, float) else value
+    return out
+
+
+def trial_rows(record: dict) -> list[dict]:
+    """The trial table, one row per trial: its number, state, search score, settings, time, error."""
+    rows = []
+    for t in record["trials"]:
+        row = {
+            "method": record["method"],
+            "trial": t["number"],
+            "state": t["state"],
+            "score_per_100": t["value"],
+            "chosen": t["number"] == record["pick"],
+        }
+        row.update(t["params"])
+        row["wall_s"] = round(t["wall_s"], 3)
+        row["error"] = t["error"]
+        rows.append(row)
+    return rows
