@@ -254,10 +254,10 @@ def run_trials(
     progress: Callable[[TrialResult, int], None] | None = None,
 ) -> list[TrialResult]:
     """Run the study up to `config.trials` finished trials (trial 0: `start`); returns every trial."""
+    import warnings
+
     import optuna
     from optuna.trial import TrialState
-
-    import warnings
 
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     dists = distributions(space)
