@@ -184,3 +184,18 @@ def test_wl_tune_end_to_end_saves_the_trial_table_and_is_reproducible(tmp_path):
     # the same folder resumes: nothing runs again, the same record comes out
     c = once(tmp_path / "a")
     assert [t["value"] for t in c["trials"]] == [t["value"] for t in a["trials"]]
+
+
+def test_strengths_come_from_a_saved_search_of_the_same_method(tmp_path):
+    from wlcli.agents.collection import AGENT_KEYS
+
+    run = tmp_path / "evolve-wq"
+    run.mkdir()
+    weights = dict(zip(AGENT_KEYS, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]))
+    (run / "result.json").write_text(json.dumps({"method": "wq", "summary": {"weights": weights}}))
+    r, where = core.strengths_from(str(run), "wq")
+    assert list(r) == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8] and where.endswith("result.json")
+    with pytest.raises(WlError, match="a result of wq, not of negotiated"):
+        core.strengths_from(str(run), "negotiated")
+    result = runner.invoke(app, ["tune", "--method", "wq", "--scale", "quick", "--strengths-from", str(tmp_path)])
+    assert result.exit_code == 2 and "no result.json" in result.output

@@ -26,6 +26,12 @@ def tune(
         None, "--repeats", help="Search-house repetitions per trial (default: the recipe's, else 3)."
     ),
     held_out: int = typer.Option(None, "--held-out", help="Held-out repetitions for before and after (default 20)."),
+    strengths: str = typer.Option(
+        None,
+        "--strengths-from",
+        help="Fix the strengths to a saved result's (a `wl evolve --out` folder); default: the recipe's "
+        "[tune] strengths_from, else its [weights].",
+    ),
     settings: str = typer.Option(
         None, "--settings", help="Only these settings, comma-separated (default: the method's space)."
     ),
@@ -46,6 +52,11 @@ def tune(
         recipe = own.path if own is not None else None
     plan = resolve(method, weights, recipe, seed, scale, sets=sets, world=world)
     cfg = _config(plan, budget, repeats, held_out)
+    source = strengths or (plan.recipe.tune.get("strengths_from") if plan.recipe is not None else None)
+    if source is not None:
+        if weights is not None:
+            raise WlError("--weights and --strengths-from: give one")
+        plan.weights, source = core.strengths_from(str(source), plan.method.name)
     names = [n.strip() for n in settings.split(",") if n.strip()] if settings else None
     if names is None and plan.recipe is not None:
         names = list(plan.recipe.tune.get("settings", [])) or None
@@ -80,6 +91,7 @@ def tune(
         record = core.tune_method(plan, cfg, names, study, progress)
     record.update(
         {
+            "strengths_from": source,
             "seed": plan.seed,
             "scale": plan.scale,
             "world_name": plan.world_name,

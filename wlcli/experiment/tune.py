@@ -169,7 +169,36 @@ class TuneConfig:
                 raise WlError(f"tune.{name} = {value!r} is out of range: allowed is a whole number, at least 1")
 
 
-TUNE_KEYS = tuple(f.name for f in dataclasses.fields(TuneConfig)) + ("settings", "source")
+TUNE_KEYS = tuple(f.name for f in dataclasses.fields(TuneConfig)) + ("settings", "strengths_from")
+
+
+def strengths_from(spec: str, method: str) -> tuple[np.ndarray, str]:
+    """The strengths of a saved result (a folder of `wl evolve` / `wl evaluate --out`, or its result.json).
+
+    A relative path is looked up from the working directory, then from the repository root
+    beside the shipped recipes. The result must be of `method`.
+    """
+    import json
+
+    from wlcli.agents.collection import AGENT_KEYS
+    from wlcli.recipe import recipes_dir
+
+    path = Path(spec)
+    candidates = [path] if path.is_absolute() else [path, recipes_dir().parent / path]
+    for candidate in candidates:
+        file = candidate / "result.json" if candidate.is_dir() else candidate
+        if file.is_file():
+            break
+    else:
+        raise WlError(f"strengths from {spec}: no result.json there (give a folder of `wl evolve --out`)")
+    try:
+        record = json.loads(file.read_text())
+        saved, weights = record["method"], record["summary"]["weights"]
+    except (ValueError, KeyError, TypeError):
+        raise WlError(f"strengths from {file}: not a wl result record") from None
+    if saved != method:
+        raise WlError(f"strengths from {file}: a result of {saved}, not of {method}")
+    return np.array([float(weights[k]) for k in AGENT_KEYS]), str(file)
 
 
 @dataclass
@@ -365,6 +394,7 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
         "method": method.name,
         "budget": {"trials": config.trials, "repeats": config.repeats, "held_out": config.held_out},
         "space": {n: p.describe() for n, p in space.items()},
+        "strengths": {k: float(v) for k, v in zip("dpcwusmf", strengths[0])},
         "start": start,
         "chosen": chosen,
         "changed": {n: v for n, v in chosen.items() if v != start[n]},
