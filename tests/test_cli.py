@@ -138,16 +138,29 @@ def test_a_negative_seed_is_one_line_and_exit_2(command, tmp_path):
     assert result.output.strip() == "error: --seed -1 is out of range: allowed is 0 or more"
 
 
-def test_the_command_line_loads_no_numba_torch_or_pandas_until_a_command_needs_them():
-    """`wl --help` and `wl methods` stay fast: the engine, the nets and the tables load lazily."""
+def test_the_command_line_loads_no_numba_torch_pandas_or_gymnasium_until_a_command_needs_them():
+    """`wl --help` and `wl methods` stay fast: the engine, the nets, the tables and Gymnasium load lazily."""
     import subprocess
     import sys
 
     code = (
         "import sys; from wlcli.cli import app; from typer.testing import CliRunner; "
         "r = CliRunner().invoke(app, ['methods']); assert r.exit_code == 0, r.output; "
-        "print(sorted(m for m in ('numba', 'torch', 'pandas', 'matplotlib') if m in sys.modules))"
+        "print(sorted(m for m in ('numba', 'torch', 'pandas', 'matplotlib', 'gymnasium') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("order", ["wlcli first", "gymnasium first"])
+def test_the_env_is_registered_whichever_of_wlcli_and_gymnasium_is_imported_first(order):
+    import subprocess
+    import sys
+
+    first, second = ("import wlcli", "import gymnasium as gym")[:: 1 if order == "wlcli first" else -1]
+    imports = f"{first}; {second}"
+    code = f"{imports}; env = gym.make('wl/HouseRobot-v0'); print(env.reset(seed=1)[0].shape)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "(8,)"

@@ -6,7 +6,8 @@ _numba_cache.configure()  # before anything imports numba
 
 __version__ = "0.1.0"
 
-# Registers "wl/HouseRobot-v0" with Gymnasium, so that gymnasium.make / make_vec find it.
-from wlcli._gym import register_envs  # noqa: E402
+# Registers "wl/HouseRobot-v0" with Gymnasium, so that gymnasium.make / make_vec find it: now if
+# Gymnasium is already imported, else the moment it is (so `wl --help` never imports it).
+from wlcli._gym import register_when_imported  # noqa: E402
 
-register_envs()
+register_when_imported()

@@ -1,10 +1,17 @@
 """Gymnasium registration of the house robot, without importing the engine (which loads numba).
 
 `import wlcli` registers "wl/HouseRobot-v0" with string entry points, so `gymnasium.make`
-imports `wlcli.world.env` only when an env is made, and `wl --help` stays fast.
+imports `wlcli.world.env` only when an env is made. Gymnasium itself is not imported by
+`import wlcli` (it costs about half of `wl --help`): if it is already imported the env is
+registered at once, else a finder on `sys.meta_path` registers it right after Gymnasium's own
+import, whichever code imports it first.
 """
 
 from __future__ import annotations
+
+import importlib.abc
+import importlib.util
+import sys
 
 ENV_ID = "wl/HouseRobot-v0"
 """The Gymnasium id of the house robot (the single env and its vector entry point)."""
@@ -32,3 +39,31 @@ def register_envs() -> None:
         vector_entry_point="wlcli.world.env:HouseRobotVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
+
+
+class _RegisterAfterImport(importlib.abc.MetaPathFinder):
+    """Finds nothing itself: wraps Gymnasium's loader so that `register_envs` runs after it."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "gymnasium":
+            return None
+        sys.meta_path.remove(self)  # once, and so that the real finders answer below
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
+            return spec
+        run = spec.loader.exec_module
+
+        def exec_module(module):
+            run(module)
+            register_envs()
+
+        spec.loader.exec_module = exec_module
+        return spec
+
+
+def register_when_imported() -> None:
+    """Register now if Gymnasium is imported, else as soon as it is."""
+    if "gymnasium" in sys.modules:
+        register_envs()
+    elif not any(isinstance(f, _RegisterAfterImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _RegisterAfterImport())

@@ -28,7 +28,7 @@ import numpy as np
 
 from wlcli.config import WorldConfig
 from wlcli.errors import ConfigError, WlError
-from wlcli.experiment.collection import LearnConfig, Protocol, strengths_from_mapping
+from wlcli.learning import LearnConfig, Protocol, strengths_from_mapping
 from wlcli.selection.registry import get_method
 
 TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "search", "tune", "paper")

@@ -7,7 +7,7 @@ import json
 import typer
 from rich.table import Table
 
-from wlcli.cli import app
+from wlcli.cli.app import app
 from wlcli.cli.console import console
 
 

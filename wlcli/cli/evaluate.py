@@ -9,7 +9,8 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from wlcli.cli import app, options
+from wlcli.cli import options
+from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
 

@@ -11,7 +11,8 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from wlcli.cli import app, options
+from wlcli.cli import options
+from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
 

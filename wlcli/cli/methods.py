@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from rich.table import Table
 
-from wlcli.cli import app
+from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.selection.registry import METHODS
 

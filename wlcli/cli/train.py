@@ -8,7 +8,8 @@ from pathlib import Path
 
 import typer
 
-from wlcli.cli import app, options
+from wlcli.cli import options
+from wlcli.cli.app import app
 from wlcli.cli.console import console
 
 
@@ -25,6 +26,7 @@ def train(
     out: Path = typer.Option(None, "--out", help="Run folder to create (default runs/<method>-<time>)."),
 ) -> None:
     """Learn a collection's Q (and W) tables; save them with their config and seed."""
+    from wlcli.experiment import collection
     from wlcli.experiment.collection import learn
     from wlcli.experiment.plan import describe, resolve
     from wlcli.results.store import save_run
@@ -36,5 +38,5 @@ def train(
         learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
     wall = time.perf_counter() - start
     save_run(folder, learnt, {**plan.to_dict(), "wall_s": wall})
-    memory = learnt.memory(plan.method)
+    memory = collection.memory(plan.method, learnt)
     console.print(f"saved [bold]{folder}[/] ({plan.method.name}, memory {memory} values, {wall:.1f} s)")

@@ -9,7 +9,8 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from wlcli.cli import app, options
+from wlcli.cli import options
+from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
 
@@ -56,7 +57,9 @@ def tune(
     if source is not None:
         if weights is not None:
             raise WlError("--weights and --strengths-from: give one")
-        plan.weights, source = core.strengths_from(str(source), plan.method.name)
+        from wlcli.recipe import recipes_dir
+
+        plan.weights, source = core.strengths_from(str(source), plan.method.name, (recipes_dir().parent,))
     names = [n.strip() for n in settings.split(",") if n.strip()] if settings else None
     if names is None and plan.recipe is not None:
         names = list(plan.recipe.tune.get("settings", [])) or None

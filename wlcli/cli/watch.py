@@ -9,7 +9,8 @@ import typer
 from rich.live import Live
 from rich.text import Text
 
-from wlcli.cli import app, options
+from wlcli.cli import options
+from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
 

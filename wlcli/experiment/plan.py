@@ -9,7 +9,7 @@ import numpy as np
 
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
-from wlcli.experiment.collection import SCALES, LearnConfig, Protocol, configs_dict, parse_weights
+from wlcli.learning import SCALES, SIZE_KEYS, LearnConfig, Protocol, configs_dict, parse_weights
 from wlcli.recipe import Recipe, build, load_recipe, load_world
 from wlcli.selection.registry import Method, get_method
 
@@ -110,10 +110,6 @@ def resolve(
     weights = np.asarray(r, dtype=np.float64)
     tune = dict(learn_from.tune) if learn_from is not None and learn_from.learn else None
     return Plan(m, weights, world, learn, protocol, seed, scale, recipe, list(sets or []), world_name, tune)
-
-
-SIZE_KEYS = ("q_steps", "w_steps", "trials", "trial_steps", "sweeps", "wfull_steps", "wfull_sweeps", "table_steps")
-"""LearnConfig's amounts of experience: at a scale other than paper the scale's values beat a recipe's."""
 
 
 def method_recipe(name: str) -> Recipe | None:

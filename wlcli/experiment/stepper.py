@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from wlcli.agents.collection import AGENT_NAMES, N_AGENTS, W_SIZE
-from wlcli.experiment import loops
-from wlcli.experiment.collection import MAX_ROUNDS, Learnt, _root, child
+from wlcli.families import loops
+from wlcli.learning import MAX_ROUNDS, Learnt, child
+from wlcli.learning import root as _root
 from wlcli.selection.registry import Method
 from wlcli.world.engine import N_EVENTS, HouseBatch, compiled_entry
 

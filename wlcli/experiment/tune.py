@@ -172,19 +172,18 @@ class TuneConfig:
 TUNE_KEYS = tuple(f.name for f in dataclasses.fields(TuneConfig)) + ("settings", "strengths_from")
 
 
-def strengths_from(spec: str, method: str) -> tuple[np.ndarray, str]:
+def strengths_from(spec: str, method: str, roots: tuple[Path, ...] = ()) -> tuple[np.ndarray, str]:
     """The strengths of a saved result (a folder of `wl evolve` / `wl evaluate --out`, or its result.json).
 
-    A relative path is looked up from the working directory, then from the repository root
-    beside the shipped recipes. The result must be of `method`.
+    A relative path is looked up from the working directory, then under each of `roots` (the
+    command passes the repository root beside the shipped recipes). The result must be of `method`.
     """
     import json
 
     from wlcli.agents.collection import AGENT_KEYS
-    from wlcli.recipe import recipes_dir
 
     path = Path(spec)
-    candidates = [path] if path.is_absolute() else [path, recipes_dir().parent / path]
+    candidates = [path] if path.is_absolute() else [path, *(r / path for r in roots)]
     for candidate in candidates:
         file = candidate / "result.json" if candidate.is_dir() else candidate
         if file.is_file():
@@ -345,7 +344,7 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
 
     method = plan.method
     base = plan.learn
-    from wlcli.experiment.plan import SIZE_KEYS
+    from wlcli.learning import SIZE_KEYS
 
     space0 = restrict(space_for(method), settings, method.name)
     if plan.scale != "paper":  # the scale fixes the amounts of experience (plan.resolve)

@@ -5,7 +5,8 @@ live in nets (torch, `nets.NetStack`) or in one 10.8-million-entry table.
     learnt = learn_full(method, strengths[C, 8], world, learning, seeds)  # C collections
     ev = evaluate_full(method, learnt, world, protocol, seed)            # the paper's protocol
 
-Both are called through `wlcli.experiment.collection.learn` / `evaluate`, so `wl train`,
+`FULL_SPACE` is this family behind the interface of `wlcli.learning.Family`; the experiment
+layer calls it through `wlcli.experiment.collection.learn` / `evaluate`, so `wl train`,
 `wl evaluate` and `wl evolve` take these methods like the tabular ones. Seeds: collection c's
 houses come from child(seed_c, 0, ...), its exploration from child(seed_c, 4), its starting
 weights from child(seed_c, 3); the agents' tables (hierarchical, w-learning-full) from the
@@ -36,6 +37,8 @@ from wlcli.agents.collection import HIERARCHICAL_AGENTS, N_AGENTS, N_STATES, Q_S
 from wlcli.errors import WlError
 from wlcli.fullspace import kernels as FK
 from wlcli.fullspace.nets import HOT_OFFSETS, NetStack, hot_indices
+from wlcli.learning import MAX_ROUNDS, Learnt, child, gather, root
+from wlcli.learning import threads as n_threads
 from wlcli.selection.registry import HIERARCHICAL, Q_NET, Q_TABLE, W_FULL, Method
 from wlcli.world.engine import N_ACTIONS, STATE_NVEC, HouseBatch, compiled_entry, run_split, world_ranges
 
@@ -66,7 +69,7 @@ def n_nets(method: Method) -> int:
 
 def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None):
     """Learn C collections of a full-space method; returns a collection.Learnt with `extra` arrays."""
-    from wlcli.experiment.collection import Learnt, _threads, child, learn
+    from wlcli.families import tabular
 
     C = strengths.shape[0]
     counts = np.zeros((C, 4), np.int64)
@@ -80,7 +83,8 @@ def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: li
         from wlcli.selection.registry import get_method
 
         r = np.ones_like(strengths) if method.id == HIERARCHICAL else strengths
-        tab = learn(get_method("wq"), r, world, replace(learning, w_steps=0), seeds, start_q=start_q)
+        r = np.atleast_2d(np.asarray(r, dtype=np.float64))
+        tab = tabular.learn(get_method("wq"), r, world, replace(learning, w_steps=0), seeds, start_q=start_q)
         q = tab.q
     nets = NetStack.create(
         C,
@@ -92,7 +96,7 @@ def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: li
         learning.device,
     )
     rngs = [np.random.default_rng(child(s, 4)) for s in seeds]  # 0-2 are the tabular phase's
-    threads = _threads(C)
+    threads = n_threads(C)
     if method.id in (Q_NET, HIERARCHICAL):
         replayed = _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads)
     else:
@@ -105,8 +109,6 @@ def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: li
 
 
 def _batch(world, seeds, tag: int, C: int) -> HouseBatch:
-    from wlcli.experiment.collection import child
-
     return HouseBatch(world, seeds=[child(s, 0, tag) for s in seeds], threads=1 if C < 512 else None)
 
 
@@ -165,8 +167,6 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
 
 def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads) -> np.ndarray:
     """`w-learning-full`: random winners, remembered; then the losers' W nets replay backward."""
-    from wlcli.experiment.collection import child
-
     C, T = nets.collections, learning.wfull_steps
     X = np.zeros((C, T, 8), np.int64)
     XS = np.zeros((C, T, N_AGENTS), np.int64)
@@ -205,10 +205,8 @@ def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, coun
 
 
 def _learn_table(world, learning, seeds) -> np.ndarray:
-    from wlcli.experiment.collection import _threads, child
-
     C = len(seeds)
-    batch = HouseBatch(world, seeds=[child(s, 0) for s in seeds], threads=_threads(C))
+    batch = HouseBatch(world, seeds=[child(s, 0) for s in seeds], threads=n_threads(C))
     table = np.stack(
         [np.random.default_rng(child(s, 3)).uniform(0.0, learning.q_init, FULL_STATES * N_ACTIONS) for s in seeds]
     ).astype(np.float32)
@@ -269,15 +267,14 @@ def _activation(learnt) -> str:
 
 def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: int = 0, device: str = "cpu"):
     """The paper's protocol for full-space collections, on the same houses `evaluate` gives the tabular ones."""
-    from wlcli.experiment.collection import MAX_ROUNDS, _root, _threads, child, gather
     from wlcli.results.stats import split_steps
 
     C = learnt.strengths.shape[0]
     K_, H = protocol.repeats, protocol.houses
-    root = _root(seed)
-    house_seeds = [child(root, 1, j) for j in range(K_ * H)]
+    seq = root(seed)
+    house_seeds = [child(seq, 1, j) for j in range(K_ * H)]
     batch = HouseBatch(
-        world, seeds=[house_seeds[j] for _c in range(C) for j in range(K_ * H)], threads=_threads(C * K_ * H)
+        world, seeds=[house_seeds[j] for _c in range(C) for j in range(K_ * H)], threads=n_threads(C * K_ * H)
     )
     B = batch.batch
     cid = np.repeat(np.arange(C, dtype=np.int64), K_ * H)
@@ -309,4 +306,28 @@ def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: in
     return gather(method, protocol, C, totals, steps, wins, switches, comp, np.zeros(B, np.int64), tw, ta, event_totals)
 
 
-__all__ = ["learn_full", "evaluate_full", "paper_memory", "Policy", "FULL_STATES", "world_ranges"]
+class FullSpace:
+    """The full-space family: q, hierarchical, w-learning-full (nets) and q-table."""
+
+    name = "full-space"
+
+    def learn(self, method, strengths, world, learning, seeds, start_q=None) -> Learnt:
+        return learn_full(method, strengths, world, learning, seeds, start_q=start_q)
+
+    def evaluate(self, method, learnt, world, protocol, seed, trace_steps=0, device="cpu"):
+        return evaluate_full(method, learnt, world, protocol, seed, trace_steps, device)
+
+    def memory(self, method, learnt) -> int:
+        return paper_memory(method)
+
+    def parameters(self, method, learnt) -> int:
+        n = agent_table_values(method) if method.uses_q else 0  # hierarchical's switch reads 5 of the 8 tables
+        for key, value in learnt.extra.items():
+            if key.startswith(NET_PREFIX) or key == "table":
+                n += int(np.prod(value.shape[1:]))
+        return n
+
+
+FULL_SPACE = FullSpace()
+
+__all__ = ["FULL_SPACE", "learn_full", "evaluate_full", "paper_memory", "Policy", "FULL_STATES", "world_ranges"]

@@ -29,8 +29,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from wlcli.config import WorldConfig  # noqa: E402
-from wlcli.experiment.collection import Learnt  # noqa: E402
 from wlcli.experiment.stepper import Stepper  # noqa: E402
+from wlcli.learning import Learnt  # noqa: E402
 from wlcli.results.compare import PAPER_COMPETITION, ROW_ORDER, Loaded  # noqa: E402
 from wlcli.selection.registry import METHODS, get_method  # noqa: E402
 from wlcli.world import render as R  # noqa: E402

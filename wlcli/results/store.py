@@ -25,7 +25,7 @@ import numpy as np
 
 from wlcli import __version__
 from wlcli.errors import WlError
-from wlcli.experiment.collection import Learnt
+from wlcli.learning import Learnt
 
 FORMAT = 2
 """2: worlds with action_noise and wall_slide (runs of format 1 moved deterministically)."""

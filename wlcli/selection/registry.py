@@ -41,6 +41,13 @@ class Method:
     """It learns over the full state x (nets or a full table; `wlcli.fullspace`), not subspaces."""
     paper_memory_note: str = ""
 
+    @property
+    def family(self) -> str:
+        """Which family learns and scores it: fixed (learns nothing), tabular (subspace tables), full-space."""
+        if self.full_space:
+            return "full-space"
+        return "tabular" if self.uses_q else "fixed"
+
 
 METHODS: dict[str, Method] = {
     m.name: m
