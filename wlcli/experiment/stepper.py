@@ -55,18 +55,7 @@ class Stepper:
         self.tw = np.zeros((1, 1), np.int64)
         self.ta = np.zeros((1, 1), np.int64)
         self.event_totals = np.zeros((1, N_EVENTS), np.int64)
-        self.args = (
-            method.id,
-            np.ones(1, np.int64),
-            *self.batch.kernel_args,
-            self.batch.obs,
-            self.batch.events,
-            self.batch.points,
-            self.q[:1],
-            self.w[:1],
-            np.zeros(1, np.int64),
-            self.rng,
-            np.zeros((1, N_AGENTS), np.int64),
+        scores = loops.Scores(
             self.totals,
             self.wins,
             np.zeros(1, np.int64),
@@ -75,6 +64,19 @@ class Stepper:
             self.tw,
             self.ta,
             self.event_totals,
+        )
+        cid = np.zeros(1, np.int64)
+        xs = np.zeros((1, N_AGENTS), np.int64)
+        self.args = (
+            method.id,
+            np.ones(1, np.int64),
+            self.batch.worlds,
+            self.q[:1],
+            self.w[:1],
+            cid,
+            self.rng,
+            xs,
+            scores,
         )
         self.entry = compiled_entry(loops.exploit_range, (0, 1, *self.args))
 

@@ -13,6 +13,8 @@ Counters, per world (int64 unless said):
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
 from wlcli.selection import collective_happiness as ch
 from wlcli.selection import collective_unhappiness as cu
@@ -29,36 +31,22 @@ from wlcli.selection.registry import (
 )
 from wlcli.world import kernels as K
 
+# The loops' arguments come in named bundles, so that a call site says what it passes; world is
+# `wlcli.world.engine.Worlds` (HouseBatch.worlds).
+Phases = namedtuple("Phases", "q_steps w_steps house_steps")
+"""Learning's length: steps of the Q phase, of the W phase, and steps per house."""
+Rates = namedtuple("Rates", "alpha beta gamma")
+"""Q-learning's rate, W-learning's rate, the discount."""
+Tables = namedtuple("Tables", "q w r")
+"""The collections' Q tables [C, Q_SIZE], W tables [C, W_SIZE] and strengths [C, 8]."""
+Scratch = namedtuple("Scratch", "rng xs ys signals")
+"""Per-world generator state [B] and agent states before / after and signals [B, 8]."""
+Scores = namedtuple("Scores", "totals wins switches comp_hist updates trace_winner trace_action event_totals")
+"""What exploiting counts per world (see `exploit_range`)."""
+
 
 @K.hot
-def learn_range(
-    lo,
-    hi,
-    method,
-    q_steps,
-    w_steps,
-    house_steps,
-    w,
-    prm,
-    off_dr,
-    off_dc,
-    off_index,
-    dir_code,
-    obs,
-    events,
-    gr,
-    q,
-    wt,
-    r,
-    alpha,
-    beta,
-    gamma,
-    rng,
-    xs,
-    ys,
-    signals,
-    counts,
-):
+def learn_range(lo, hi, method, phases, world, tables, rates, scratch, counts):
     """Worlds lo..hi-1 each learn their own collection b.
 
     Q phase (q_steps): uniform random actions (a behaviour that ignores r); every agent updates
@@ -66,6 +54,11 @@ def learn_range(
     keeps updating Q, and the method updates W. A new house every house_steps steps.
     Returns -1, or the world whose house could not be drawn.
     """
+    q_steps, w_steps, house_steps = phases
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
+    q, wt, r = tables
+    alpha, beta, gamma = rates
+    rng, xs, ys, signals = scratch
     learns_w = method == W_LEARNING or method == COLLECTIVE_UNHAPPINESS
     total = q_steps + (w_steps if learns_w else 0)
     for b in range(lo, hi):
@@ -110,34 +103,7 @@ def learn_range(
 
 
 @K.hot
-def exploit_range(
-    lo,
-    hi,
-    method,
-    steps,
-    w,
-    prm,
-    off_dr,
-    off_dc,
-    off_index,
-    dir_code,
-    obs,
-    events,
-    gr,
-    q,
-    wt,
-    cid,
-    rng,
-    xs,
-    totals,
-    wins,
-    switches,
-    comp_hist,
-    updates,
-    trace_winner,
-    trace_action,
-    event_totals,
-):
+def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
     """Worlds lo..hi-1 run collection cid[b] with no learning for steps[b] steps.
 
     Writes totals[b] (summed global reward), wins[b, i] (steps agent i was obeyed),
@@ -146,6 +112,8 @@ def exploit_range(
     If trace_winner has columns, world b's first columns' worth of winners and actions are kept.
     event_totals[b, e] adds up event e over the steps (the score's breakdown).
     """
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
+    totals, wins, switches, comp_hist, updates, trace_winner, trace_action, event_totals = scores
     n_trace = trace_winner.shape[1]
     for b in range(lo, hi):
         c = cid[b]

@@ -59,23 +59,11 @@ def learn(
     signals = np.zeros((C, N_AGENTS), np.float64)
     args = (
         method.id,
-        learning.q_steps,
-        learning.w_steps,
-        learning.house_steps,
-        *batch.kernel_args,
-        batch.obs,
-        batch.events,
-        batch.points,
-        q,
-        w,
-        strengths,
-        learning.alpha,
-        learning.beta,
-        learning.gamma,
-        rng,
-        xs,
-        ys,
-        signals,
+        loops.Phases(learning.q_steps, learning.w_steps, learning.house_steps),
+        batch.worlds,
+        loops.Tables(q, w, strengths),
+        loops.Rates(learning.alpha, learning.beta, learning.gamma),
+        loops.Scratch(rng, xs, ys, signals),
         counts,
     )
     run_kernel(loops.learn_range, batch, args)
@@ -122,27 +110,8 @@ def evaluate(
     tw = np.zeros((B, n_trace), np.int64)
     ta = np.zeros((B, n_trace), np.int64)
     event_totals = np.zeros((B, N_EVENTS), np.int64)
-    args = (
-        method.id,
-        steps,
-        *batch.kernel_args,
-        batch.obs,
-        batch.events,
-        batch.points,
-        q,
-        w,
-        cid,
-        rng,
-        xs,
-        totals,
-        wins,
-        switches,
-        comp,
-        updates,
-        tw,
-        ta,
-        event_totals,
-    )
+    scores = loops.Scores(totals, wins, switches, comp, updates, tw, ta, event_totals)
+    args = (method.id, steps, batch.worlds, q, w, cid, rng, xs, scores)
     run_kernel(loops.exploit_range, batch, args)
     return gather(method, protocol, C, totals, steps, wins, switches, comp, updates, tw, ta, event_totals)
 

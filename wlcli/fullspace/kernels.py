@@ -184,11 +184,10 @@ def _row_best(table, c, base):
 
 
 @K.hot
-def table_learn_range(
-    lo, hi, steps, house_steps, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr, table, alpha, gamma, rng
-):
+def table_learn_range(lo, hi, steps, house_steps, world, table, alpha, gamma, rng):
     """`q-table`: world b learns table[b] (full state x action) by one-step Q-learning on the
     global reward, for `steps` steps of uniform random actions, a new house every house_steps."""
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
     A = K.N_ACTIONS
     for b in range(lo, hi):
         for t in range(steps):
@@ -217,15 +216,7 @@ def wfull_collect_range(
     hi,
     T,
     house_steps,
-    w,
-    prm,
-    off_dr,
-    off_dc,
-    off_index,
-    dir_code,
-    obs,
-    events,
-    gr,
+    world,
     q,
     r,
     alpha,
@@ -240,6 +231,7 @@ def wfull_collect_range(
     """`w-learning-full`'s remembered run: world b obeys winners[b, t] for T steps, a new house
     every house_steps; every agent keeps learning its table. Records the hot inputs X[b, t],
     the agents' states XS, next states YS and reward indicators SIG. Returns -1 or a failed world."""
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
     for b in range(lo, hi):
         for t in range(T):
             if t > 0 and t % house_steps == 0:

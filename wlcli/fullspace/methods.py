@@ -177,10 +177,7 @@ def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, coun
     args = (
         T,
         learning.house_steps,
-        *batch.kernel_args,
-        batch.obs,
-        batch.events,
-        batch.points,
+        batch.worlds,
         q,
         np.ascontiguousarray(strengths),
         learning.alpha,
@@ -214,10 +211,7 @@ def _learn_table(world, learning, seeds) -> np.ndarray:
     args = (
         learning.table_steps,
         learning.house_steps,
-        *batch.kernel_args,
-        batch.obs,
-        batch.events,
-        batch.points,
+        batch.worlds,
         table,
         np.float32(learning.table_alpha),
         np.float32(learning.gamma),

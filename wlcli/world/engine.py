@@ -41,6 +41,11 @@ Params = namedtuple(
 )
 """The scalars of a WorldConfig, as the kernels read them."""
 
+Worlds = namedtuple("Worlds", "w prm off_dr off_dc off_index dir_code obs events points")
+"""A batch as the compiled loops take it (`HouseBatch.worlds`): its arrays (WorldArrays), its
+rates (Params), the movement tables (offsets and their direction codes), and the buffers the
+step writes: the observation [B, 8], the events [B, N_EVENTS] and the points [7]."""
+
 EVENT_NAMES = (
     "picked_up_dirt",
     "put_out_fire",
@@ -244,6 +249,11 @@ class HouseBatch:
 
     # -- the kernels' argument tuple, in their order --
     @property
+    def worlds(self) -> Worlds:
+        """The batch as one bundle for the compiled loops (the arrays are shared, not copied)."""
+        return Worlds(*self.kernel_args, self.obs, self.events, self.points)
+
+    @property
     def kernel_args(self) -> tuple:
         """(w, prm, off_dr, off_dc, off_index, dir_code): what every world kernel takes."""
         return (self.arrays, self.params, self.off_dr, self.off_dc, self.off_index, self.dir_code)
@@ -295,7 +305,7 @@ class HouseBatch:
             dtype=np.uint64,
         )
         total = np.zeros(self.batch, np.float64)
-        args = (int(steps), *self.kernel_args, self.obs, self.events, self.points, total, act_rng)
+        args = (int(steps), self.worlds, total, act_rng)
         run_split(K.run_random_range, self.ranges, args)
         return total
 

@@ -716,8 +716,9 @@ def step_range(lo, hi, actions, w, prm, off_dr, off_dc, off_index, dir_code, obs
 
 
 @hot
-def run_random_range(lo, hi, steps, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr, reward, act_rng):
-    """`steps` steps of worlds lo..hi-1 with uniform random actions from act_rng[b]; reward[b] sums them."""
+def run_random_range(lo, hi, steps, world, reward, act_rng):
+    """`steps` steps of worlds lo..hi-1 (a `Worlds` bundle), uniform random actions from act_rng[b]; reward[b] sums."""
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
     for b in range(lo, hi):
         total = 0.0
         for _t in range(steps):
