@@ -199,3 +199,46 @@ def test_strengths_come_from_a_saved_search_of_the_same_method(tmp_path):
         core.strengths_from(str(run), "negotiated")
     result = runner.invoke(app, ["tune", "--method", "wq", "--scale", "quick", "--strengths-from", str(tmp_path)])
     assert result.exit_code == 2 and "no result.json" in result.output
+
+
+def test_the_pick_is_written_into_the_recipes_learn_table_and_the_rest_is_kept(tmp_path):
+    from wlcli.recipe import load_recipe
+
+    text = (
+        'method = "wq"\n\n[weights]\nd = 0.5\np = 0.5\nc = 0.5\nw = 0.5\nu = 0.5\ns = 0.5\nm = 0.5\nf = 0.5\n\n'
+        "[learn]\n# old comment\nalpha = 0.05\nbeta = 0.1\n\n[search]\npopulation = 12 # kept\n"
+    )
+    new = core.recipe_with_learn(text, {"alpha": 0.0123456789, "beta": 0.1, "house_steps": 4000}, "tuned here")
+    path = tmp_path / "r.toml"
+    path.write_text(new)
+    recipe = load_recipe(path)
+    assert recipe.learn == {"alpha": 0.0123456789, "beta": 0.1, "house_steps": 4000}  # exactly as tried
+    assert recipe.search == {"population": 12} and "population = 12 # kept" in new
+    assert "old comment" not in new and "# tuned here" in new
+    # a recipe with no [learn] gets one before its [search]
+    bare = 'method = "wq"\n\n[search]\npopulation = 12\n'
+    added = core.recipe_with_learn(bare, {"alpha": 0.2}, "c")
+    assert added.index("[learn]") < added.index("[search]")
+    path.write_text(added)
+    assert load_recipe(path).learn == {"alpha": 0.2}
+
+
+def test_apply_refuses_a_quick_tune(tmp_path):
+    result = runner.invoke(
+        app,
+        [
+            "tune",
+            "--method",
+            "wq",
+            "--scale",
+            "quick",
+            "--budget",
+            "2",
+            "--held-out",
+            "2",
+            "--apply",
+            "--out",
+            str(tmp_path / "t"),
+        ],
+    )
+    assert result.exit_code == 2 and "only a tune at --scale paper" in result.output

@@ -42,6 +42,9 @@ def tune(
     world: str = options.WORLD,
     out: Path = typer.Option(None, "--out", help="Folder of the study and its tables (default results/tune/<method>)."),
     json_out: bool = typer.Option(False, "--json", help="Print the record as one JSON object."),
+    apply: bool = typer.Option(
+        False, "--apply", help="Write the pick into the recipe's [learn] (the recipe given, or the method's own)."
+    ),
 ) -> None:
     """Tune a method's own learning settings (never the world's); the same budget for every method."""
     from wlcli.experiment import tune as core
@@ -53,6 +56,10 @@ def tune(
         recipe = own.path if own is not None else None
     plan = resolve(method, weights, recipe, seed, scale, sets=sets, world=world)
     cfg = _config(plan, budget, repeats, held_out)
+    if apply and (plan.recipe is None or plan.recipe.path is None):
+        raise WlError("--apply: no recipe to write into; give --recipe")
+    if apply and plan.scale != "paper":
+        raise WlError("--apply: only a tune at --scale paper sets a recipe's [learn]")
     source = strengths or (plan.recipe.tune.get("strengths_from") if plan.recipe is not None else None)
     if source is not None:
         if weights is not None:
@@ -103,10 +110,43 @@ def tune(
         }
     )
     _save(folder, record, core.trial_rows(record))
+    if apply:
+        _apply(plan, record, folder)
     if json_out:
         typer.echo(json.dumps(record))
         return
     _print(record, folder)
+
+
+def _apply(plan, record: dict, folder: Path) -> None:
+    """Rewrite the recipe's [learn] with the pick (its other [learn] keys kept), atomically."""
+    import os
+    import tempfile
+
+    from wlcli.experiment import tune as core
+
+    path = Path(plan.recipe.path)
+    learn = {**plan.recipe.learn, **record["chosen"]}
+    b, a = record["before"], record["after"]
+    comment = (
+        f"Tuned by `wl tune --recipe {plan.method.name} --apply` in world {record['world_name']} (docs/tune.md; "
+        f"trials in {folder}):\n{record['budget']['trials']} trials x {record['budget']['repeats']} repetitions; "
+        f"held out on {record['budget']['held_out']} repetitions, "
+        f"before {b['score_per_100']:.2f} -> after {a['score_per_100']:.2f}."
+    )
+    text = core.recipe_with_learn(path.read_text(), learn, comment)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    from wlcli.recipe import load_recipe
+
+    try:
+        load_recipe(tmp)  # the new recipe must load before it replaces the old one
+    except WlError:
+        os.unlink(tmp)
+        raise
+    os.replace(tmp, path)
+    console.print(f"[dim]wrote the pick into {path} [learn][/]")
 
 
 def _config(plan, budget, repeats, held_out):

@@ -430,3 +430,36 @@ def trial_rows(record: dict) -> list[dict]:
         row["error"] = t["error"]
         rows.append(row)
     return rows
+
+
+# -- writing the pick into a recipe ------------------------------------------------------------
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(value)  # a real exactly as the trial used it
+
+
+def recipe_with_learn(text: str, learn: dict, comment: str) -> str:
+    """The recipe's text with its [learn] table replaced by `learn` (inserted before the next
+    table if it had none); every other line stays as it was."""
+    lines = text.splitlines()
+    block = [
+        "[learn]",
+        *(f"# {c}" for c in comment.splitlines()),
+        *(f"{k} = {_toml_value(v)}" for k, v in learn.items()),
+    ]
+    headers = [i for i, line in enumerate(lines) if line.startswith("[")]
+    start = next((i for i in headers if lines[i].strip() == "[learn]"), None)
+    if start is not None:
+        end = next((i for i in headers if i > start), len(lines))
+        while end > start + 1 and not lines[end - 1].strip():
+            end -= 1
+        out = lines[:start] + block + lines[end:]
+    else:
+        at = next((i for i in headers if lines[i].strip() in ("[search]", "[tune]", "[paper]")), len(lines))
+        out = lines[:at] + block + [""] + lines[at:]
+    return "\n".join(out) + "\n"

@@ -180,6 +180,7 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
                     "best found": None,
                     "score [95% CI]": None,
                     "from": "not run",
+                    "tuning": None,
                 }
             )
         else:
@@ -196,11 +197,25 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
                     "best found": _best_cell(best, rec.get("search_best_ci")),
                     "score [95% CI]": f"{s['score_per_100']:.3f} [{s['ci95'][0]:.2f}, {s['ci95'][1]:.2f}]",
                     "from": f"{rec['kind']}, {s.get('repeats', '?')} x {s.get('steps', '?')} steps",
+                    "tuning": _tuning_cell(rec, learns),
                 }
             )
         row.update({"paper memory": p_mem, "paper updates L / E": f"{p_learn} / {p_exploit}", "paper score": p_score})
         rows.append(row)
     return pd.DataFrame(rows, dtype=object)
+
+
+def tuning_budget(rec: dict | None) -> tuple[int | None, int | None]:
+    """(trials, repetitions) of the `wl tune` behind a record's learning settings, or (None, None)."""
+    tune = ((rec or {}).get("config") or {}).get("tune") or {}
+    return tune.get("trials"), tune.get("repeats")
+
+
+def _tuning_cell(rec: dict, learns: bool) -> str:
+    if not learns:
+        return "n/applicable"
+    trials, repeats = tuning_budget(rec)
+    return "untuned" if trials is None else f"{trials} x {repeats}"
 
 
 def _best_cell(best: float | None, band: list | None) -> str | None:
@@ -253,6 +268,8 @@ def house_robot_tidy(loaded: Loaded, world: str = DEFAULT_WORLD) -> pd.DataFrame
             "parameters": s.get("parameters", s.get("memory")) if learns and rec else None,
             "updates_learning": s.get("updates_learning") if learns else None,
             "updates_exploiting": s.get("updates_exploiting") if learns else None,
+            "tune_trials": tuning_budget(rec)[0] if learns else None,
+            "tune_repeats": tuning_budget(rec)[1] if learns else None,
             "stuck_rate": s.get("stuck_rate"),
             "stay_rate": s.get("stay_rate"),
             "paper_memory": m.paper_memory,
