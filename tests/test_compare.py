@@ -107,3 +107,29 @@ def test_cli_writes_markdown_and_csv(tmp_path):
 def test_missing_runs_folder_exits_2(tmp_path):
     result = runner.invoke(app, ["compare", "--runs", str(tmp_path / "none")])
     assert result.exit_code == 2 and "no such folder" in result.output
+
+
+def test_figures_go_beside_a_side_runs_tables_not_over_the_committed_ones(tmp_path, monkeypatch):
+    runs = fixture(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(app, ["compare", "--runs", str(runs), "--out", "side"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "side" / "figures").is_dir()
+    assert any((tmp_path / "side" / "figures").glob("*.png"))
+    assert not (tmp_path / "results" / "figures").exists()
+
+
+def test_the_tuning_budget_stands_beside_each_learned_row(tmp_path):
+    runs = fixture(tmp_path)
+    rec_path = next(p for p in runs.rglob("result.json") if '"method": "wq"' in p.read_text())
+    import json
+
+    rec = json.loads(rec_path.read_text())
+    rec.setdefault("config", {})["tune"] = {"trials": 30, "repeats": 3, "held_out": 20}
+    rec_path.write_text(json.dumps(rec))
+    loaded = core.load_records(runs)
+    table = core.house_robot_table(loaded).set_index("method")
+    assert table.loc["W=Q", "tuning"] == "30 x 3"
+    tidy = core.house_robot_tidy(loaded).set_index("method")
+    assert tidy.loc["wq", "tune_trials"] == 30 and tidy.loc["wq", "tune_repeats"] == 3
+    assert table.loc["Hand-coded program (strict hierarchical)", "tuning"] in ("n/applicable", None)

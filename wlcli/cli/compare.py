@@ -28,7 +28,10 @@ def compare(
     ),
     out: Path = typer.Option(Path("results/tables"), "--out", help="Where the .md and .csv tables go."),
     figures: Path = typer.Option(
-        Path("results/figures"), "--figures", help="Where the PNG figures go (the paper's Figures 1 and 3, ours)."
+        None,
+        "--figures",
+        help="Where the PNG figures go (the paper's Figures 1 and 3, ours). Default: results/figures for the "
+        "default --out, else OUT/figures, so a side run never redraws the committed figures.",
     ),
     no_figures: bool = typer.Option(False, "--no-figures", help="Tables only."),
     rerun: bool = typer.Option(False, "--rerun", help="First run every method that has no record under --runs."),
@@ -86,6 +89,8 @@ def compare(
         _atomic(out / "orderings.csv", orders.to_csv(index=False))
         _atomic(out / "sensitivity.md", core.sensitivity_markdown(by_world))
         console.print(f"[dim]sensitivity over {len(worlds)} worlds: {', '.join(worlds)}[/]")
+    if figures is None:
+        figures = Path("results/figures") if out == Path("results/tables") else out / "figures"
     if not no_figures:
         from wlcli.results.figures import write_figures
 
