@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity
+.PHONY: install test bench lint clean reproduce sensitivity profile
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -58,3 +58,13 @@ sensitivity: install $(addprefix sensitivity-,$(SENSITIVITY_WORLDS))
 
 sensitivity-%: install
 	$(call comparison,results/sensitivity/$*,$*)
+
+
+# Where the time of one paper-scale reproduction goes, by stage (docs/engine.md): the comparison of
+# `make reproduce` run into a scratch folder with WL_PROFILE set, then `wl bench --profile`.
+PROFILE_DIR ?= /tmp/wl-profile
+profile: export WL_PROFILE = $(PROFILE_DIR)/stages.jsonl
+profile: install
+	rm -rf $(PROFILE_DIR) && mkdir -p $(PROFILE_DIR)
+	$(call comparison,$(PROFILE_DIR)/runs,default)
+	$(BIN)/wl bench --profile $(PROFILE_DIR)/stages.jsonl

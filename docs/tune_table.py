@@ -28,7 +28,8 @@ def fmt(v) -> str:
 
 def main(root: Path) -> None:
     print(
-        "| method | budget | before [95% CI] | after [95% CI] | moved | search score before / after | settings changed |"
+        "| method | budget | before [95% CI] | after [95% CI] | moved | search score before / after "
+        "| settings changed |"
     )
     print("|---|---|---|---|---|---|---|")
     for name in ORDER:

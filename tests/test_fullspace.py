@@ -219,7 +219,12 @@ def test_train_evaluate_cli_for_a_full_space_method(tmp_path):
     result = runner.invoke(app, ["evaluate", "--run", str(folder), "--scale", "quick", "--json"])
     assert result.exit_code == 0, result.output
     out = json.loads(result.stdout)
-    assert out["method"] == "q" and out["parameters"] == PARAMETERS["q"] and out["memory"] == 10_800_000
+    # `--method q` learns with q's own recipe's [learn] (its tuned hidden units), not the bare defaults
+    from wlcli.recipe import load_recipe
+
+    h = saved["learn"]["hidden"]
+    assert h == load_recipe("q").learn["hidden"]
+    assert out["method"] == "q" and out["parameters"] == 9 * (57 * h + h + h + 1) and out["memory"] == 10_800_000
     assert out["replay_updates"] == 2 * 100 * 2
 
 

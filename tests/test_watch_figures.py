@@ -69,7 +69,8 @@ def test_compare_cli_draws_figures_unless_told_not(tmp_path, monkeypatch):
     assert result.exit_code == 0 and (tmp_path / "t" / "house_robot.md").is_file()
     assert not (tmp_path / "results").exists()
     assert runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(tmp_path / "t")]).exit_code == 0
-    assert (tmp_path / "results" / "figures" / "scores.png").is_file()  # the default
+    assert (tmp_path / "t" / "figures" / "scores.png").is_file()  # the default beside a side run's tables
+    assert not (tmp_path / "results").exists()
     figs = tmp_path / "f"
     result = runner.invoke(app, ["compare", "--runs", str(runs), "--out", str(tmp_path / "t"), "--figures", str(figs)])
     assert result.exit_code == 0, result.output

@@ -21,6 +21,7 @@ from wlcli.agents.collection import AGENT_KEYS, N_AGENTS
 from wlcli.config import WorldConfig
 from wlcli.errors import ConfigError, WlError
 from wlcli.selection.registry import Method
+from wlcli.timing import stage
 from wlcli.world.engine import HouseBatch, compiled_entry, run_split
 
 MAX_ROUNDS = N_AGENTS + 2  # competition-length histogram bins 0..n+1
@@ -128,11 +129,11 @@ SCALES: dict[str, tuple[LearnConfig, Protocol]] = {
     "paper": (LearnConfig(), Protocol()),
     "quick": (
         LearnConfig(
-            q_steps=5_000,
+            q_steps=50_000,
             w_steps=5_000,
-            trials=20,
+            trials=40,
             trial_steps=500,
-            sweeps=10,
+            sweeps=20,
             wfull_steps=5_000,
             wfull_sweeps=5,
             table_steps=300_000,
@@ -140,7 +141,12 @@ SCALES: dict[str, tuple[LearnConfig, Protocol]] = {
         Protocol(steps=2_000, houses=10, repeats=3),
     ),
 }
-"""`--scale`: paper = SPEC §7's sizes; quick = the same pipeline in seconds, for tests and smoke runs."""
+"""`--scale`: paper = SPEC §7's sizes; quick = the same pipeline in seconds, for tests and smoke runs.
+
+quick's amounts were raised (Q phase 5,000 -> 50,000 steps, nets 20 -> 40 trials and 10 -> 20
+replays) when the tuned settings came in: with the smaller ones W=Q and monolithic Q stayed
+below random at quick scale (docs/tune.md). A tabular Q phase of 50,000 steps still takes
+milliseconds."""
 
 
 SIZE_KEYS = ("q_steps", "w_steps", "trials", "trial_steps", "sweeps", "wfull_steps", "wfull_sweeps", "table_steps")
@@ -270,10 +276,15 @@ def threads(worlds: int) -> int:
 _threads = threads
 
 
+KERNEL_STAGES = {"learn_range": "learning: tabular Q and W phases", "exploit_range": "scoring"}
+"""The profile's stage of each compiled loop that `run_kernel` runs."""
+
+
 def run_kernel(kernel, batch: HouseBatch, args: tuple) -> None:
     """Run a compiled loop over the batch's worlds, split across its threads."""
     entry = compiled_entry(kernel, (0, batch.batch, *args))
-    failed = run_split(entry, batch.ranges, args)
+    with stage(KERNEL_STAGES.get(kernel.__name__, kernel.__name__)):
+        failed = run_split(entry, batch.ranges, args)
     if failed >= 0:
         raise WlError(f"world {failed}: no connected house found; use fewer or shorter internal walls")
 

@@ -18,9 +18,28 @@ def bench(
     repeats: int = typer.Option(5, min=1, help="Repeats per measurement; the median is reported."),
     budget: int = typer.Option(200_000, min=1000, help="World-steps per repeat."),
     with_methods: bool = typer.Option(True, "--methods/--no-methods", help="Also time the methods' learning loops."),
+    profile: str = typer.Option(
+        None,
+        "--profile",
+        help="Instead, show where a run's time went by stage: the file that WL_PROFILE=FILE made "
+        "(e.g. `make profile`: one paper-scale reproduction).",
+    ),
 ) -> None:
     """World-steps per second with random actions, full sensing and rewards, at several batch sizes."""
     from wlcli.experiment import bench as core
+
+    if profile is not None:
+        summary = core.read_profile(profile)
+        if json_out:
+            typer.echo(json.dumps({**summary, "machine": core.machine()}))
+            return
+        table = Table(title=f"Where the time went: {summary['commands']} commands, {summary['wall_s']:,.0f} s wall")
+        for col in ("stage", "seconds", "share"):
+            table.add_column(col, justify="right" if col != "stage" else "left")
+        for r in summary["stages"]:
+            table.add_row(r["stage"], f"{r['seconds']:,.1f}", f"{r['share']:.1%}")
+        console.print(table)
+        return
 
     try:
         sizes = tuple(int(b) for b in batches.split(","))

@@ -141,3 +141,40 @@ def bench_replay(repeats: int = 3, seed: int = 0) -> list[ReplayRow]:
             rates.append(float(writes[0]) / (time.perf_counter() - start))
         rows.append(ReplayRow(impl, statistics.median(rates)))
     return rows
+
+
+def read_profile(path) -> dict:
+    """Sum the per-process lines that `WL_PROFILE` appended: seconds per stage, and 'other'.
+
+    Returns {"commands": n, "wall_s": total, "stages": [{"stage", "seconds", "share"}, ...]}, the
+    largest stage first; 'other' is wall time outside every stage (start-up, world resets, the
+    search's own bookkeeping, numba's compiling of functions that no stage times).
+    """
+    import json
+    from pathlib import Path
+
+    from wlcli.errors import WlError
+
+    file = Path(path)
+    if not file.is_file():
+        raise WlError(f"--profile {path}: no such file (run with WL_PROFILE={path} first)")
+    totals: dict[str, float] = {}
+    wall, n = 0.0, 0
+    for number, line in enumerate(file.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+            stages, spent = rec["stages"], float(rec["wall_s"])
+        except (ValueError, KeyError, TypeError):
+            raise WlError(f"--profile {path}: line {number} is not a profile line") from None
+        n += 1
+        wall += spent
+        for name, seconds in stages.items():
+            totals[name] = totals.get(name, 0.0) + float(seconds)
+    totals["other"] = max(0.0, wall - sum(totals.values()))
+    rows = [
+        {"stage": k, "seconds": round(v, 2), "share": round(v / wall, 4) if wall else 0.0}
+        for k, v in sorted(totals.items(), key=lambda kv: -kv[1])
+    ]
+    return {"commands": n, "wall_s": round(wall, 2), "stages": rows}

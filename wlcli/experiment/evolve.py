@@ -54,6 +54,7 @@ from wlcli.errors import WlError
 from wlcli.experiment.collection import LearnConfig, Protocol, child, evaluate, learn, summary
 from wlcli.results.stats import bootstrap_ci
 from wlcli.selection.registry import get_method
+from wlcli.timing import timed
 
 CHECKPOINT = "checkpoint.json"
 Q_AGENT = np.repeat(np.arange(N_AGENTS), N_STATES * N_ACTIONS)  # the agent of each Q entry
@@ -540,6 +541,7 @@ def load_state(folder: Path) -> State:
     return state
 
 
+@timed("I/O")
 def _atomic_write(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:

@@ -84,8 +84,7 @@ def evaluate(
     """Score every collection of `learnt` by the protocol: K repetitions x houses worlds each.
 
     World (c, k, h) plays house h of repetition k for collection c; every collection meets the
-    same houses (common random numbers, fairer comparisons in the search). `device` is where
-    the full-space methods' nets run.
+    same houses (common random numbers, fairer comparisons in the search).
     """
     C = learnt.q.shape[0]
     K_, H = protocol.repeats, protocol.houses

@@ -40,6 +40,7 @@ from wlcli.fullspace.nets import HOT_OFFSETS, NetStack, hot_indices
 from wlcli.learning import MAX_ROUNDS, Learnt, child, gather, root
 from wlcli.learning import threads as n_threads
 from wlcli.selection.registry import HIERARCHICAL, Q_NET, Q_TABLE, W_FULL, Method
+from wlcli.timing import stage
 from wlcli.world.engine import N_ACTIONS, STATE_NVEC, HouseBatch, compiled_entry, run_split, world_ranges
 
 FULL_STATES = int(np.prod(STATE_NVEC))  # 1,200,000
@@ -69,6 +70,11 @@ def n_nets(method: Method) -> int:
 
 def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None):
     """Learn C collections of a full-space method; returns a collection.Learnt with `extra` arrays."""
+    with stage("learning: full space (acting, targets)"):
+        return _learn_full(method, strengths, world, learning, seeds, start_q)
+
+
+def _learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None):
     from wlcli.families import tabular
 
     C = strengths.shape[0]
@@ -159,7 +165,8 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
             Y[:, t] = hot_indices(batch.obs)
         counts[:, 0] += T
         counts[:, 1] += T * (2 if hierarchical else 1)  # the switch's Q(x, i) (+ the agent's own Q)
-        w, status = nets.replay_q(X, A, R, Y, learning.sweeps, learning.net_lr, learning.gamma, threads)
+        with stage("replay"):
+            w, status = nets.replay_q(X, A, R, Y, learning.sweeps, learning.net_lr, learning.gamma, threads)
         _check(method, status, T, learning.net_lr, f"trial {trial + 1}")
         writes += w
     return writes
@@ -196,7 +203,8 @@ def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, coun
     counts[:, 1] += 2 * T  # a loser writes its Q and its W
     D = np.zeros((C, T, N_AGENTS))
     FK.w_targets(q, XS, YS, SIG, np.ascontiguousarray(strengths), learning.gamma, D)
-    writes, status = nets.replay_w(X, winners, D, learning.wfull_sweeps, learning.net_lr, threads)
+    with stage("replay"):
+        writes, status = nets.replay_w(X, winners, D, learning.wfull_sweeps, learning.net_lr, threads)
     _check(method, status, T, learning.net_lr, "the W replay")
     return writes
 
@@ -261,6 +269,11 @@ def _activation(learnt) -> str:
 
 def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: int = 0, device: str = "cpu"):
     """The paper's protocol for full-space collections, on the same houses `evaluate` gives the tabular ones."""
+    with stage("scoring"):
+        return _evaluate_full(method, learnt, world, protocol, seed, trace_steps, device)
+
+
+def _evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: int = 0, device: str = "cpu"):
     from wlcli.results.stats import split_steps
 
     C = learnt.strengths.shape[0]

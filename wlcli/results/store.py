@@ -26,6 +26,7 @@ import numpy as np
 from wlcli import __version__
 from wlcli.errors import WlError
 from wlcli.learning import Learnt
+from wlcli.timing import timed
 
 FORMAT = 2
 """2: worlds with action_noise and wall_slide (runs of format 1 moved deterministically)."""
@@ -58,6 +59,7 @@ def provenance() -> dict:
     }
 
 
+@timed("I/O")
 def save_run(folder: str | Path, learnt: Learnt, config: dict) -> Path:
     """Write a run folder atomically; refuses to overwrite an existing folder."""
     folder = Path(folder)
@@ -94,6 +96,7 @@ def load_run(folder: str | Path) -> tuple[Learnt, dict]:
     return learnt, config
 
 
+@timed("I/O")
 def save_result(
     folder: str | Path,
     kind: str,

@@ -25,6 +25,7 @@ import numpy as np
 
 from wlcli.config import GlobalReward, WorldConfig
 from wlcli.errors import ConfigError
+from wlcli.timing import stage
 from wlcli.world import kernels as K
 
 WorldArrays = namedtuple(
@@ -150,7 +151,8 @@ def compiled_entry(dispatcher, args: tuple):
     ~2 µs. It is only called with arguments of the same types (the batch's own buffers).
     """
     signature = tuple(numba.typeof(a) for a in args)
-    dispatcher.compile(signature)
+    with stage("compile"):
+        dispatcher.compile(signature)
     return dispatcher.overloads[signature].entry_point
 
 
