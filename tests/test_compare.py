@@ -133,3 +133,16 @@ def test_the_tuning_budget_stands_beside_each_learned_row(tmp_path):
     tidy = core.house_robot_tidy(loaded).set_index("method")
     assert tidy.loc["wq", "tune_trials"] == 30 and tidy.loc["wq", "tune_repeats"] == 3
     assert table.loc["Hand-coded program (strict hierarchical)", "tuning"] in ("n/applicable", None)
+
+
+def test_a_search_records_budget_is_read_from_its_folders_config(tmp_path):
+    import json
+
+    runs = fixture(tmp_path)
+    rec_path = next(p for p in runs.rglob("result.json") if '"method": "wq"' in p.read_text())
+    rec = json.loads(rec_path.read_text())
+    rec.get("config", {}).pop("tune", None)
+    rec_path.write_text(json.dumps(rec))
+    (rec_path.parent / "config.json").write_text(json.dumps({"tune": {"trials": 12, "repeats": 2}}))
+    table = core.house_robot_table(core.load_records(runs)).set_index("method")
+    assert table.loc["W=Q", "tuning"] == "12 x 2"

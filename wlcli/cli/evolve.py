@@ -155,6 +155,7 @@ def evolve(
             "evaluate": state.protocol,
             "seed": state.seed,
             "found": best,
+            "tune": _tune_of(folder),
         },
         search_best=best["fitness"],
         search_best_ci=best.get("estimate_ci95"),
@@ -177,3 +178,11 @@ def evolve(
     table.add_row("search wall time", f"{sum(state.seconds):.1f} s")
     console.print(table)
     console.print(f"[dim]{folder}: generations.csv, checkpoint.json, best/, search.json, result.json[/]")
+
+
+def _tune_of(folder: Path) -> dict:
+    """The tuning budget behind the search's learning settings, from the config it started with."""
+    try:
+        return dict(json.loads((folder / "config.json").read_text()).get("tune") or {})
+    except (OSError, ValueError):
+        return {}

@@ -207,7 +207,13 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
 
 def tuning_budget(rec: dict | None) -> tuple[int | None, int | None]:
     """(trials, repetitions) of the `wl tune` behind a record's learning settings, or (None, None)."""
-    tune = ((rec or {}).get("config") or {}).get("tune") or {}
+    tune = ((rec or {}).get("config") or {}).get("tune")
+    if tune is None and rec and rec.get("_folder"):  # a search's record: its folder's config.json says
+        try:
+            tune = json.loads((Path(rec["_folder"]) / "config.json").read_text()).get("tune")
+        except (OSError, ValueError):
+            tune = None
+    tune = tune or {}
     return tune.get("trials"), tune.get("repeats")
 
 
