@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -68,3 +68,14 @@ profile: install
 	rm -rf $(PROFILE_DIR) && mkdir -p $(PROFILE_DIR)
 	$(call comparison,$(PROFILE_DIR)/runs,default)
 	$(BIN)/wl bench --profile $(PROFILE_DIR)/stages.jsonl
+
+# Speed or refactoring work must not move a result: rerun the default world's comparison into a
+# scratch folder and compare its tables with the committed ones, digit for digit.
+CHECK_DIR ?= /tmp/wl-check
+CHECKED_TABLES := house_robot breakdown winners competition_length
+check-results: install
+	rm -rf $(CHECK_DIR) && mkdir -p $(CHECK_DIR)
+	$(call comparison,$(CHECK_DIR)/runs,default)
+	$(BIN)/wl compare --runs $(CHECK_DIR)/runs --out $(CHECK_DIR)/tables --no-figures
+	for t in $(CHECKED_TABLES); do diff results/tables/$$t.csv $(CHECK_DIR)/tables/$$t.csv || exit 1; done
+	@echo "check-results: the tables match results/tables digit for digit"
