@@ -273,7 +273,8 @@ class HouseBatch:
                 self.seeds[b] = seeds[j]
         for b in idx:
             self.arrays.rng[b] = self.seeds[b].generate_state(1, np.uint64)[0]
-        failed = K.reset_batch(idx, *self.kernel_args, self.obs)
+        with stage("houses: drawing and checking new houses"):
+            failed = K.reset_batch(idx, *self.kernel_args, self.obs)
         if failed >= 0:
             raise ConfigError(
                 f"world {failed}: no connected house found in {self.config.house_attempts} layouts; "
