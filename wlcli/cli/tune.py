@@ -79,7 +79,7 @@ def tune(
         "repeats": cfg.repeats,
         "startup": cfg.startup,
         "settings": names or [],
-        **json.loads(json.dumps({"config": plan.to_dict()}))["config"],
+        **json.loads(json.dumps(plan.to_dict())),  # as JSON gives it back, so a resumed study compares equal
     }
     fingerprint.pop("sets", None)
     study = core.open_study(folder / "study.journal", fingerprint)
@@ -169,10 +169,9 @@ def _config(plan, budget, repeats, held_out):
 
 def _save(folder: Path, record: dict, rows: list[dict]) -> None:
     """tune.json, trials.csv and trials.md, each written to a temporary file and renamed."""
-    import os
-    import tempfile
-
     import pandas as pd
+
+    from wlcli.results.store import write_text_atomic
 
     folder.mkdir(parents=True, exist_ok=True)
     frame = pd.DataFrame(rows)
@@ -182,10 +181,7 @@ def _save(folder: Path, record: dict, rows: list[dict]) -> None:
         "trials.md": _markdown(record, frame),
     }
     for name, text in texts.items():
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=folder)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, folder / name)
+        write_text_atomic(folder / name, text)
 
 
 def _fmt(v) -> str:

@@ -333,10 +333,6 @@ def best_trial(trials: list[TrialResult]) -> TrialResult:
 # -- the tune of one method --------------------------------------------------------------------
 
 
-def _search_protocol(protocol, repeats):
-    return replace(protocol, repeats=repeats)
-
-
 def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, progress=None) -> dict:
     """Tune `plan`'s method; returns the record (trials, pick, before -> after on held-out houses)."""
     from wlcli.experiment.collection import child, evaluate, learn
@@ -358,27 +354,27 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
 
     def learnt_for(k: int, params: dict):
         learning = replace(base, **_typed(base, params))
-        return learn(method, strengths, plan.world, learning, [child(root, 2, k)]), learning
+        return learn(method, strengths, plan.world, learning, [child(root, 2, k)])
 
     def objective(k: int, params: dict):
         try:
-            learnt, _ = learnt_for(k, params)
+            learnt = learnt_for(k, params)
         except FloatingPointError as err:
             raise WlError(f"learning diverged: {err}") from None
-        ev = evaluate(method, learnt, plan.world, _search_protocol(plan.protocol, config.repeats), search_houses)
+        ev = evaluate(method, learnt, plan.world, replace(plan.protocol, repeats=config.repeats), search_houses)
         scores = ev.scores[0]
         return float(scores.mean()), list(scores)
 
     trials = run_trials(space, start, objective, config, plan.seed, study, progress)
     pick = best_trial(trials)
-    held = _search_protocol(plan.protocol, config.held_out)
+    held = replace(plan.protocol, repeats=config.held_out)
     rng = np.random.default_rng(child(root, 5))
     out = {}
     for label, trial in (("before", trials[0]), ("after", pick)):
         if trial.state != "complete":
             out[label] = None
             continue
-        learnt, _ = learnt_for(trial.number, trial.params)
+        learnt = learnt_for(trial.number, trial.params)
         scores = evaluate(method, learnt, plan.world, held, held_houses).scores[0]
         low, high = bootstrap_ci(scores, rng)
         out[label] = {

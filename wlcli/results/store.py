@@ -60,6 +60,20 @@ def provenance() -> dict:
 
 
 @timed("I/O")
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write `text` to a temporary file beside `path`, then rename it over `path`."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+@timed("I/O")
 def save_run(folder: str | Path, learnt: Learnt, config: dict) -> Path:
     """Write a run folder atomically; refuses to overwrite an existing folder."""
     folder = Path(folder)
