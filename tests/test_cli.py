@@ -39,9 +39,29 @@ def test_bench_json_shape():
 def test_bench_replay_rows_count_real_updates():
     from wlcli.experiment.bench import bench_replay
 
-    rows = bench_replay(repeats=1)
-    assert [r.impl for r in rows] == ["compiled (cpu)", "torch reference"]
+    small = (("q", "compiled (cpu)", 10, "relu", 2, 100), ("w", "compiled (cpu)", 20, "tanh", 2, 100))
+    rows = bench_replay(repeats=1, cases=small + (("q", "torch reference", 10, "relu", 1, 20),))
+    assert [(r.chain, r.impl, r.hidden) for r in rows] == [
+        ("q", "compiled (cpu)", 10),
+        ("w", "compiled (cpu)", 20),
+        ("q", "torch reference", 10),
+    ]
     assert all(r.updates_per_s > 0 for r in rows)
+
+
+def test_bench_generation_times_a_real_generation_by_stage():
+    from wlcli.experiment.bench import bench_generation
+
+    row = bench_generation("recipes/paper/wq.toml", population=3)
+    assert row.method == "wq" and row.population == 3 and row.seconds > 0
+    assert row.stages["scoring"] > 0 and row.stages["learning: tabular Q and W phases"] > 0
+    assert sum(row.stages.values()) <= row.seconds * 1.01  # exclusive stages cannot add up to more
+
+
+def test_bench_generation_names_the_allowed_recipes():
+    result = runner.invoke(app, ["bench", "--generation", "no-such-method"])
+    assert result.exit_code == 2
+    assert "no such recipe" in result.output and "w-learning-full" in result.output
 
 
 def test_bench_rejects_bad_batches():

@@ -24,6 +24,13 @@ def bench(
         help="Instead, show where a run's time went by stage: the file that WL_PROFILE=FILE made "
         "(e.g. `make profile`: one paper-scale reproduction).",
     ),
+    generation: str = typer.Option(
+        None,
+        "--generation",
+        help="Instead, time one paper-scale search generation of this method (its recipes/paper recipe) "
+        "or recipe file, by stage.",
+    ),
+    population: int = typer.Option(60, min=2, help="With --generation: collections in the generation (paper: 60)."),
 ) -> None:
     """World-steps per second with random actions, full sensing and rewards, at several batch sizes."""
     from wlcli.experiment import bench as core
@@ -41,6 +48,10 @@ def bench(
         console.print(table)
         return
 
+    if generation is not None:
+        _generation(core, generation, population, json_out)
+        return
+
     try:
         sizes = tuple(int(b) for b in batches.split(","))
         if any(b < 1 for b in sizes):
@@ -56,7 +67,16 @@ def bench(
             "methods": [
                 {"method": r.method, "batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in method_rows
             ],
-            "replay": [{"impl": r.impl, "updates_per_s": round(r.updates_per_s)} for r in replay_rows],
+            "replay": [
+                {
+                    "chain": r.chain,
+                    "impl": r.impl,
+                    "hidden": r.hidden,
+                    "activation": r.activation,
+                    "updates_per_s": round(r.updates_per_s),
+                }
+                for r in replay_rows
+            ],
             "machine": core.machine(),
         }
         typer.echo(json.dumps(out))
@@ -76,13 +96,41 @@ def bench(
             mt.add_row(r.method, str(r.batch), f"{r.steps_per_s:,.0f}")
         console.print(mt)
     if replay_rows:
-        rt = Table(title="Backward replay of q's 9 nets: single-sample updates per second (median)")
-        for col in ("implementation", "updates/s"):
+        rt = Table(title="Backward replay: single-sample updates per second (median)")
+        for col in ("chain", "implementation", "hidden units", "updates/s"):
             rt.add_column(col, justify="right")
         for r in replay_rows:
-            rt.add_row(r.impl, f"{r.updates_per_s:,.0f}")
+            chain = "q: 9 action nets" if r.chain == "q" else "w-learning-full: 8 W nets"
+            rt.add_row(chain, r.impl, f"{r.hidden} {r.activation}", f"{r.updates_per_s:,.0f}")
         console.print(rt)
-        ratio = replay_rows[0].updates_per_s / replay_rows[1].updates_per_s
-        console.print(f"[dim]compiled / torch: {ratio:.0f}x[/]")
+        q = [r.updates_per_s for r in replay_rows if r.chain == "q"]
+        if len(q) == 2:
+            console.print(f"[dim]q chain, compiled / torch: {q[0] / q[1]:.0f}x[/]")
     m = core.machine()
     console.print(f"[dim]{m['cpus']} CPUs, {m['processor']}, Python {m['python']}, numpy {m['numpy']}[/]")
+
+
+def _generation(core, name: str, population: int, json_out: bool) -> None:
+    from pathlib import Path
+
+    from wlcli.errors import WlError
+    from wlcli.recipe import recipes_dir
+
+    recipe = Path(name) if name.endswith(".toml") else recipes_dir() / "paper" / f"{name}.toml"
+    if not recipe.is_file():
+        shipped = sorted(p.stem for p in (recipes_dir() / "paper").glob("*.toml"))
+        raise WlError(f"--generation {name}: no such recipe; allowed: a recipe file or one of {', '.join(shipped)}")
+    row = core.bench_generation(str(recipe), population)
+    if json_out:
+        out = {"method": row.method, "population": row.population, "seconds": round(row.seconds, 3)}
+        typer.echo(json.dumps({"generation": {**out, "stages": row.stages}, "machine": core.machine()}))
+        return
+    table = Table(
+        title=f"One paper-scale generation of {row.method}: {row.population} collections, {row.seconds:.1f} s"
+    )
+    for col in ("stage", "seconds", "share"):
+        table.add_column(col, justify="right" if col != "stage" else "left")
+    rest = row.seconds - sum(row.stages.values())
+    for k, v in sorted({**row.stages, "other": max(0.0, rest)}.items(), key=lambda kv: -kv[1]):
+        table.add_row(k, f"{v:,.2f}", f"{v / row.seconds:.1%}")
+    console.print(table)

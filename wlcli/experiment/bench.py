@@ -113,34 +113,92 @@ def bench_methods(
 
 @dataclass
 class ReplayRow:
+    chain: str  # "q": q's 9 action nets; "w": w-learning-full's 8 W nets
     impl: str
+    hidden: int
+    activation: str
     updates_per_s: float
 
 
-def bench_replay(repeats: int = 3, seed: int = 0) -> list[ReplayRow]:
-    """Backward-replay throughput of one collection's 9 action nets (the `q` chain, docs/neural.md):
-    the compiled kernel the CPU uses, and the torch reference other devices use, on the same data."""
+REPLAY_CASES = (
+    # chain, implementation, hidden units, activation, sweeps, experiences
+    ("q", "compiled (cpu)", 10, "relu", 10, 1400),  # the paper's nets (§3.2), as issue 4 measured them
+    ("w", "compiled (cpu)", 20, "tanh", 2, 30_000),  # w-learning-full's tuned nets (its recipe's [learn])
+    ("q", "torch reference", 10, "relu", 1, 200),
+)
+
+
+def bench_replay(repeats: int = 3, seed: int = 0, cases=REPLAY_CASES) -> list[ReplayRow]:
+    """Backward-replay throughput in single-sample updates per second: q's chain of 9 action nets
+    and w-learning-full's chain of 8 W nets (docs/neural.md), compiled as the CPU runs them, and
+    q's chain in the torch reference other devices use."""
     from wlcli.fullspace.nets import NetStack, hot_indices
     from wlcli.world.engine import STATE_NVEC
 
     rng = np.random.default_rng(seed)
-    T = 1400
-    X, Y = (hot_indices(rng.integers(0, STATE_NVEC, (1, T, 8))) for _ in range(2))
-    A, R = rng.integers(0, 9, (1, T)), rng.normal(size=(1, T))
     rows = []
-    for impl, sweeps, n in (("compiled (cpu)", 10, T), ("torch reference", 1, 200)):
+    for chain, impl, hidden, activation, sweeps, T in cases:
+        X, Y = (hot_indices(rng.integers(0, STATE_NVEC, (1, T, 8))) for _ in range(2))
+        A, R = rng.integers(0, 9, (1, T)), rng.normal(size=(1, T))
+        KW, D = rng.integers(0, 8, (1, T)), rng.normal(scale=0.3, size=(1, T, 8))
+        M = 9 if chain == "q" else 8
         rates = []
-        for rep in range(repeats):
-            nets = NetStack.create(1, 9, 10, 0.1, [np.random.default_rng(rep)], "relu")
-            args = (X[:, :n], A[:, :n], R[:, :n], Y[:, :n], sweeps, 0.005, 0.6)
+        for rep in range(repeats + 1):  # the first run compiles (or loads) the kernel: not counted
+            nets = NetStack.create(1, M, hidden, 0.1, [np.random.default_rng(rep)], activation)
+            n = sweeps if rep else 1
             start = time.perf_counter()
-            if impl.startswith("compiled"):
-                writes, _ = nets.replay_q(*args)
+            if chain == "w":
+                writes, _ = nets.replay_w(X, KW, D, n, 0.002)
+            elif impl.startswith("compiled"):
+                writes, _ = nets.replay_q(X, A, R, Y, n, 0.005, 0.6)
             else:
-                writes, _ = nets._replay_q_torch(*args, np.zeros(1, np.int64), np.full(1, -1, np.int64))
-            rates.append(float(writes[0]) / (time.perf_counter() - start))
-        rows.append(ReplayRow(impl, statistics.median(rates)))
+                writes, _ = nets._replay_q_torch(X, A, R, Y, n, 0.005, 0.6, np.zeros(1, np.int64), np.full(1, -1))
+            if rep:
+                rates.append(float(writes[0]) / (time.perf_counter() - start))
+        rows.append(ReplayRow(chain, impl, hidden, activation, statistics.median(rates)))
     return rows
+
+
+@dataclass
+class GenerationRow:
+    method: str
+    population: int
+    seconds: float
+    stages: dict
+
+
+def bench_generation(recipe: str, population: int = 60, seed: int = 0) -> GenerationRow:
+    """Wall time of one search generation at the paper's scale: learning and fitness of
+    `population` collections with the recipe's [learn] and [search] settings, as `wl evolve` runs
+    them (in process). The seconds of each stage (docs/engine.md) come beside it, whether or not
+    WL_PROFILE is set; the first call compiles (or loads) every kernel and is not counted.
+    """
+    from dataclasses import replace
+
+    from wlcli import timing
+    from wlcli.experiment.evolve import Executor, GAConfig, initial_state
+    from wlcli.experiment.plan import resolve
+
+    plan = resolve(None, None, recipe, seed, "paper")
+    ga = GAConfig(**{**(plan.recipe.search if plan.recipe else {}), "population": population})
+    state = initial_state(plan.method.name, seed, ga, plan.world, plan.learn, plan.protocol)
+    warm = replace(plan.learn, q_steps=100, wfull_steps=50, wfull_sweeps=1, trials=1, trial_steps=50)
+    warm_state = initial_state(
+        plan.method.name, seed, replace(ga, population=ga.elites + 1), plan.world, warm, plan.protocol
+    )
+    run = Executor()
+    run(warm_state, np.asarray(warm_state.genes))
+    was, timing.ENABLED = timing.ENABLED, True
+    before = timing.totals()
+    start = time.perf_counter()
+    try:
+        run(state, np.asarray(state.genes))
+    finally:
+        timing.ENABLED = was
+    seconds = time.perf_counter() - start
+    after = timing.totals()
+    stages = {k: round(v - before.get(k, 0.0), 3) for k, v in after.items() if v - before.get(k, 0.0) > 0}
+    return GenerationRow(plan.method.name, population, seconds, stages)
 
 
 def read_profile(path) -> dict:

@@ -7,10 +7,16 @@ so on the CPU the chain runs here, in place on the very arrays that back the tor
 (`torch.from_numpy` shares memory). `wlcli.fullspace.nets` holds the torch reference of the
 same arithmetic, used on other devices and tested equal to this one.
 
-Nets: a stack per collection c of M nets 57 -> H -> 1, tanh hidden units, linear output:
-    W1[c, m, 57, H], b1[c, m, H], w2[c, m, H], b2[c, m]
-Inputs are given as the 8 hot unit indices of the one-hot code (X[c, t, 8]), which is the
-same product as the 57-vector times W1, without the 49 zeros.
+Nets: a stack per collection c of M nets 57 -> H -> 1, tanh (or relu) hidden units, linear output:
+    W1t[c, 57, M, H], b1[c, m, H], w2[c, m, H], b2[c, m]
+W1t is the first layer laid out by input unit (torch's W1[c, m, 57, H] transposed, copied in and
+out by `nets.NetStack`), so that one hot input's row of all M nets is one contiguous block the
+loops read and write as vectors. Inputs are given as the 8 hot unit indices of the one-hot code
+(X[c, t, 8]), the same product as the 57-vector times W1 without the 49 zeros.
+
+Every sum is taken in the same order as the plain reading (tests/test_replay_order.py keeps it:
+bias first, then the hot rows in input order, then the hidden units in order), so the layout
+changes the speed and not one bit of the weights.
 """
 
 from __future__ import annotations
@@ -27,41 +33,64 @@ N_HOT = 8
 
 
 @njit(cache=True, inline="always")
-def _hidden(W1, b1, c, m, X, t, h, relu):
-    """h[c, :] = activation(b1 + sum of the hot rows of W1) for net m at input X[c, t]."""
-    H = W1.shape[3]
+def _inputs(W1t, b1, c, i, X, t, z):
+    """z[c, i, :] = b1 + the hot rows of net i's first layer at input X[c, t], added in input order."""
+    H = W1t.shape[3]
     for j in range(H):
-        z = b1[c, m, j]
-        for k in range(N_HOT):
-            z += W1[c, m, X[c, t, k], j]
-        h[c, j] = (z if z > 0.0 else 0.0) if relu else math.tanh(z)
+        z[c, i, j] = b1[c, i, j]
+    for k in range(N_HOT):
+        row = X[c, t, k]
+        for j in range(H):
+            z[c, i, j] += W1t[c, row, i, j]
 
 
 @njit(cache=True, inline="always")
-def _value(W1, b1, w2, b2, c, m, X, t, h, relu):
-    _hidden(W1, b1, c, m, X, t, h, relu)
-    v = b2[c, m]
-    for j in range(W1.shape[3]):
-        v += w2[c, m, j] * h[c, j]
+def _inputs_all(W1t, b1, c, X, t, z):
+    """_inputs for every net at once: a hot row of all M nets is one contiguous block of W1t."""
+    M, H = W1t.shape[2], W1t.shape[3]
+    for i in range(M):
+        for j in range(H):
+            z[c, i, j] = b1[c, i, j]
+    for k in range(N_HOT):
+        row = X[c, t, k]
+        for i in range(M):
+            for j in range(H):
+                z[c, i, j] += W1t[c, row, i, j]
+
+
+@njit(cache=True, inline="always")
+def _output(z, w2, b2, c, i, relu):
+    """Net i's output; turns its inputs z[c, i, :] into its hidden units on the way."""
+    v = b2[c, i]
+    for j in range(z.shape[2]):
+        zj = z[c, i, j]
+        hj = (zj if zj > 0.0 else 0.0) if relu else math.tanh(zj)
+        z[c, i, j] = hj
+        v += w2[c, i, j] * hj
     return v
 
 
 @njit(cache=True, inline="always")
-def _sgd(W1, b1, w2, b2, c, m, X, t, h, err, lr, relu):
-    """One gradient step on 0.5 * err^2 for net m at X[c, t]; h holds its hidden units."""
-    for j in range(W1.shape[3]):
-        hj = h[c, j]
+def _gradient(z, b1, w2, b2, c, i, err, lr, relu, lg):
+    """One gradient step on 0.5 * err^2 for net i's second layer and biases; lg[c, i, :] gets
+    the step of every hot first-layer weight (lr times the hidden unit's gradient)."""
+    for j in range(z.shape[2]):
+        hj = z[c, i, j]
         slope = (1.0 if hj > 0.0 else 0.0) if relu else 1.0 - hj * hj
-        g = err * w2[c, m, j] * slope
-        w2[c, m, j] += lr * err * hj
-        b1[c, m, j] += lr * g
-        for k in range(N_HOT):
-            W1[c, m, X[c, t, k], j] += lr * g
-    b2[c, m] += lr * err
+        g = err * w2[c, i, j] * slope
+        w2[c, i, j] += lr * err * hj
+        b1[c, i, j] += lr * g
+        lg[c, i, j] = lr * g
+    b2[c, i] += lr * err
+
+
+@njit(cache=True, inline="always")
+def _bad(err):
+    return not math.isfinite(err) or abs(err) > 1e12
 
 
 @K.hot
-def q_replay_range(lo, hi, W1, b1, w2, b2, X, A, R, Y, sweeps, lr, gamma, relu, h, writes, status):
+def q_replay_range(lo, hi, W1t, b1, w2, b2, X, A, R, Y, sweeps, lr, gamma, relu, z, lg, writes, status):
     """Collections lo..hi-1: `sweeps` backward passes over their experiences (x, a, r, y).
 
     Net A[c, t] moves toward R[c, t] + gamma max_m net_m(Y[c, t]), last experience first, so
@@ -69,24 +98,29 @@ def q_replay_range(lo, hi, W1, b1, w2, b2, X, A, R, Y, sweeps, lr, gamma, relu, 
     update (sweep * T + position) whose error was not finite; that collection then stops.
     """
     T = X.shape[1]
-    M = W1.shape[1]
+    M, H = W1t.shape[2], W1t.shape[3]
     for c in range(lo, hi):
         status[c] = -1
         for s in range(sweeps):
             for n in range(T):
                 t = T - 1 - n
+                _inputs_all(W1t, b1, c, Y, t, z)
                 best = -np.inf
                 for m in range(M):
-                    v = _value(W1, b1, w2, b2, c, m, Y, t, h, relu)
+                    v = _output(z, w2, b2, c, m, relu)
                     if v > best:
                         best = v
                 a = A[c, t]
-                q = _value(W1, b1, w2, b2, c, a, X, t, h, relu)
-                err = R[c, t] + gamma * best - q
-                if not math.isfinite(err) or abs(err) > 1e12:
+                _inputs(W1t, b1, c, a, X, t, z)
+                err = R[c, t] + gamma * best - _output(z, w2, b2, c, a, relu)
+                if _bad(err):
                     status[c] = s * T + n
                     break
-                _sgd(W1, b1, w2, b2, c, a, X, t, h, err, lr, relu)
+                _gradient(z, b1, w2, b2, c, a, err, lr, relu, lg)
+                for k in range(N_HOT):
+                    row = X[c, t, k]
+                    for j in range(H):
+                        W1t[c, row, a, j] += lg[c, a, j]
                 writes[c] += 1
             if status[c] >= 0:
                 break
@@ -94,27 +128,41 @@ def q_replay_range(lo, hi, W1, b1, w2, b2, X, A, R, Y, sweeps, lr, gamma, relu, 
 
 
 @K.hot
-def w_replay_range(lo, hi, W1, b1, w2, b2, X, KW, D, sweeps, lr, relu, h, writes, status):
+def w_replay_range(lo, hi, W1t, b1, w2, b2, X, KW, D, sweeps, lr, relu, z, lg, writes, status):
     """Collections lo..hi-1: `sweeps` backward passes; every net i but the winner KW[c, t]
-    moves toward D[c, t, i] at X[c, t] (W-learning with full space, the paper's §7)."""
+    moves toward D[c, t, i] at X[c, t] (W-learning with full space, the paper's §7).
+
+    A net's target never reads another net, so all M nets step together at each experience:
+    one pass over the 8 hot rows of W1t computes their inputs and one applies their steps. The
+    winner's step is -0.0, which leaves every weight as it was, to the bit.
+    """
     T = X.shape[1]
-    M = W1.shape[1]
+    M, H = W1t.shape[2], W1t.shape[3]
     for c in range(lo, hi):
         status[c] = -1
         for s in range(sweeps):
             for n in range(T):
                 t = T - 1 - n
+                kw = KW[c, t]
+                _inputs_all(W1t, b1, c, X, t, z)
                 for i in range(M):
-                    if i == KW[c, t]:
+                    if i == kw:
+                        for j in range(H):
+                            lg[c, i, j] = -0.0
                         continue
-                    err = D[c, t, i] - _value(W1, b1, w2, b2, c, i, X, t, h, relu)
-                    if not math.isfinite(err) or abs(err) > 1e12:
+                    err = D[c, t, i] - _output(z, w2, b2, c, i, relu)
+                    if _bad(err):
                         status[c] = s * T + n
                         break
-                    _sgd(W1, b1, w2, b2, c, i, X, t, h, err, lr, relu)
+                    _gradient(z, b1, w2, b2, c, i, err, lr, relu, lg)
                     writes[c] += 1
                 if status[c] >= 0:
                     break
+                for k in range(N_HOT):
+                    row = X[c, t, k]
+                    for i in range(M):
+                        for j in range(H):
+                            W1t[c, row, i, j] += lg[c, i, j]
             if status[c] >= 0:
                 break
     return -1

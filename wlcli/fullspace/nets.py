@@ -16,6 +16,7 @@ device it runs here, step by step, in torch.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,8 +104,19 @@ class NetStack:
         x.scatter_(2, torch.from_numpy(hot_indices(obs)).to(self.W1.device), 1.0)
         return self.values(x)
 
-    def _numpy_views(self):
-        return tuple(t.numpy() for t in (self.W1, self.b1, self.w2, self.b2))
+    @contextmanager
+    def _by_input(self):
+        """The CPU kernels' view of the nets: W1 laid out by input unit ([C, 57, M, H], a copy,
+        written back on leaving), the other three the tensors' own memory."""
+        W1 = self.W1.numpy()
+        W1t = np.ascontiguousarray(W1.transpose(0, 2, 1, 3))
+        yield (W1t, self.b1.numpy(), self.w2.numpy(), self.b2.numpy())
+        W1[...] = W1t.transpose(0, 2, 1, 3)
+
+    def _scratch(self):
+        """The kernels' per-collection scratch: inputs/hidden units and first-layer steps, [C, M, H]."""
+        shape = self.b1.shape
+        return np.zeros(shape), np.zeros(shape)
 
     def replay_q(self, X, A, R, Y, sweeps: int, lr: float, gamma: float, threads: int = 1):
         """Backward replay of Q experiences (see kernels.q_replay_range). X, Y hot indices [C, T, 8].
@@ -116,9 +128,9 @@ class NetStack:
         status = np.full(C, -1, np.int64)
         if self.W1.device.type != "cpu":
             return self._replay_q_torch(X, A, R, Y, sweeps, lr, gamma, writes, status)
-        h = np.zeros((C, self.W1.shape[3]))
-        args = (*self._numpy_views(), X, A, R, Y, sweeps, lr, gamma, self.activation == "relu", h, writes, status)
-        _split(FK.q_replay_range, C, args, threads)
+        with self._by_input() as nets:
+            args = (*nets, X, A, R, Y, sweeps, lr, gamma, self.activation == "relu", *self._scratch(), writes, status)
+            _split(FK.q_replay_range, C, args, threads)
         return writes, status
 
     def replay_w(self, X, KW, D, sweeps: int, lr: float, threads: int = 1):
@@ -128,9 +140,9 @@ class NetStack:
         status = np.full(C, -1, np.int64)
         if self.W1.device.type != "cpu":
             return self._replay_w_torch(X, KW, D, sweeps, lr, writes, status)
-        h = np.zeros((C, self.W1.shape[3]))
-        args = (*self._numpy_views(), X, KW, D, sweeps, lr, self.activation == "relu", h, writes, status)
-        _split(FK.w_replay_range, C, args, threads)
+        with self._by_input() as nets:
+            args = (*nets, X, KW, D, sweeps, lr, self.activation == "relu", *self._scratch(), writes, status)
+            _split(FK.w_replay_range, C, args, threads)
         return writes, status
 
     # -- the torch reference of the same chains (any device; tested equal to the kernels) --
