@@ -30,9 +30,11 @@ from wlcli.world import kernels as K
 
 WorldArrays = namedtuple(
     "WorldArrays",
-    "cells ws hum fire_list doors door_dist vis wall_code plug_code ign_list ign_index rng scratch",
+    "cells ws hum fire_list doors door_dist vis wall_code plug_code ign_list ign_index rng scratch "
+    "sight_walls sight_paths",
 )
-"""Structure of arrays for a batch; every array's first axis is the world b."""
+"""Structure of arrays for a batch; every array's first axis is the world b, except sight_paths
+(the lines of sight of the offsets, one table for every world: `kernels.sight_paths`)."""
 
 Params = namedtuple(
     "Params",
@@ -237,6 +239,8 @@ class HouseBatch:
             ign_index=np.zeros((B, n), np.int32),
             rng=np.zeros(B, np.uint64),
             scratch=np.zeros((B, 4, n), np.int64),
+            sight_walls=np.zeros((B, words), np.uint64),
+            sight_paths=K.sight_paths(self.off_dr, self.off_dc, cfg.vision_radius),
         )
         self.obs = np.zeros((B, 8), np.int64)
         self.reward = np.zeros(B, np.float64)
@@ -372,7 +376,7 @@ class HouseBatch:
         w.doors[0, : len(doors)] = doors
         w.ws[0, K.WS_N_DOORS] = len(doors)
         w.ws[0, K.WS_PLUG] = plug
-        K.precompute_house(0, w, batch.params, batch.off_dr, batch.off_dc, batch.dir_code)
+        K.precompute_house(0, w, batch.params, batch.off_dr, batch.off_dc, batch.off_index, batch.dir_code)
         w.ws[0, K.WS_ANIMAT] = plug if animat is None else animat
         w.fire_list[0, : len(fires)] = fires
         w.ws[0, K.WS_FIRE_N] = len(fires)

@@ -163,6 +163,35 @@ def visible_k(vis, b, cell, k):
     return (vis[b, cell, k >> 6] >> np.uint64(k & 63)) & np.uint64(1)
 
 
+@njit(cache=True)
+def _fill_sight_paths(off_dr, off_dc, radius, grid, paths):
+    """paths[k] gets bit j when offset j lies strictly between the centre and offset k on the
+    line `clear_line` walks: a single wall at j, in an empty grid, blocks the sight of k."""
+    side = 2 * radius + 1
+    for j in range(1, off_dr.shape[0]):
+        cell = (off_dr[j] + radius) * side + off_dc[j] + radius
+        grid[0, cell] = WALL
+        for k in range(1, off_dr.shape[0]):
+            if not clear_line(grid, 0, side, radius, radius, off_dr[k] + radius, off_dc[k] + radius):
+                paths[k, j >> 6] |= np.uint64(1) << np.uint64(j & 63)
+        grid[0, cell] = 0
+
+
+def sight_paths(off_dr: np.ndarray, off_dc: np.ndarray, radius: int) -> np.ndarray:
+    """[K, words] uint64: for each offset k, the offsets on its line of sight (ends excluded).
+
+    A line's cells depend only on its offset, not on where it starts, so one table serves
+    every cell of every house: offset k of a cell is in clear sight iff none of the walls among
+    that cell's offsets has a bit in paths[k] (`precompute_house`). Built from `clear_line`
+    itself, so the two cannot disagree on a tie.
+    """
+    words = (len(off_dr) + 63) // 64
+    paths = np.zeros((len(off_dr), words), np.uint64)
+    side = 2 * radius + 1
+    _fill_sight_paths(off_dr, off_dc, radius, np.zeros((1, side * side), np.uint8), paths)
+    return paths
+
+
 # --- house generation -------------------------------------------------------------------
 @njit(cache=True)
 def _connected(cells, b, height, width, queue, seen):
@@ -264,7 +293,7 @@ def generate_house(b, w, prm):
 
 
 @njit(cache=True)
-def precompute_house(b, w, prm, off_dr, off_dc, dir_code):
+def precompute_house(b, w, prm, off_dr, off_dc, off_index, dir_code):
     """Tables that never change within a house: door distances, sight masks, wall and plug codes."""
     height = prm.height
     width = prm.width
@@ -296,32 +325,56 @@ def precompute_house(b, w, prm, off_dr, off_dc, dir_code):
                         queue[tail] = nxt
                         tail += 1
     # Visibility bitmask per cell over the sorted offsets; nearest visible wall; the plug.
+    # Offset k is in clear sight when no wall among the cell's offsets lies on its line
+    # (w.sight_paths[k], one table for all cells): the walls' bits, then one AND per offset. The
+    # nearest visible wall is the lowest offset both visible and a wall. Wall cells get no sight
+    # (the animat never stands on one, and only the animat's cell is ever read).
     plug = w.ws[b, WS_PLUG]
     pr = plug // width
     pc = plug % width
+    words = w.vis.shape[2]
+    walls = w.sight_walls[b]
     for cell in range(n):
+        for word in range(words):
+            w.vis[b, cell, word] = 0
+        w.wall_code[b, cell] = NONE_VISIBLE
+        w.plug_code[b, cell] = NONE_VISIBLE
+        if w.cells[b, cell] & WALL:
+            continue
         r = cell // width
         c = cell % width
-        for word in range(w.vis.shape[2]):
-            w.vis[b, cell, word] = 0
-        wall_code = NONE_VISIBLE
-        for k in range(off_dr.shape[0]):
-            rr = r + off_dr[k]
-            cc = c + off_dc[k]
-            if not (0 <= rr < height and 0 <= cc < width):
-                continue
-            if k > 0 and not clear_line(w.cells, b, width, r, c, rr, cc):
-                continue
-            w.vis[b, cell, k >> 6] |= np.uint64(1) << np.uint64(k & 63)
-            t = rr * width + cc
-            if wall_code == NONE_VISIBLE and (w.cells[b, t] & WALL):
-                wall_code = dir_code[off_dr[k] + code_r, off_dc[k] + code_r]
-        w.wall_code[b, cell] = wall_code
-        plug_code = NONE_VISIBLE
-        if abs(pr - r) <= radius and abs(pc - c) <= radius:
-            if cell == plug or clear_line(w.cells, b, width, r, c, pr, pc):
-                plug_code = dir_code[pr - r + code_r, pc - c + code_r]
-        w.plug_code[b, cell] = plug_code
+        r_lo, r_hi = max(-radius, -r), min(radius, height - 1 - r)
+        c_lo, c_hi = max(-radius, -c), min(radius, width - 1 - c)
+        for word in range(words):
+            walls[word] = 0
+        for dr in range(r_lo, r_hi + 1):
+            row = (r + dr) * width + c
+            for dc in range(c_lo, c_hi + 1):
+                if w.cells[b, row + dc] & WALL:
+                    k = off_index[dr + radius, dc + radius]
+                    walls[k >> 6] |= np.uint64(1) << np.uint64(k & 63)
+        for dr in range(r_lo, r_hi + 1):
+            for dc in range(c_lo, c_hi + 1):
+                k = off_index[dr + radius, dc + radius]
+                clear = True
+                for word in range(words):
+                    if walls[word] & w.sight_paths[k, word]:
+                        clear = False
+                        break
+                if clear:
+                    w.vis[b, cell, k >> 6] |= np.uint64(1) << np.uint64(k & 63)
+        for word in range(words):
+            seen = w.vis[b, cell, word] & walls[word]
+            if seen:
+                k = word * 64
+                while not (seen & np.uint64(1)):
+                    seen >>= np.uint64(1)
+                    k += 1
+                w.wall_code[b, cell] = dir_code[off_dr[k] + code_r, off_dc[k] + code_r]
+                break
+        if abs(pr - r) <= radius and abs(pc - c) <= radius:  # the plug's sight bit says it all
+            if visible_k(w.vis, b, cell, off_index[pr - r + radius, pc - c + radius]):
+                w.plug_code[b, cell] = dir_code[pr - r + code_r, pc - c + code_r]
     # Cells where a fire may start: free interior cells other than the plug.
     n_ign = 0
     for cell in range(n):
@@ -341,7 +394,7 @@ def reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
     """New house for world b (from its own generator), the start state of SPEC §1, sensed into obs[b]."""
     if not generate_house(b, w, prm):
         return False
-    precompute_house(b, w, prm, off_dr, off_dc, dir_code)
+    precompute_house(b, w, prm, off_dr, off_dc, off_index, dir_code)
     plug = w.ws[b, WS_PLUG]
     w.ws[b, WS_ANIMAT] = plug
     w.ws[b, WS_BAG] = 0

@@ -1,0 +1,66 @@
+"""The per-house sight tables (`precompute_house`) equal the plain reading: a clear Bresenham
+line (`clear_line`) from the cell to each offset, for every free cell of many houses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wlcli.config import WorldConfig
+from wlcli.world import kernels as K
+from wlcli.world.engine import HouseBatch
+
+
+def _plain(batch: HouseBatch, b: int, cell: int):
+    """(visible offsets, wall code, plug code) of one cell, by clear_line."""
+    w, cfg = batch.arrays, batch.config
+    H, W, R, C = cfg.height, cfg.width, cfg.vision_radius, batch.params.code_radius
+    r, c = divmod(cell, W)
+    visible, wall = set(), K.NONE_VISIBLE
+    for k, (dr, dc) in enumerate(zip(batch.off_dr, batch.off_dc)):
+        rr, cc = r + dr, c + dc
+        if not (0 <= rr < H and 0 <= cc < W):
+            continue
+        if k and not K.clear_line(w.cells, b, W, r, c, rr, cc):
+            continue
+        visible.add(k)
+        if wall == K.NONE_VISIBLE and w.cells[b, rr * W + cc] & K.WALL:
+            wall = batch.dir_code[dr + C, dc + C]
+    plug = int(w.ws[b, K.WS_PLUG])
+    pr, pc = divmod(plug, W)
+    code = K.NONE_VISIBLE
+    if abs(pr - r) <= R and abs(pc - c) <= R and (cell == plug or K.clear_line(w.cells, b, W, r, c, pr, pc)):
+        code = batch.dir_code[pr - r + C, pc - c + C]
+    return visible, wall, code
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        WorldConfig(),
+        WorldConfig(internal_walls=6, vision_radius=3),
+        WorldConfig(height=12, width=20, internal_walls=5, vision_radius=6),
+        WorldConfig(height=9, width=9, internal_walls=0, vision_radius=2),
+    ],
+)
+def test_sight_tables_are_the_clear_lines_of_every_free_cell(config):
+    batch = HouseBatch(config, batch=6, seed=5)
+    w = batch.arrays
+    for b in range(batch.batch):
+        for cell in range(config.height * config.width):
+            if w.cells[b, cell] & K.WALL:
+                continue
+            visible, wall, plug = _plain(batch, b, cell)
+            got = {k for k in range(len(batch.off_dr)) if K.visible_k(w.vis, b, cell, k)}
+            assert got == visible, (b, cell)
+            assert w.wall_code[b, cell] == wall and w.plug_code[b, cell] == plug, (b, cell)
+
+
+def test_a_sight_path_holds_exactly_the_cells_between():
+    off_dr, off_dc, off_index, _ = K.offset_tables(3, 3)
+    paths = K.sight_paths(off_dr, off_dc, 3)
+    on = lambda k: {j for j in range(len(off_dr)) if paths[k, j >> 6] >> np.uint64(j & 63) & np.uint64(1)}  # noqa: E731
+    assert on(off_index[3 + 0, 3 + 3]) == {off_index[3, 4], off_index[3, 5]}  # due east: (0, 1), (0, 2)
+    assert on(off_index[3 - 1, 3 + 1]) == set()  # a neighbour: nothing between
+    assert on(off_index[3 + 1, 3 + 2]) == {off_index[3, 4]}  # the corner tie keeps the animat's row (docs/engine.md)
+    assert on(0) == set()
