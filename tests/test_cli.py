@@ -34,6 +34,7 @@ def test_bench_json_shape():
     assert [row["batch"] for row in out["world"]] == [1, 8]
     assert all(row["steps_per_s"] > 0 for row in out["world"])
     assert out["methods"] == [] and out["replay"] == []
+    assert out["houses"]["houses_per_s"] > 0 and out["houses"]["batch"] == 1800
 
 
 def test_bench_replay_rows_count_real_updates():

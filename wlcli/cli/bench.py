@@ -59,11 +59,13 @@ def bench(
     except ValueError:
         raise typer.BadParameter(f"{batches!r}: expected positive integers separated by commas") from None
     rows = core.bench_world(batches=sizes, repeats=repeats, budget=budget)
+    houses = core.bench_houses()
     method_rows = core.bench_methods() if with_methods else []
     replay_rows = core.bench_replay() if with_methods else []
     if json_out:
         out = {
             "world": [{"batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in rows],
+            "houses": {"batch": houses.batch, "houses_per_s": round(houses.houses_per_s)},
             "methods": [
                 {"method": r.method, "batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in method_rows
             ],
@@ -88,6 +90,7 @@ def bench(
     for r in rows:
         table.add_row(str(r.batch), str(r.threads), f"{r.steps_per_s:,.0f}")
     console.print(table)
+    console.print(f"Houses drawn and checked, sight tables included: {houses.houses_per_s:,.0f}/s on one thread")
     if method_rows:
         mt = Table(title="Learning loops: world-steps per second (median), one collection per world")
         for col in ("method", "batch", "world-steps/s"):
