@@ -32,7 +32,7 @@ def test_bench_json_shape():
     assert result.exit_code == 0, result.output
     out = json.loads(result.stdout)
     assert [row["batch"] for row in out["world"]] == [1, 8]
-    assert all(row["steps_per_s"] > 0 for row in out["world"])
+    assert all(row["steps_per_s"] > 0 and row["loop_steps_per_s"] > 0 for row in out["world"])
     assert out["methods"] == [] and out["replay"] == []
     assert out["houses"]["houses_per_s"] > 0 and out["houses"]["batch"] == 1800
 

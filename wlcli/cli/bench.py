@@ -64,7 +64,10 @@ def bench(
     replay_rows = core.bench_replay() if with_methods else []
     if json_out:
         out = {
-            "world": [{"batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in rows],
+            "world": [
+                {"batch": r.batch, "steps_per_s": round(r.steps_per_s), "loop_steps_per_s": round(r.loop_steps_per_s)}
+                for r in rows
+            ],
             "houses": {"batch": houses.batch, "houses_per_s": round(houses.houses_per_s)},
             "methods": [
                 {"method": r.method, "batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in method_rows
@@ -86,9 +89,10 @@ def bench(
     table = Table(title="World engine: steps per second (median)")
     table.add_column("batch", justify="right")
     table.add_column("threads", justify="right")
-    table.add_column("world-steps/s", justify="right")
+    table.add_column("world-steps/s, a step call each", justify="right")
+    table.add_column("in one compiled loop", justify="right")
     for r in rows:
-        table.add_row(str(r.batch), str(r.threads), f"{r.steps_per_s:,.0f}")
+        table.add_row(str(r.batch), str(r.threads), f"{r.steps_per_s:,.0f}", f"{r.loop_steps_per_s:,.0f}")
     console.print(table)
     console.print(f"Houses drawn and checked, sight tables included: {houses.houses_per_s:,.0f}/s on one thread")
     if method_rows:

@@ -22,12 +22,16 @@ DEFAULT_BATCHES = (1, 64, 1024)
 
 @dataclass
 class BenchRow:
-    """One measurement: `steps_per_s` world-steps per second at batch size `batch`."""
+    """One measurement: `steps_per_s` world-steps per second at batch size `batch`.
+
+    `loop_steps_per_s`: the same worlds stepped inside one compiled loop (`HouseBatch.run_random`),
+    with no Python between steps: what the learning loops build on."""
 
     batch: int
     steps_per_s: float
     threads: int
     repeats: int
+    loop_steps_per_s: float = 0.0
 
 
 def _steps_for(batch: int, budget: int) -> int:
@@ -62,7 +66,14 @@ def bench_world(
             for t in range(steps):
                 world.step(actions[t])
             rates.append(steps * batch / (time.perf_counter() - start))
-        rows.append(BenchRow(batch, statistics.median(rates), len(world.ranges), repeats))
+        loop = []
+        world.run_random(2)  # compile or load outside the timing
+        for r in range(repeats):
+            world = HouseBatch(config, batch=batch, seed=seed + 1 + r)
+            start = time.perf_counter()
+            world.run_random(steps, seed=r)
+            loop.append(steps * batch / (time.perf_counter() - start))
+        rows.append(BenchRow(batch, statistics.median(rates), len(world.ranges), repeats, statistics.median(loop)))
     return rows
 
 
