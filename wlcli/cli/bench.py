@@ -40,12 +40,8 @@ def bench(
         if json_out:
             typer.echo(json.dumps({**summary, "machine": core.machine()}))
             return
-        table = Table(title=f"Where the time went: {summary['commands']} commands, {summary['wall_s']:,.0f} s wall")
-        for col in ("stage", "seconds", "share"):
-            table.add_column(col, justify="right" if col != "stage" else "left")
-        for r in summary["stages"]:
-            table.add_row(r["stage"], f"{r['seconds']:,.1f}", f"{r['share']:.1%}")
-        console.print(table)
+        title = f"Where the time went: {summary['commands']} commands, {summary['wall_s']:,.0f} s wall"
+        _stage_table(title, [(r["stage"], r["seconds"], r["share"]) for r in summary["stages"]])
         return
 
     if generation is not None:
@@ -117,13 +113,21 @@ def bench(
     console.print(f"[dim]{m['cpus']} CPUs, {m['processor']}, Python {m['python']}, numpy {m['numpy']}[/]")
 
 
+def _stage_table(title: str, rows) -> None:
+    """Print (stage, seconds, share) rows as a table."""
+    table = Table(title=title)
+    for col in ("stage", "seconds", "share"):
+        table.add_column(col, justify="right" if col != "stage" else "left")
+    for stage, seconds, share in rows:
+        table.add_row(stage, f"{seconds:,.1f}", f"{share:.1%}")
+    console.print(table)
+
+
 def _generation(core, name: str, population: int, json_out: bool) -> None:
-    from pathlib import Path
-
     from wlcli.errors import WlError
-    from wlcli.recipe import recipes_dir
+    from wlcli.recipe import find_recipe, recipes_dir
 
-    recipe = Path(name) if name.endswith(".toml") else recipes_dir() / "paper" / f"{name}.toml"
+    recipe = find_recipe(name)
     if not recipe.is_file():
         shipped = sorted(p.stem for p in (recipes_dir() / "paper").glob("*.toml"))
         raise WlError(f"--generation {name}: no such recipe; allowed: a recipe file or one of {', '.join(shipped)}")
@@ -132,12 +136,6 @@ def _generation(core, name: str, population: int, json_out: bool) -> None:
         out = {"method": row.method, "population": row.population, "seconds": round(row.seconds, 3)}
         typer.echo(json.dumps({"generation": {**out, "stages": row.stages}, "machine": core.machine()}))
         return
-    table = Table(
-        title=f"One paper-scale generation of {row.method}: {row.population} collections, {row.seconds:.1f} s"
-    )
-    for col in ("stage", "seconds", "share"):
-        table.add_column(col, justify="right" if col != "stage" else "left")
-    rest = row.seconds - sum(row.stages.values())
-    for k, v in sorted({**row.stages, "other": max(0.0, rest)}.items(), key=lambda kv: -kv[1]):
-        table.add_row(k, f"{v:,.2f}", f"{v / row.seconds:.1%}")
-    console.print(table)
+    stages = {**row.stages, "other": max(0.0, row.seconds - sum(row.stages.values()))}
+    title = f"One paper-scale generation of {row.method}: {row.population} collections, {row.seconds:.1f} s"
+    _stage_table(title, [(k, v, v / row.seconds) for k, v in sorted(stages.items(), key=lambda kv: -kv[1])])
