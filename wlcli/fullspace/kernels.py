@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
+from wlcli.fullspace.tanh import tanh
 from wlcli.world import kernels as K
 
 N_HOT = 8
@@ -59,14 +60,29 @@ def _inputs_all(W1t, b1, c, X, t, z):
 
 
 @njit(cache=True, inline="always")
-def _output(z, w2, b2, c, i, relu):
-    """Net i's output; turns its inputs z[c, i, :] into its hidden units on the way."""
+def _activate(z, c, lo, hi, relu):
+    """z[c, lo:hi, :] from the hidden units' inputs to their values, in place.
+
+    A pass of its own so that the loop vectorises (the tanh of `wlcli.fullspace.tanh` has no
+    branch and no call); the output's ordered sum below could not be vectorised with it.
+    """
+    H = z.shape[2]
+    zc = z[c].reshape(z.shape[1] * H)
+    if relu:
+        for f in range(lo * H, hi * H):
+            zf = zc[f]
+            zc[f] = zf if zf > 0.0 else 0.0  # not max(): -0.0 and nan give 0.0, as before
+    else:
+        for f in range(lo * H, hi * H):
+            zc[f] = tanh(zc[f])
+
+
+@njit(cache=True, inline="always")
+def _output(z, w2, b2, c, i):
+    """Net i's output from its hidden units z[c, i, :] (after `_activate`), summed in order."""
     v = b2[c, i]
     for j in range(z.shape[2]):
-        zj = z[c, i, j]
-        hj = (zj if zj > 0.0 else 0.0) if relu else math.tanh(zj)
-        z[c, i, j] = hj
-        v += w2[c, i, j] * hj
+        v += w2[c, i, j] * z[c, i, j]
     return v
 
 
@@ -105,14 +121,16 @@ def q_replay_range(lo, hi, W1t, b1, w2, b2, X, A, R, Y, sweeps, lr, gamma, relu,
             for n in range(T):
                 t = T - 1 - n
                 _inputs_all(W1t, b1, c, Y, t, z)
+                _activate(z, c, 0, M, relu)
                 best = -np.inf
                 for m in range(M):
-                    v = _output(z, w2, b2, c, m, relu)
+                    v = _output(z, w2, b2, c, m)
                     if v > best:
                         best = v
                 a = A[c, t]
                 _inputs(W1t, b1, c, a, X, t, z)
-                err = R[c, t] + gamma * best - _output(z, w2, b2, c, a, relu)
+                _activate(z, c, a, a + 1, relu)
+                err = R[c, t] + gamma * best - _output(z, w2, b2, c, a)
                 if _bad(err):
                     status[c] = s * T + n
                     break
@@ -145,12 +163,13 @@ def w_replay_range(lo, hi, W1t, b1, w2, b2, X, KW, D, sweeps, lr, relu, z, lg, w
                 t = T - 1 - n
                 kw = KW[c, t]
                 _inputs_all(W1t, b1, c, X, t, z)
+                _activate(z, c, 0, M, relu)  # the winner's too: one loop, and it is never read
                 for i in range(M):
                     if i == kw:
                         for j in range(H):
                             lg[c, i, j] = -0.0
                         continue
-                    err = D[c, t, i] - _output(z, w2, b2, c, i, relu)
+                    err = D[c, t, i] - _output(z, w2, b2, c, i)
                     if _bad(err):
                         status[c] = s * T + n
                         break
