@@ -421,6 +421,23 @@ def test_threads_do_not_change_the_run():
     np.testing.assert_array_equal(one.arrays.hum, two.arrays.hum)
 
 
+def test_houses_drawn_on_several_threads_are_those_of_one():
+    """reset splits the worlds to redraw across house_threads; each world keeps its own stream."""
+    seeds = np.random.SeedSequence(21).spawn(7)
+    batches = []
+    for threads in (1, 3):
+        hb = HouseBatch(BUSY_CFG, seeds=seeds, _draw_houses=False)
+        hb.house_threads = threads
+        hb.reset()
+        run(hb, np.random.default_rng(1).integers(0, 9, size=(40, 7)))
+        hb.reset(worlds=[6, 0, 3])  # a partial list, out of order: 3 shares of one world each
+        batches.append(hb)
+    one, three = batches
+    for name in one.arrays._fields:
+        np.testing.assert_array_equal(getattr(one.arrays, name), getattr(three.arrays, name), err_msg=name)
+    np.testing.assert_array_equal(one.obs, three.obs)
+
+
 def test_run_random_is_deterministic_and_threads_agree():
     one = HouseBatch(BUSY_CFG, batch=8, seed=4, threads=1)
     two = HouseBatch(BUSY_CFG, batch=8, seed=4, threads=2)

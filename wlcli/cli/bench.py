@@ -64,7 +64,7 @@ def bench(
                 {"batch": r.batch, "steps_per_s": round(r.steps_per_s), "loop_steps_per_s": round(r.loop_steps_per_s)}
                 for r in rows
             ],
-            "houses": {"batch": houses.batch, "houses_per_s": round(houses.houses_per_s)},
+            "houses": {"batch": houses.batch, "houses_per_s": round(houses.houses_per_s), "threads": houses.threads},
             "methods": [
                 {"method": r.method, "batch": r.batch, "steps_per_s": round(r.steps_per_s)} for r in method_rows
             ],
@@ -90,7 +90,8 @@ def bench(
     for r in rows:
         table.add_row(str(r.batch), str(r.threads), f"{r.steps_per_s:,.0f}", f"{r.loop_steps_per_s:,.0f}")
     console.print(table)
-    console.print(f"Houses drawn and checked, sight tables included: {houses.houses_per_s:,.0f}/s on one thread")
+    rate = f"{houses.houses_per_s:,.0f}/s on {houses.threads} threads"
+    console.print(f"Houses drawn and checked, sight tables included: {rate}")
     if method_rows:
         mt = Table(title="Learning loops: world-steps per second (median), one collection per world")
         for col in ("method", "batch", "world-steps/s"):

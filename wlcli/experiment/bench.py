@@ -83,19 +83,20 @@ class HouseRow:
 
     batch: int
     houses_per_s: float
+    threads: int
 
 
 def bench_houses(batch: int = 1800, repeats: int = 5, seed: int = 0, config: WorldConfig | None = None) -> HouseRow:
-    """`HouseBatch(config, batch)` per second, on one thread: what a search pays per generation
-    for its fitness houses (60 collections x 30 houses) and a learning loop at every new house."""
+    """Houses of `HouseBatch(config, batch)` per second, drawn on every core (`house_threads`):
+    what a search pays per generation for its fitness houses (60 collections x 30 houses)."""
     config = config or WorldConfig()
     HouseBatch(config, batch=2, seed=seed, threads=1)  # compile or load the kernels outside the timing
     rates = []
     for r in range(repeats):
         start = time.perf_counter()
-        HouseBatch(config, batch=batch, seed=seed + 1 + r, threads=1)
+        houses = HouseBatch(config, batch=batch, seed=seed + 1 + r, threads=1)
         rates.append(batch / (time.perf_counter() - start))
-    return HouseRow(batch, statistics.median(rates))
+    return HouseRow(batch, statistics.median(rates), houses.house_threads)
 
 
 def machine() -> dict:

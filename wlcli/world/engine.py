@@ -247,6 +247,10 @@ class HouseBatch:
         self.events = np.zeros((B, K.N_EVENTS), np.int8)
         self._actions = np.zeros(B, np.int64)
         self.ranges = world_ranges(B, threads or default_threads(B))
+        self.house_threads = os.cpu_count() or 1
+        """Threads that draw new houses (`reset`): all cores, whatever `threads` says for the
+        steps; a house costs ~0.1 ms, so even two are worth a thread each. Each world draws from
+        its own stream, so the houses do not depend on it."""
         if _draw_houses:
             self.reset()
         self._step_args = (self._actions, *self.kernel_args, self.obs, self.events, self.points, self.reward)
@@ -278,7 +282,8 @@ class HouseBatch:
         for b in idx:
             self.arrays.rng[b] = self.seeds[b].generate_state(1, np.uint64)[0]
         with stage("houses: drawing and checking new houses"):
-            failed = K.reset_batch(idx, *self.kernel_args, self.obs)
+            shares = world_ranges(len(idx), self.house_threads)
+            failed = run_split(K.reset_range, shares, (idx, *self.kernel_args, self.obs))
         if failed >= 0:
             raise ConfigError(
                 f"world {failed}: no connected house found in {self.config.house_attempts} layouts; "

@@ -3,7 +3,7 @@
 Every function here works on world `b` of a batch held in a `WorldArrays` tuple (see
 `wlcli.world.engine`). The per-step functions (`step_world`, `sense_world`) are plain
 `@njit` functions so that other kernels (the agents' learning loops) can call them inside
-their own compiled loops; `step_batch` and `reset_batch` are the batched entry points.
+their own compiled loops; `step_range` and `reset_range` are the batched entry points.
 
 Randomness: each world owns one 64-bit SplitMix64 state (`rng[b]`), seeded from that world's
 child `SeedSequence`. No kernel touches a global generator, so world b of a batch and the same
@@ -781,10 +781,14 @@ def run_random_range(lo, hi, steps, world, reward, act_rng):
     return -1
 
 
-@njit(cache=True)
-def reset_batch(worlds, w, prm, off_dr, off_dc, off_index, dir_code, obs):
-    """Reset the listed worlds; returns the index of the first world whose house failed, or -1."""
-    for j in range(worlds.shape[0]):
+@hot
+def reset_range(lo, hi, worlds, w, prm, off_dr, off_dc, off_index, dir_code, obs):
+    """Reset worlds[lo:hi] (one thread's share of a list); returns the first whose house failed, or -1.
+
+    Each world draws from its own generator and writes only its own rows, so the shares of a
+    list can be drawn on several threads and give the same houses as one thread.
+    """
+    for j in range(lo, hi):
         if not reset_world(worlds[j], w, prm, off_dr, off_dc, off_index, dir_code, obs):
             return worlds[j]
     return -1
