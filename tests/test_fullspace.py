@@ -47,6 +47,21 @@ def test_one_hot_has_57_units_one_hot_per_component():
     assert (np.take_along_axis(code, hot, 1) == 1).all() and code.sum() == hot.size
 
 
+def test_values_of_hot_indices_are_those_of_the_one_hot_code_and_build_no_graph():
+    rng = np.random.default_rng(4)
+    obs = _states(rng, (3, 7))
+    nets = _nets(3, 5)
+    want = nets.values(torch.from_numpy(one_hot(obs.reshape(-1, 8)).reshape(3, 7, N_INPUTS)))
+    assert torch.equal(nets.values_hot(hot_indices(obs)), want)
+    assert torch.equal(nets.values_obs(obs), want)
+    # tensors that require grad are detached: the replays write them in place, and no graph grows
+    leaf = NetStack(*(t.clone().requires_grad_(True) for t in (nets.W1, nets.b1, nets.w2, nets.b2)))
+    out = leaf.values_obs(obs)
+    assert not out.requires_grad and torch.equal(out, want)
+    leaf.replay_q(hot_indices(obs), np.zeros((3, 7), np.int64), np.ones((3, 7)), hot_indices(obs), 1, 0.01, 0.9)
+    assert not torch.equal(leaf.values_obs(obs), want)
+
+
 def test_a_net_learns_a_known_mapping():
     rng = np.random.default_rng(1)
     obs = _states(rng, (1, 3000))

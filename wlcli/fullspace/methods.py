@@ -147,9 +147,10 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
         batch = _batch(world, seeds, trial, C)
         explore = np.stack([g.random(T) < learning.epsilon for g in rngs])
         randoms = np.stack([g.integers(0, M, T) for g in rngs])
+        hot = hot_indices(batch.obs)
         for t in range(T):
-            X[:, t] = hot_indices(batch.obs)
-            greedy = nets.values_obs(batch.obs[:, None, :])[:, 0].argmax(-1).cpu().numpy()
+            X[:, t] = hot  # the state the last step left (Y[:, t - 1])
+            greedy = nets.values_hot(hot[:, None, :])[:, 0].argmax(-1).cpu().numpy()
             choice = np.where(explore[:, t], randoms[:, t], greedy)
             if hierarchical:
                 FK.agent_states(batch.obs, xs)
@@ -162,7 +163,8 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
                 FK.agents_learn(q, xs, batch.obs, batch.events, action, ones, learning.alpha, learning.gamma, ys, sig)
             A[:, t] = choice
             R[:, t] = batch.reward
-            Y[:, t] = hot_indices(batch.obs)
+            hot = hot_indices(batch.obs)
+            Y[:, t] = hot
         counts[:, 0] += T
         counts[:, 1] += T * (2 if hierarchical else 1)  # the switch's Q(x, i) (+ the agent's own Q)
         with stage("replay"):

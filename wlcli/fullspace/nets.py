@@ -90,18 +90,29 @@ class NetStack:
     def _act(self, z: torch.Tensor) -> torch.Tensor:
         return torch.tanh(z) if self.activation == "tanh" else torch.relu(z)
 
-    @torch.no_grad()
+    def __post_init__(self) -> None:
+        # The replays change the weights in place, which autograd forbids on tensors that require
+        # grad; and with none requiring it, `values` builds no graph without torch.no_grad(), whose
+        # entry and exit cost about 5 us a call (a tenth of a learning step of `q`).
+        for name in ("W1", "b1", "w2", "b2"):
+            t = getattr(self, name)
+            if t.requires_grad:
+                setattr(self, name, t.detach())
+
     def values(self, inputs: torch.Tensor) -> torch.Tensor:
         """inputs [C, N, 57] (the one-hot codes) -> net outputs [C, N, M]."""
         z = torch.einsum("cnd,cmdh->cnmh", inputs.to(self.W1.dtype), self.W1) + self.b1[:, None]
         return (self._act(z) * self.w2[:, None]).sum(-1) + self.b2[:, None]
 
-    @torch.no_grad()
     def values_obs(self, obs: np.ndarray) -> torch.Tensor:
         """obs [C, N, 8] states -> [C, N, M], through the one-hot code."""
-        C, N = obs.shape[:2]
+        return self.values_hot(hot_indices(obs))
+
+    def values_hot(self, hot: np.ndarray) -> torch.Tensor:
+        """hot [C, N, 8] (the hot unit indices of `hot_indices`) -> [C, N, M]."""
+        C, N = hot.shape[:2]
         x = torch.zeros(C, N, N_INPUTS, dtype=self.W1.dtype, device=self.W1.device)
-        x.scatter_(2, torch.from_numpy(hot_indices(obs)).to(self.W1.device), 1.0)
+        x.scatter_(2, torch.from_numpy(hot).to(self.W1.device), 1.0)
         return self.values(x)
 
     @contextmanager
