@@ -39,6 +39,11 @@ def _bits(a):
     return a.view(np.int64)
 
 
+def _differing(a, b):
+    """Indices where a and b differ in a bit (a nan equals any nan)."""
+    return np.flatnonzero((_bits(a) != _bits(b)) & ~(np.isnan(a) & np.isnan(b)))
+
+
 def _around(x, ulps):
     """Every float64 within `ulps` units in the last place of each x (x > 0), both signs."""
     base = _bits(np.asarray(x, dtype=np.float64))
@@ -91,8 +96,7 @@ def test_tanh_is_the_c_librarys_to_the_bit():
     ours, lib = np.empty_like(x), np.empty_like(x)
     _ours(x, ours)
     _libm(x, lib)
-    nan = np.isnan(ours) & np.isnan(lib)
-    bad = np.flatnonzero((_bits(ours) != _bits(lib)) & ~nan)
+    bad = _differing(ours, lib)
     assert bad.size == 0, [(x[i], ours[i], lib[i]) for i in bad[:5]]
 
 
@@ -101,12 +105,11 @@ def test_the_vector_loop_and_the_scalar_code_agree_to_the_bit():
     vec, one = np.empty_like(x), np.empty_like(x)
     _ours(x, vec)
     _ours_one_by_one(x, one)
-    nan = np.isnan(vec) & np.isnan(one)
-    assert np.array_equal(_bits(vec)[~nan], _bits(one)[~nan])
+    assert _differing(vec, one).size == 0
     assert np.array_equal(np.isnan(vec), np.isnan(x))
 
 
-def test_tanh_is_odd_monotone_bounded_and_within_an_ulp():
+def test_tanh_is_odd_monotone_bounded_and_close_to_a_finer_reference():
     x = np.sort(_arguments()[np.isfinite(_arguments())])
     y = np.empty_like(x)
     _ours(x, y)

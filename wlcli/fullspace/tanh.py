@@ -39,39 +39,39 @@ Q5 = -2.01099218183624371326e-07  # 0xbe8afdb76e09c32d
 TINY = 1e-300
 
 
-@intrinsic
-def _fma(typingctx, a, b, c):
-    """a * b + c rounded once (llvm.fma: the FMA instruction where the CPU has one)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
+def _op(name, sig, emit, doc):
+    """A numba intrinsic `name` of signature sig that emits one LLVM operation, emit(builder, *args)."""
 
     def codegen(context, builder, signature, args):
-        d = ir.DoubleType()
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(d, [d, d, d]), "llvm.fma.f64")
-        return builder.call(fn, args)
+        return emit(builder, *args)
 
-    return sig, codegen
-
-
-@intrinsic
-def _bits(typingctx, x):
-    """The 64 bits of a float64, as an int64."""
-    sig = types.int64(types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-
-    return sig, codegen
+    # numba reads a typer's arity from its parameters (no *args), hence one per arity
+    typer = {
+        1: lambda typingctx, a: (sig, codegen),
+        2: lambda typingctx, a, b: (sig, codegen),
+        3: lambda typingctx, a, b, c: (sig, codegen),
+    }[len(sig.args)]
+    typer.__name__ = typer.__qualname__ = name
+    typer.__doc__ = doc
+    return intrinsic(typer)
 
 
-@intrinsic
-def _float(typingctx, i):
-    """The float64 whose 64 bits are the int64 i."""
-    sig = types.float64(types.int64)
+F8, I8 = types.float64, types.int64
+_D, _I = ir.DoubleType(), ir.IntType(64)
 
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.DoubleType())
 
-    return sig, codegen
+def _emit_fma(builder, a, b, c):
+    fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_D, [_D, _D, _D]), "llvm.fma.f64")
+    return builder.call(fn, (a, b, c))
+
+
+_fma = _op("fma", F8(F8, F8, F8), _emit_fma, "a * b + c rounded once (llvm.fma: an FMA instruction or call).")
+_bits = _op("bits", I8(F8), lambda b, x: b.bitcast(x, _I), "The 64 bits of a float64, as an int64.")
+_float = _op("float", F8(I8), lambda b, i: b.bitcast(i, _D), "The float64 whose 64 bits are the int64 i.")
+_shl = _op("shl", I8(I8, I8), lambda b, i, n: b.shl(i, n), "i << n for 0 <= n < 64, without Python's checks.")
+_shr = _op("shr", I8(I8, I8), lambda b, i, n: b.ashr(i, n), "i >> n, arithmetic, 0 <= n < 64, without checks.")
+_trunc = _op("trunc", I8(F8), lambda b, x: b.fptosi(x, _I), "x toward zero, as an int64 (it must fit): C's (int) x.")
+_div = _op("div", F8(F8, F8), lambda b, x, y: b.fdiv(x, y), "x / y in IEEE arithmetic (inf, nan for y = 0), no check.")
 
 
 @intrinsic
@@ -84,50 +84,6 @@ def _sel(typingctx, cond, a, b):
         if c.type != ir.IntType(1):
             c = builder.trunc(c, ir.IntType(1))
         return builder.select(c, args[1], args[2])
-
-    return sig, codegen
-
-
-@intrinsic
-def _shl(typingctx, i, n):
-    """i << n for 0 <= n < 64, without Python's checks (a plain shift instruction)."""
-    sig = types.int64(types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.shl(args[0], args[1])
-
-    return sig, codegen
-
-
-@intrinsic
-def _shr(typingctx, i, n):
-    """i >> n (arithmetic) for 0 <= n < 64, without Python's checks."""
-    sig = types.int64(types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.ashr(args[0], args[1])
-
-    return sig, codegen
-
-
-@intrinsic
-def _trunc(typingctx, x):
-    """x rounded toward zero to an int64 (x must fit), like C's (int) x."""
-    sig = types.int64(types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.fptosi(args[0], ir.IntType(64))
-
-    return sig, codegen
-
-
-@intrinsic
-def _div(typingctx, a, b):
-    """a / b as IEEE division (inf or nan for b = 0), without Python's ZeroDivisionError check."""
-    sig = types.float64(types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.fdiv(args[0], args[1])
 
     return sig, codegen
 
