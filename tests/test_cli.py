@@ -1,6 +1,7 @@
 """Every command has help; `wl bench --json` has the shape the issues promise."""
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -35,6 +36,17 @@ def test_bench_json_shape():
     assert all(row["steps_per_s"] > 0 and row["loop_steps_per_s"] > 0 for row in out["world"])
     assert out["methods"] == [] and out["replay"] == []
     assert out["houses"]["houses_per_s"] > 0 and out["houses"]["batch"] == 1800
+
+
+def test_bench_threads_sets_the_threads_of_every_world_row():
+    args = ["bench", "--json", "--batches", "8,600", "--repeats", "1", "--budget", "1000", "--no-methods"]
+    default = json.loads(runner.invoke(app, args).stdout)
+    assert [row["threads"] for row in default["world"]] == [1, min(2, os.cpu_count() or 1)]
+    result = runner.invoke(app, [*args, "--threads", "3"])
+    assert result.exit_code == 0, result.output
+    assert [row["threads"] for row in json.loads(result.stdout)["world"]] == [3, 3]
+    bad = runner.invoke(app, [*args, "--threads", "0"])
+    assert bad.exit_code == 2 and "--threads" in bad.output
 
 
 def test_bench_replay_rows_count_real_updates():

@@ -17,6 +17,9 @@ def bench(
     batches: str = typer.Option("1,64,1024", help="Comma-separated batch sizes."),
     repeats: int = typer.Option(5, min=1, help="Repeats per measurement; the median is reported."),
     budget: int = typer.Option(200_000, min=1000, help="World-steps per repeat."),
+    threads: int = typer.Option(
+        None, min=1, help="Threads stepping each batch (default: one per 256 worlds, at most the cores)."
+    ),
     with_methods: bool = typer.Option(True, "--methods/--no-methods", help="Also time the methods' learning loops."),
     profile: str = typer.Option(
         None,
@@ -54,14 +57,19 @@ def bench(
             raise ValueError
     except ValueError:
         raise typer.BadParameter(f"{batches!r}: expected positive integers separated by commas") from None
-    rows = core.bench_world(batches=sizes, repeats=repeats, budget=budget)
+    rows = core.bench_world(batches=sizes, repeats=repeats, budget=budget, threads=threads)
     houses = core.bench_houses()
     method_rows = core.bench_methods() if with_methods else []
     replay_rows = core.bench_replay() if with_methods else []
     if json_out:
         out = {
             "world": [
-                {"batch": r.batch, "steps_per_s": round(r.steps_per_s), "loop_steps_per_s": round(r.loop_steps_per_s)}
+                {
+                    "batch": r.batch,
+                    "threads": r.threads,
+                    "steps_per_s": round(r.steps_per_s),
+                    "loop_steps_per_s": round(r.loop_steps_per_s),
+                }
                 for r in rows
             ],
             "houses": {"batch": houses.batch, "houses_per_s": round(houses.houses_per_s), "threads": houses.threads},

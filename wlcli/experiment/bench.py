@@ -45,22 +45,24 @@ def bench_world(
     repeats: int = 5,
     seed: int = 0,
     config: WorldConfig | None = None,
+    threads: int | None = None,
 ) -> list[BenchRow]:
     """World-steps/s of `HouseBatch.step` with uniform random actions, sensing and rewards included.
 
     Each repeat builds fresh houses (not timed), then times `steps` calls of `step`, each with
-    a new actions array [B] drawn beforehand. Returns one row per batch size.
+    a new actions array [B] drawn beforehand. Returns one row per batch size. `threads`: the
+    threads that step a batch (default: the engine's own choice for its size).
     """
     config = config or WorldConfig()
     rng = np.random.default_rng(seed)
     rows = []
     for batch in batches:
         steps = _steps_for(batch, budget)
-        world = HouseBatch(config, batch=batch, seed=seed)
+        world = HouseBatch(config, batch=batch, seed=seed, threads=threads)
         world.step(np.zeros(batch, np.int64))  # compile or load the kernels outside the timing
         rates = []
         for r in range(repeats):
-            world = HouseBatch(config, batch=batch, seed=seed + 1 + r)
+            world = HouseBatch(config, batch=batch, seed=seed + 1 + r, threads=threads)
             actions = rng.integers(0, N_ACTIONS, size=(steps, batch))
             start = time.perf_counter()
             for t in range(steps):
@@ -69,7 +71,7 @@ def bench_world(
         loop = []
         world.run_random(2)  # compile or load outside the timing
         for r in range(repeats):
-            world = HouseBatch(config, batch=batch, seed=seed + 1 + r)
+            world = HouseBatch(config, batch=batch, seed=seed + 1 + r, threads=threads)
             start = time.perf_counter()
             world.run_random(steps, seed=r)
             loop.append(steps * batch / (time.perf_counter() - start))
