@@ -1,6 +1,6 @@
 """tanh in compiled code without a call into the C library, equal to glibc's to the bit.
 
-The W replay spends two thirds of an update in the C library's `tanh` (docs/engine.md): a call
+The W replay spent two thirds of an update in the C library's `tanh` (docs/engine.md): a call
 that cannot be inlined or vectorised, which itself calls `expm1`. This module computes the
 same function in code numba can inline and LLVM can vectorise, and returns the very bits of
 the function the results in `results/` were made with: glibc 2.36's `tanh` (the fdlibm
@@ -8,7 +8,7 @@ algorithm, compiled for SSE2) over its `expm1` as x86-64 machines with FMA run i
 `__expm1_fma` variant glibc picks at load time). Where that variant fuses a multiply and an
 add, so does this code (`_fma`, LLVM's fused multiply-add, rounded once); everywhere else each
 operation is the same IEEE operation in the same order. `tests/test_tanh.py` holds `tanh`
-equal to the library's on tens of millions of arguments and on every branch's edges.
+equal to the library's on 1.7 million arguments, every branch's edges among them.
 
 Written from the machine code of that library (objdump of libm.so.6), not from its source,
 since the source does not say where the compiler fused. Only the arguments `tanh` hands to
