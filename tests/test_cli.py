@@ -12,7 +12,7 @@ from wlcli.cli import app
 runner = CliRunner()
 
 
-COMMANDS = ["bench", "evaluate", "train", "methods", "evolve", "compare", "watch", "tune"]
+COMMANDS = ["bench", "evaluate", "train", "methods", "evolve", "compare", "watch", "tune", "map"]
 
 
 def test_the_list_of_commands_is_complete():
@@ -96,7 +96,9 @@ def test_search_and_compare_have_help(command):
     assert result.exit_code == 0 and "Usage" in result.output
 
 
-RECIPES = sorted(str(p) for p in Path("recipes").rglob("*.toml") if p.parent.name != "worlds")  # worlds: test_worlds
+RECIPES = sorted(  # worlds: test_worlds; the map grid: test_map
+    str(p) for p in Path("recipes").rglob("*.toml") if p.parent.name not in ("worlds", "map")
+)
 
 
 @pytest.mark.parametrize("recipe", RECIPES)

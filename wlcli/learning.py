@@ -11,7 +11,6 @@ world (K repetitions x houses per collection). Nothing reads a global generator.
 
 from __future__ import annotations
 
-import os
 from dataclasses import asdict, dataclass, field
 from typing import Protocol as Interface
 
@@ -22,7 +21,7 @@ from wlcli.config import WorldConfig
 from wlcli.errors import ConfigError, WlError
 from wlcli.selection.registry import Method
 from wlcli.timing import stage
-from wlcli.world.engine import HouseBatch, compiled_entry, run_split
+from wlcli.world.engine import HouseBatch, compiled_entry, cores, run_split
 
 MAX_ROUNDS = N_AGENTS + 2  # competition-length histogram bins 0..n+1
 
@@ -270,7 +269,7 @@ _root = root
 
 def threads(worlds: int) -> int:
     """Long compiled loops pay the thread hand-off once, so every core helps from two worlds up."""
-    return max(1, min(os.cpu_count() or 1, worlds))
+    return max(1, min(cores(), worlds))
 
 
 _threads = threads

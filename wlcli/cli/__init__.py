@@ -10,7 +10,17 @@ import sys
 
 from rich.markup import escape
 
-from wlcli.cli import bench, compare, evaluate, evolve, methods, train, tune, watch  # noqa: F401  (each registers its command)
+from wlcli.cli import (  # noqa: F401  (each registers its command)
+    bench,
+    compare,
+    evaluate,
+    evolve,
+    methods,
+    train,
+    tune,
+    watch,
+    worldmap,
+)
 from wlcli.cli.app import app
 from wlcli.errors import WlError
 

@@ -36,11 +36,10 @@ def evaluate(
     import numpy as np
 
     from wlcli.config import WorldConfig
-    from wlcli.experiment.collection import evaluate as run_evaluation
-    from wlcli.experiment.collection import learn, summary
+    from wlcli.experiment.collection import learn
+    from wlcli.experiment.pipeline import score_plan
     from wlcli.experiment.plan import describe, resolve
     from wlcli.results.store import load_run, save_result
-    from wlcli.selection.registry import get_method
 
     start = time.perf_counter()
     if run is not None:
@@ -57,13 +56,8 @@ def evaluate(
         plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds, sets, device, world)
         with console.status(f"learning {plan.method.name} ({describe(plan)})"):
             learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
-    m = get_method(plan.method.name)
-    with console.status(f"scoring {m.name}: {plan.protocol.repeats} x {plan.protocol.steps} steps"):
-        ev = run_evaluation(m, learnt, plan.world, plan.protocol, plan.seed, device=plan.learn.device)
-    out = summary(m, learnt, ev, 0, plan.seed, plan.world)
-    out["seed"] = plan.seed
-    out["scale"] = plan.scale
-    out["config"] = plan.to_dict()
+    with console.status(f"scoring {plan.method.name}: {plan.protocol.repeats} x {plan.protocol.steps} steps"):
+        out = score_plan(plan, learnt)
     out["wall_s"] = time.perf_counter() - start
     if out_dir is not None:
         save_result(out_dir, "evaluate", out, plan.to_dict())

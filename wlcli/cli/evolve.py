@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-import shutil
 from datetime import datetime
 from pathlib import Path
 
@@ -15,8 +13,6 @@ from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
-
-QUICK_SEARCH = (10, 3)  # population, generations at --scale quick
 
 
 @app.command()
@@ -57,8 +53,8 @@ def evolve(
 ) -> None:
     """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses."""
     from wlcli.experiment import evolve as core
+    from wlcli.experiment import pipeline
     from wlcli.experiment.plan import resolve
-    from wlcli.results.store import provenance, save_result, save_run
 
     if executor not in ("local", "ray"):
         raise WlError(f"--executor {executor!r}: allowed are local, ray")
@@ -72,24 +68,17 @@ def evolve(
         state = core.load_state(folder)
     else:
         plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world)
-        quick = scale == "quick"
-        search = dict(plan.recipe.search) if plan.recipe else {}
-        if quick:  # quick searches are always tiny, whatever the recipe's paper-scale sizes
-            search.update(population=QUICK_SEARCH[0], generations=QUICK_SEARCH[1])
-        cli = {"population": population, "generations": generations}
-        cli.update(fitness_repeats=fitness_repeats, share_q=share_q, finalists=finalists, rank=rank)
-        search.update({k: v for k, v in cli.items() if v is not None})
-        ga = core.GAConfig(**search)
+        ga = pipeline.search_config(
+            plan,
+            population=population,
+            generations=generations,
+            fitness_repeats=fitness_repeats,
+            share_q=share_q,
+            finalists=finalists,
+            rank=rank,
+        )
         folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
-        if folder.exists() and any(folder.iterdir()):
-            raise WlError(f"--out {folder} exists and is not empty; use --resume {folder} to continue it")
-        state = core.initial_state(
-            plan.method.name, seed, ga, plan.world, plan.learn, plan.protocol, world_name=plan.world_name
-        )
-        core.save_state(folder, state)
-        (folder / "config.json").write_text(
-            json.dumps({**plan.to_dict(), "ga": state.ga, "provenance": provenance()}, indent=2)
-        )
+        state = pipeline.start_search(folder, plan, ga)
     total = state.ga["generations"]
     pool = core.Executor(workers, executor, ray_address)
     columns = (
@@ -113,53 +102,10 @@ def evolve(
             state = core.run(folder, state, pool, report)
     finally:
         pool.close()
-    best = core.best_of(state)
     repeats = rescore or (state.ga["final_repeats"] if state.final is not None else state.protocol["repeats"])
     with console.status(f"re-scoring the best on {repeats} held-out repetitions"):
-        learnt, held_out = core.rescore(state, repeats)
-    best_dir = folder / "best"
-    if best_dir.exists():
-        shutil.rmtree(best_dir)
-    save_run(
-        best_dir,
-        learnt,
-        {
-            "method": state.method,
-            "weights": [g / 100 for g in best["genes"]],
-            "seed": state.seed,
-            "world_name": state.world_name,
-            "world": state.world,
-            "learn": state.learn,
-            "evaluate": state.protocol,
-            "found": best,
-        },
-    )
-    result = {
-        "method": state.method,
-        "best": best,
-        "held_out": held_out,
-        "seconds_per_generation": state.seconds,
-        "wall_s": sum(state.seconds),
-        **core.search_cost(state),
-    }
-    (folder / "search.json").write_text(json.dumps(result, indent=2))
-    save_result(
-        folder,
-        "evolve",
-        held_out,
-        {
-            "ga": state.ga,
-            "world_name": state.world_name,
-            "world": state.world,
-            "learn": state.learn,
-            "evaluate": state.protocol,
-            "seed": state.seed,
-            "found": best,
-            "tune": _tune_of(folder),
-        },
-        search_best=best["fitness"],
-        search_best_ci=best.get("estimate_ci95"),
-    )
+        result = pipeline.finish_search(folder, state, repeats)
+    best, held_out = result["best"], result["held_out"]
     table = Table(title=f"{state.method}: best of {total} generations x {state.ga['population']}")
     table.add_column("measure")
     table.add_column("value", justify="right")
@@ -178,11 +124,3 @@ def evolve(
     table.add_row("search wall time", f"{sum(state.seconds):.1f} s")
     console.print(table)
     console.print(f"[dim]{folder}: generations.csv, checkpoint.json, best/, search.json, result.json[/]")
-
-
-def _tune_of(folder: Path) -> dict:
-    """The tuning budget behind the search's learning settings, from the config it started with."""
-    try:
-        return dict(json.loads((folder / "config.json").read_text()).get("tune") or {})
-    except (OSError, ValueError):
-        return {}

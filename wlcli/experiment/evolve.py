@@ -338,16 +338,9 @@ class Executor:
 
 
 def _start_ray(workers: int, address: str | None):
-    try:
-        import ray
-    except ImportError:
-        raise WlError("--executor ray needs Ray: pip install 'wlcli[ray]'") from None
-    address = address or os.environ.get("RAY_ADDRESS")
-    if not ray.is_initialized():
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
+    from wlcli.experiment.cluster import connect
+
+    ray = connect(address)
     cpus = int(ray.cluster_resources().get("CPU", 1))
     return ray.remote(num_cpus=1)(fitness_of), (workers or cpus)
 

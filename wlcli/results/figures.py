@@ -233,3 +233,51 @@ def write_figures(loaded: Loaded, out: Path) -> tuple[list[Path], list[str]]:
         else:
             written.append(path)
     return written, notes
+
+
+def map_figure(tidy: pd.DataFrame, calibration: pd.DataFrame, grid, path: Path) -> Path | None:
+    """The map: per method a panel of its ratio to the cell's hand-coded, action noise down, (sliding,
+    internal walls) across; a cell that did not land is hatched, one not yet run left blank. A bold
+    number is above hand-coded by separated intervals, an italic one below."""
+    if tidy.empty:
+        return None
+    methods = [m for m in ROW_ORDER if m in set(tidy.method) and m not in ("hand-coded", "random")]
+    if not methods:
+        return None
+    noises = list(grid.axes["action_noise"])
+    columns = [(s, w) for s in grid.axes["wall_slide"] for w in grid.axes["internal_walls"]]
+    ncol = 3
+    nrow = -(-len(methods) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.3 * nrow), squeeze=False)
+    cmap = plt.get_cmap("RdBu")
+    norm = matplotlib.colors.TwoSlopeNorm(vmin=-1.0, vcenter=1.0, vmax=2.5)
+    for ax, method in zip(axes.flat, methods):
+        sub = tidy[tidy.method == method]
+        grid_v = np.full((len(noises), len(columns)), np.nan)
+        for r in sub.itertuples(index=False):
+            i, j = noises.index(r.action_noise), columns.index((r.wall_slide, r.internal_walls))
+            grid_v[i, j] = np.nan if pd.isna(r.ratio_to_hand_coded) else r.ratio_to_hand_coded
+            text = "-" if pd.isna(r.ratio_to_hand_coded) else f"{r.ratio_to_hand_coded:.2f}"
+            style = {"holds": ("bold", "normal"), "reversed": ("normal", "italic")}.get(r.above_hand_coded)
+            weight, slant = style or ("normal", "normal")
+            ax.text(j, i, text, ha="center", va="center", fontsize=7, weight=weight, style=slant)
+        ax.imshow(np.clip(grid_v, -1.0, 2.5), cmap=cmap, norm=norm, aspect="auto")
+        for r in calibration[calibration.landed == False].itertuples(index=False):  # noqa: E712
+            j = columns.index((r.wall_slide, r.internal_walls))
+            i = noises.index(r.action_noise)
+            ax.add_patch(matplotlib.patches.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="///", lw=0))
+        ax.set_title(METHODS[method].title, fontsize=8)
+        ax.set_yticks(range(len(noises)), [f"{n:g}" for n in noises], fontsize=7)
+        ax.set_xticks(
+            range(len(columns)), [f"{'slide' if s else 'no slide'}\n{w} walls" for s, w in columns], fontsize=6
+        )
+        ax.set_ylabel("action noise", fontsize=7)
+    for ax in list(axes.flat)[len(methods) :]:
+        ax.axis("off")
+    fig.suptitle(
+        "Ratio to the cell's plain hand-coded program (calibrated to 8.6 in every cell); "
+        "hatched: the calibration did not land",
+        fontsize=9,
+    )
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, shrink=0.6, label="ratio")
+    return _save(fig, path)

@@ -110,9 +110,16 @@ WORLDS_PER_THREAD = 256
 _POOL: ThreadPoolExecutor | None = None
 
 
+def cores() -> int:
+    """The cores a process may use: WL_THREADS when set (a Ray task sets it to the CPUs it was
+    given, so tasks side by side do not each take the whole machine), else all of them."""
+    value = os.environ.get("WL_THREADS", "")
+    return max(1, int(value)) if value.isdigit() else (os.cpu_count() or 1)
+
+
 def default_threads(batch: int) -> int:
     """Threads for a batch: one per WORLDS_PER_THREAD worlds, at most the cores, at least one."""
-    return max(1, min(os.cpu_count() or 1, batch // WORLDS_PER_THREAD))
+    return max(1, min(cores(), batch // WORLDS_PER_THREAD))
 
 
 def world_ranges(batch: int, threads: int) -> list[tuple[int, int]]:
@@ -130,7 +137,7 @@ def run_split(entry, ranges: list[tuple[int, int]], args: tuple) -> int:
     if len(ranges) == 1:
         return entry(ranges[0][0], ranges[0][1], *args)
     if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=os.cpu_count() or 1, thread_name_prefix="wl-world")
+        _POOL = ThreadPoolExecutor(max_workers=cores(), thread_name_prefix="wl-world")
     futures = [_POOL.submit(entry, lo, hi, *args) for lo, hi in ranges[1:]]
     results = [entry(ranges[0][0], ranges[0][1], *args)] + [f.result() for f in futures]
     return next((r for r in results if r >= 0), -1)
@@ -247,7 +254,7 @@ class HouseBatch:
         self.events = np.zeros((B, K.N_EVENTS), np.int8)
         self._actions = np.zeros(B, np.int64)
         self.ranges = world_ranges(B, threads or default_threads(B))
-        self.house_threads = os.cpu_count() or 1
+        self.house_threads = cores()
         """Threads that draw new houses (`reset`): all cores, whatever `threads` says for the
         steps; a house costs ~0.1 ms, so even two are worth a thread each. Each world draws from
         its own stream, so the houses do not depend on it."""

@@ -1,0 +1,115 @@
+"""`wl map`: the map of worlds (SPEC §9.1): calibrate every cell of a grid by the plain program,
+run every method in the cells that land, and write the map's tables and figure."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from wlcli.cli.app import app
+from wlcli.cli.console import console
+from wlcli.errors import WlError
+
+STEPS = ("calibrate", "run", "tables")
+
+
+@app.command("map")
+def map_(
+    grid: Path = typer.Option(Path("recipes/map/grid.toml"), "--grid", help="The grid file (cells, knobs, methods)."),
+    out: Path = typer.Option(Path("results/map"), "--out", help="The map's folder: one folder per cell."),
+    steps: str = typer.Option(
+        ",".join(STEPS), "--steps", help="Which steps, in order: calibrate, run, tables (comma-separated)."
+    ),
+    cells: str = typer.Option(None, "--cells", help="Only these cells (ids as in OUT/cells, comma-separated)."),
+    methods: str = typer.Option(None, "--methods", help="Only these methods of those the grid runs (comma-separated)."),
+    tables: Path = typer.Option(Path("results/tables"), "--tables", help="Where map.md / map.csv and the rest go."),
+    figures: Path = typer.Option(Path("results/figures"), "--figures", help="Where map.png goes."),
+    executor: str = typer.Option("local", "--executor", help="local (one job after another) or ray (a task each)."),
+    workers: int = typer.Option(0, "--workers", min=0, help="ray: CPUs per task (default 1)."),
+    ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
+) -> None:
+    """Calibrate each cell by hand-coded alone, run every method in the cells that land, tabulate.
+
+    Every step resumes: a calibrated cell is not measured again, a finished run is skipped and a
+    search cut short continues from its checkpoint.
+    """
+    from wlcli.experiment import worldmap as core
+    from wlcli.experiment.jobs import run_jobs
+
+    chosen = [s.strip() for s in steps.split(",") if s.strip()]
+    bad = [s for s in chosen if s not in STEPS]
+    if bad or not chosen:
+        raise WlError(f"--steps {steps!r}: allowed are {', '.join(STEPS)} (comma-separated)")
+    g = core.load_grid(grid)
+    every = [core.cell_id(c) for c in g.cells()]
+    only = [c.strip() for c in cells.split(",")] if cells else None
+    if only:
+        unknown = [c for c in only if c not in every]
+        if unknown:
+            raise WlError(f"--cells: unknown cell {unknown[0]!r}; cells are {', '.join(every)}")
+    names = [m.strip() for m in methods.split(",")] if methods else None
+    if names:
+        unknown = [m for m in names if m not in g.methods]
+        if unknown:
+            raise WlError(f"--methods: {unknown[0]!r} is not run by {grid}; its methods: {', '.join(g.methods)}")
+    shapes = [c for c in g.cells() if not only or core.cell_id(c) in only]
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[info]}"),
+    )
+    if "calibrate" in chosen:
+        with Progress(*columns, TimeElapsedColumn(), console=console) as progress:
+            task = progress.add_task("calibrate", total=len(shapes), info="")
+            for shape in shapes:
+                progress.update(task, info=core.cell_id(shape))
+                rec = core.calibrate_cell(g, shape, out)
+                note = f"{rec['knobs']} -> {rec['score']:.2f}" if rec["landed"] else f"did not land: {rec['reason']}"
+                progress.console.print(f"{rec['cell']}: {note}", highlight=False)
+                progress.advance(task)
+    if "run" in chosen:
+        jobs = core.map_jobs(g, out, names, only)
+        todo = [j for j in jobs if not (Path(j.folder) / "result.json").is_file()]
+        console.print(f"{len(jobs)} jobs in the landed cells, {len(todo)} to run ({executor})")
+        with Progress(*columns, TimeElapsedColumn(), console=console) as progress:
+            task = progress.add_task("run", total=len(todo), info="")
+            run_jobs(
+                todo,
+                executor,
+                workers,
+                ray_address,
+                on_start=lambda j: progress.update(task, info=str(Path(j.folder).relative_to(out))),
+                on_done=lambda j: progress.advance(task),
+            )
+    if "tables" in chosen:
+        written = write_tables(g, out, tables, figures)
+        console.print("[dim]" + ", ".join(map(str, written)) + "[/]")
+
+
+def write_tables(grid, out: Path, tables: Path, figures: Path) -> list[Path]:
+    """map.md, map.csv, map_calibration.csv, map_claims.csv and figures/map.png from what `out` holds."""
+    from wlcli.experiment.worldmap import read_map
+    from wlcli.results import maptables as T
+    from wlcli.results.figures import map_figure
+    from wlcli.results.store import write_text_atomic
+
+    cells = read_map(grid, out)
+    tables.mkdir(parents=True, exist_ok=True)
+    tidy, cal, claims = T.map_tidy(cells), T.calibration_tidy(cells), T.claims_tidy(cells)
+    files = {
+        "map.md": T.map_markdown(grid, cells),
+        "map.csv": tidy.to_csv(index=False),
+        "map_calibration.csv": cal.to_csv(index=False),
+        "map_claims.csv": claims.to_csv(index=False),
+    }
+    written = []
+    for name, text in files.items():
+        write_text_atomic(tables / name, text)
+        written.append(tables / name)
+    fig = map_figure(tidy, cal, grid, figures / "map.png")
+    if fig is not None:
+        written.append(fig)
+    return written

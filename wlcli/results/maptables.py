@@ -1,0 +1,199 @@
+"""The map's tables (`wl map`): every cell's calibration, every method's score and ratio to that
+cell's plain program, and where each of the paper's claims holds.
+
+    tidy = map_tidy(cells)              # one row per cell x method (cells without runs: one row)
+    text = map_markdown(grid, cells)    # the tables for reading
+
+Ratios are to the cell's own `hand-coded` held-out score (seed and repetitions as every other row
+of the cell), not to the calibration mean, so numerator and denominator come from one protocol.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from wlcli.results.compare import PAPER_ORDERINGS, ROW_ORDER, ordering_verdict, to_markdown
+from wlcli.selection.registry import METHODS
+
+W_METHODS = ("wq", "w-learning", "negotiated")
+"""The W-methods the paper tested that the map runs (w-learning-full is left out, docs/map.md)."""
+
+CLAIMS = tuple(f"{a} {r} {b}" for a, r, b in PAPER_ORDERINGS) + ("every W-method > hand-coded",)
+"""The paper's orderings (its house-robot table), and its conclusion (§11) as one claim: each of
+W=Q, W-learning and negotiated W-learning above the plain program."""
+
+
+def _shape_cols(cell) -> dict:
+    cal = cell.calibration or {}
+    knobs = cal.get("knobs", {})
+    return {
+        "cell": cell.id,
+        "action_noise": cell.shape["action_noise"],
+        "wall_slide": cell.shape["wall_slide"],
+        "internal_walls": cell.shape["internal_walls"],
+        "landed": cal.get("landed"),
+        "p_grow": knobs.get("p_grow"),
+        "p_ignite": knobs.get("p_ignite"),
+        "calibration_score": cal.get("score"),
+    }
+
+
+def calibration_tidy(cells) -> pd.DataFrame:
+    """One row per cell: its shape, whether it landed, the knobs' values, the plain program's means."""
+    rows = []
+    for cell in cells:
+        cal = cell.calibration or {}
+        confirm = cal.get("confirm", {})
+        rows.append(
+            {
+                **_shape_cols(cell),
+                "calibrated": cell.calibration is not None,
+                "candidates_measured": len(cal.get("trail", [])),
+                "confirm_score": confirm.get("mean"),
+                "confirm_se": confirm.get("se"),
+                "reason": cal.get("reason") or None,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def map_tidy(cells) -> pd.DataFrame:
+    """One row per cell x method run there: score, interval, ratio to the cell's hand-coded, verdict."""
+    rows = []
+    for cell in cells:
+        hand = cell.records.get("hand-coded")
+        hand_s = hand["summary"] if hand else None
+        for name in ROW_ORDER:
+            rec = cell.records.get(name)
+            if rec is None:
+                continue
+            s = rec["summary"]
+            ratio = None
+            if hand_s is not None and hand_s["score_per_100"] > 0:
+                ratio = s["score_per_100"] / hand_s["score_per_100"]
+            rows.append(
+                {
+                    **_shape_cols(cell),
+                    "method": name,
+                    "source": rec["kind"],
+                    "score": s["score_per_100"],
+                    "ci_low": s["ci95"][0],
+                    "ci_high": s["ci95"][1],
+                    "ratio_to_hand_coded": ratio,
+                    "above_hand_coded": None if name == "hand-coded" else ordering_verdict(s, ">", hand_s),
+                    "world_file": (rec.get("config") or {}).get("world_name"),
+                }
+            )
+    columns = list(_shape_cols(cells[0]).keys()) if cells else []
+    columns += ["method", "source", "score", "ci_low", "ci_high", "ratio_to_hand_coded", "above_hand_coded"]
+    return pd.DataFrame(rows, columns=columns + ["world_file"])
+
+
+def claim_verdict(records: dict, claim: str) -> str:
+    """One claim in one cell, judged where the 95% intervals separate: holds, reversed, not separated,
+    differs (for ~), or not run."""
+    if claim == "every W-method > hand-coded":
+        verdicts = [claim_verdict(records, f"{m} > hand-coded") for m in W_METHODS]
+        if "not run" in verdicts:
+            return "not run"
+        if all(v == "holds" for v in verdicts):
+            return "holds"
+        return "reversed" if all(v == "reversed" for v in verdicts) else "not separated"
+    a, rel, b = claim.split(" ")
+    sa, sb = (records[n]["summary"] if n in records else None for n in (a, b))
+    return ordering_verdict(sa, rel, sb)
+
+
+def claims_tidy(cells) -> pd.DataFrame:
+    """One row per claim x landed cell with runs: the verdict."""
+    rows = []
+    for cell in cells:
+        if not cell.records:
+            continue
+        for claim in CLAIMS:
+            rows.append({"claim": claim, "cell": cell.id, "verdict": claim_verdict(cell.records, claim)})
+    return pd.DataFrame(rows, columns=["claim", "cell", "verdict"])
+
+
+VERDICTS = ("holds", "reversed", "not separated", "differs", "not run")
+
+
+def claims_summary(claims: pd.DataFrame) -> pd.DataFrame:
+    """Per claim: how many cells give each verdict, and which cells it holds or is reversed in."""
+    rows = []
+    for claim in CLAIMS:
+        sub = claims[claims.claim == claim]
+        row = {"claim": claim}
+        for v in VERDICTS:
+            row[v] = int((sub.verdict == v).sum())
+        row["holds in"] = ", ".join(sub.cell[sub.verdict == "holds"]) or "-"
+        row["reversed in"] = ", ".join(sub.cell[sub.verdict == "reversed"]) or "-"
+        rows.append(row)
+    return pd.DataFrame(rows, dtype=object)
+
+
+def map_markdown(grid, cells) -> str:
+    """The map for reading: the calibration of every cell, the ratios per cell and method, the claims."""
+    cal = calibration_tidy(cells)
+    lines = [
+        f"# The map of worlds ({grid.path})\n",
+        f"Every cell calibrated by `hand-coded` alone: its knobs ({', '.join(k.field for k in grid.knobs)}, in this "
+        f"order) bisected until its mean over {grid.repetitions} repetitions (seed {grid.seed}) lies in "
+        f"{grid.target} ± {grid.tolerance}; 'confirm' is {grid.repetitions} more repetitions (seed "
+        f"{grid.confirm_seed}), reported only.\n",
+    ]
+    rows = []
+    for r in cal.itertuples(index=False):
+        status = "not yet" if not r.calibrated else ("yes" if r.landed else f"no: {r.reason}")
+        rows.append(
+            {
+                "cell": r.cell,
+                "noise": r.action_noise,
+                "slide": "on" if r.wall_slide else "off",
+                "walls": r.internal_walls,
+                "landed": status,
+                "p_grow": _fmt(r.p_grow, 4),
+                "p_ignite": _fmt(r.p_ignite, 4),
+                "hand-coded (calibration)": _fmt(r.calibration_score, 2),
+                "confirm": _fmt(r.confirm_score, 2),
+                "candidates": r.candidates_measured,
+            }
+        )
+    lines.append(to_markdown(pd.DataFrame(rows, dtype=object)))
+    tidy = map_tidy(cells)
+    if not tidy.empty:
+        lines.append(
+            f"\n## Ratio to the cell's hand-coded (held out, {grid.repeats} repetitions, seed {grid.runs_seed})\n\n"
+            "(+): above hand-coded with separated 95% intervals; (-): below; no mark: not separated.\n"
+        )
+        methods = [m for m in ROW_ORDER if m in set(tidy.method) and m != "hand-coded"]
+        rows = []
+        for cell in cells:
+            sub = tidy[tidy.cell == cell.id]
+            if sub.empty:
+                continue
+            hand = sub[sub.method == "hand-coded"]
+            row = {
+                "cell": cell.id,
+                "hand-coded": f"{hand.score.iloc[0]:.2f}" if not hand.empty else "-",
+            }
+            for m in methods:
+                hit = sub[sub.method == m]
+                if hit.empty or pd.isna(hit.ratio_to_hand_coded.iloc[0]):
+                    row[m] = "-"
+                    continue
+                mark = {"holds": " (+)", "reversed": " (-)"}.get(hit.above_hand_coded.iloc[0], "")
+                row[m] = f"{hit.ratio_to_hand_coded.iloc[0]:.2f}{mark}"
+            rows.append(row)
+        lines.append(to_markdown(pd.DataFrame(rows, dtype=object)))
+        lines.append("\n## The paper's claims, cell by cell (judged where the 95% intervals separate)\n")
+        lines.append(to_markdown(claims_summary(claims_tidy(cells))))
+    return "\n".join(lines)
+
+
+def _fmt(v, digits: int) -> str:
+    return "-" if v is None or (isinstance(v, float) and pd.isna(v)) else f"{v:.{digits}f}"
+
+
+def method_title(name: str) -> str:
+    return METHODS[name].title
