@@ -264,6 +264,7 @@ def calibrate_cell(grid: Grid, shape: dict, out: str | Path, score=None) -> dict
         "seed": grid.seed,
         "landed": landing.landed,
         "knobs": landing.values,
+        "rates": {k.field: getattr(cell_world(grid, shape, landing.values), k.field) for k in grid.knobs},
         "score": landing.score,
         "reason": landing.reason,
         "trail": [{"knob": k, "value": v, "score": s} for k, v, s in landing.trail],

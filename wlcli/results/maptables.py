@@ -25,7 +25,7 @@ W=Q, W-learning and negotiated W-learning above the plain program."""
 
 def _shape_cols(cell) -> dict:
     cal = cell.calibration or {}
-    knobs = cal.get("knobs", {})
+    knobs = cal.get("rates", cal.get("knobs", {}))  # every knob's value in the world, moved or not
     return {
         "cell": cell.id,
         "action_noise": cell.shape["action_noise"],
