@@ -47,19 +47,38 @@ def test_one_hot_has_57_units_one_hot_per_component():
     assert (np.take_along_axis(code, hot, 1) == 1).all() and code.sum() == hot.size
 
 
-def test_values_of_hot_indices_are_those_of_the_one_hot_code_and_build_no_graph():
+def _plain_values(nets: NetStack, obs) -> np.ndarray:
+    """Every net's output at obs [C, N, 8] from the 57-unit one-hot code, in float64 with math.tanh."""
+    W1, b1, w2, b2 = (t.numpy().astype(np.float64) for t in (nets.W1, nets.b1, nets.w2, nets.b2))
+    code = one_hot(obs.reshape(-1, 8)).reshape(obs.shape[0], obs.shape[1], N_INPUTS)
+    z = np.einsum("cnd,cdhm->cnhm", code, W1) + b1[:, None]
+    h = np.tanh(z) if nets.activation == "tanh" else np.maximum(z, 0.0)
+    return (h * w2[:, None]).sum(2) + b2[:, None]
+
+
+# float32 arithmetic and a tanh within 6 units in the last place: outputs of size ~1 agree to this
+VALUE_TOL = 2e-6
+
+
+@pytest.mark.parametrize("activation", ["tanh", "relu"])
+def test_values_of_hot_indices_are_those_of_the_one_hot_code_and_build_no_graph(activation):
     rng = np.random.default_rng(4)
     obs = _states(rng, (3, 7))
-    nets = _nets(3, 5)
-    want = nets.values(torch.from_numpy(one_hot(obs.reshape(-1, 8)).reshape(3, 7, N_INPUTS)))
-    assert torch.equal(nets.values_hot(hot_indices(obs)), want)
-    assert torch.equal(nets.values_obs(obs), want)
+    for M in (5, 8, 9):  # one, one and two vectors of lanes: the padded lanes are never read
+        nets = _nets(3, M, activation=activation)
+        want = _plain_values(nets, obs)
+        got = nets.values_obs(obs)
+        assert got.dtype == torch.float32 and got.shape == (3, 7, M)
+        assert np.abs(got.numpy() - want).max() < VALUE_TOL
+        assert torch.equal(nets.values_hot(hot_indices(obs)), got)
+        torch_side = nets.values_torch(torch.from_numpy(hot_indices(obs)))
+        assert np.abs(torch_side.numpy() - got.numpy()).max() < VALUE_TOL
     # tensors that require grad are detached: the replays write them in place, and no graph grows
-    leaf = NetStack(*(t.clone().requires_grad_(True) for t in (nets.W1, nets.b1, nets.w2, nets.b2)))
+    leaf = NetStack(*(t.clone().requires_grad_(True) for t in (nets.W1, nets.b1, nets.w2, nets.b2)), nets.activation)
     out = leaf.values_obs(obs)
-    assert not out.requires_grad and torch.equal(out, want)
+    assert not out.requires_grad and torch.equal(out, got)
     leaf.replay_q(hot_indices(obs), np.zeros((3, 7), np.int64), np.ones((3, 7)), hot_indices(obs), 1, 0.01, 0.9)
-    assert not torch.equal(leaf.values_obs(obs), want)
+    assert not torch.equal(leaf.values_obs(obs), got)
 
 
 def test_a_net_learns_a_known_mapping():
@@ -76,19 +95,20 @@ def test_a_net_learns_a_known_mapping():
 
 
 def _reference_sweep(nets: NetStack, X, A, R, Y, lr, gamma, order):
-    """One replay sweep written plainly with the 57-vectors, experiences in `order`."""
-    W1, b1, w2, b2 = (t[0].clone() for t in (nets.W1, nets.b1, nets.w2, nets.b2))
-    code = lambda hot: torch.zeros(N_INPUTS, dtype=torch.float64).index_fill_(0, torch.from_numpy(hot), 1.0)  # noqa
+    """One replay sweep written plainly with the 57-vectors in float64, experiences in `order`."""
+    W1, b1, w2, b2 = (t[0].numpy().astype(np.float64) for t in (nets.W1, nets.b1, nets.w2, nets.b2))
+    code = lambda hot: np.bincount(hot, minlength=N_INPUTS).astype(np.float64)  # noqa: E731
+    M = b2.shape[0]
     for t in order:
         y = code(Y[0, t])
-        target = R[0, t] + gamma * max(float(torch.tanh(y @ W1[m] + b1[m]) @ w2[m] + b2[m]) for m in range(len(b2)))
+        target = R[0, t] + gamma * max(float(np.tanh(y @ W1[:, :, m] + b1[:, m]) @ w2[:, m] + b2[m]) for m in range(M))
         a, x = A[0, t], code(X[0, t])
-        h = torch.tanh(x @ W1[a] + b1[a])
-        err = target - float(h @ w2[a] + b2[a])
-        g = err * w2[a] * (1 - h * h)
-        w2[a] += lr * err * h
-        b1[a] += lr * g
-        W1[a] += lr * torch.outer(x, g)
+        h = np.tanh(x @ W1[:, :, a] + b1[:, a])
+        err = target - float(h @ w2[:, a] + b2[a])
+        g = lr * err * w2[:, a] * (1 - h * h)
+        w2[:, a] += lr * err * h
+        b1[:, a] += g
+        W1[:, :, a] += np.outer(x, g)
         b2[a] += lr * err
     return W1
 
@@ -104,8 +124,14 @@ def test_backward_replay_visits_experiences_last_to_first():
     forward = _reference_sweep(nets, X, A, R, Y, 0.3, 0.6, range(T))
     writes, status = nets.replay_q(X, A, R, Y, 1, 0.3, 0.6)
     assert writes[0] == T and status[0] == -1
-    assert torch.allclose(nets.W1[0], backward, atol=1e-12)
-    assert not torch.allclose(nets.W1[0], forward, atol=1e-6)
+    got = nets.W1[0].numpy()
+    assert np.abs(got - backward).max() < 1e-4 < np.abs(got - forward).max()
+
+
+# The torch path (other devices) against the compiled one on the CPU: both float32, the same order
+# of every sum, torch's tanh against ours (<= 6 units in the last place); after 2 x 60 updates
+# the weights (of size ~0.1) agree to this.
+REPLAY_TOL = 1e-5
 
 
 @pytest.mark.parametrize("activation", ["tanh", "relu"])
@@ -118,13 +144,43 @@ def test_compiled_replay_equals_the_torch_reference(activation):
     a.replay_q(X, A, R, Y, 2, 0.05, 0.6, threads=2)
     b._replay_q_torch(X, A, R, Y, 2, 0.05, 0.6, np.zeros(C, np.int64), np.full(C, -1))
     for p, q in zip((a.W1, a.b1, a.w2, a.b2), (b.W1, b.b1, b.w2, b.b2)):
-        assert torch.allclose(p, q, atol=1e-10)
+        assert (p - q).abs().max() < REPLAY_TOL and not torch.equal(p, _nets(C, 9).W1 if p.dim() == 4 else p * 0)
     KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8))
     a, b = _nets(C, 8, activation=activation), _nets(C, 8, activation=activation)
-    wa, _ = a.replay_w(X, KW, D, 2, 0.05)
-    wb, _ = b._replay_w_torch(X, KW, D, 2, 0.05, np.zeros(C, np.int64), np.full(C, -1))
+    wa, _ = a.replay_w(X.astype(np.uint8), KW, D, 2, 0.05)
+    wb, _ = b._replay_w_torch(
+        X.astype(np.uint8), KW, D.astype(np.float32), 2, 0.05, np.zeros(C, np.int64), np.full(C, -1)
+    )
     assert (wa == wb).all() and (wa == 2 * T * 7).all()  # every agent but the winner, each step
-    assert torch.allclose(a.W1, b.W1, atol=1e-10)
+    for p, q in zip((a.W1, a.b1, a.w2, a.b2), (b.W1, b.b1, b.w2, b.b2)):
+        assert (p - q).abs().max() < REPLAY_TOL
+
+
+def test_the_winners_net_is_left_as_it_was():
+    rng = np.random.default_rng(5)
+    X = hot_indices(_states(rng, (1, 40)))
+    nets = _nets(1, 8)
+    before = [t.clone() for t in (nets.W1, nets.b1, nets.w2, nets.b2)]
+    nets.replay_w(X, np.full((1, 40), 3), rng.normal(size=(1, 40, 8)), 2, 0.1)
+    after = (nets.W1, nets.b1, nets.w2, nets.b2)
+    assert all(torch.equal(x[..., 3], y[..., 3]) for x, y in zip(before, after))
+    assert not torch.equal(before[0][..., 2], after[0][..., 2])
+
+
+def test_saved_nets_of_the_old_layout_load_as_the_same_nets():
+    nets = _nets(2, 9)
+    new = nets.arrays("net_")
+    old = {  # a run made before issue 19: nets first, float64
+        "net_W1": new["net_W1"].transpose(0, 3, 1, 2).astype(np.float64),
+        "net_b1": new["net_b1"].transpose(0, 2, 1).astype(np.float64),
+        "net_w2": new["net_w2"].transpose(0, 2, 1).astype(np.float64),
+        "net_b2": new["net_b2"].astype(np.float64),
+    }
+    again = NetStack.from_arrays(old, "net_", "tanh")
+    assert all(
+        torch.equal(x, y)
+        for x, y in zip((nets.W1, nets.b1, nets.w2, nets.b2), (again.W1, again.b1, again.w2, again.b2))
+    )
 
 
 PAPER_MEMORY = {"q": 10_800_000, "hierarchical": 6_000_990, "w-learning-full": 9_601_440, "q-table": 10_800_000}
@@ -213,6 +269,11 @@ def test_nan_status_is_reported_by_the_kernel():
     R = np.array([[0.0, 0.0, np.nan, 0.0, 0.0]])
     writes, status = nets.replay_q(X, np.zeros((1, 5), np.int64), R, X, 3, 0.1, 0.6)
     assert status[0] == 2 and writes[0] == 2  # backward: t = 4, 3 written, then t = 2 fails
+    w_nets = _nets(1, 8)
+    D = np.zeros((1, 5, 8))
+    D[0, 1, 4] = np.inf
+    writes, status = w_nets.replay_w(X, np.zeros((1, 5), np.int64), D, 3, 0.1)
+    assert status[0] == 3 and writes[0] == 3 * 7  # t = 4, 3, 2 written, then t = 1 fails
 
 
 def test_full_index_is_the_mixed_radix_of_the_state():

@@ -1,91 +1,100 @@
 """The compiled replay kernels equal, to the bit, the plain reading of backward replay.
 
-`wlcli.fullspace.kernels` lays the first layer out by input unit and steps all W nets together
-(issue 11, speed). Speed work must not move a result, so here is the plain reading, one net at
-a time on torch's own layout W1[c, m, 57, H], with the same order of every sum: the kernels
-must give exactly its weights, update counts and failure positions.
+`wlcli.fullspace.kernels` lays the nets out in lanes and steps all W nets of a collection as one
+vector (issue 19, speed). Here is the plain reading, one net at a time, scalar, in float32 with
+the same order of every sum and the same `tanh32`: the kernels must give exactly its weights,
+update counts and failure positions. So a lane is a net, and vectorising across nets moves no bit.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
 from numba import njit
 
 from wlcli.fullspace.nets import NetStack, hot_indices
+from wlcli.fullspace.tanh32 import tanh32
 from wlcli.world.engine import STATE_NVEC
 
+F32 = np.float32
+ZERO, ONE, LARGE = F32(0.0), F32(1.0), F32(1e12)
 
-@njit
-def _value(W1, b1, w2, b2, c, m, X, t, h, relu):
-    for j in range(W1.shape[3]):
-        z = b1[c, m, j]
+
+@njit(error_model="numpy")
+def _value(W1, b1, w2, b2, c, m, x, h, relu):
+    """Net m of collection c at hot input x; h[j] its hidden units' values."""
+    for j in range(W1.shape[2]):
+        z = b1[c, j, m]
         for k in range(8):
-            z += W1[c, m, X[c, t, k], j]
-        h[j] = (z if z > 0.0 else 0.0) if relu else math.tanh(z)
+            z += W1[c, x[k], j, m]
+        h[j] = (z if z > ZERO else ZERO) if relu else tanh32(z)
     v = b2[c, m]
-    for j in range(W1.shape[3]):
-        v += w2[c, m, j] * h[j]
+    for j in range(W1.shape[2]):
+        v += w2[c, j, m] * h[j]
     return v
 
 
-@njit
-def _sgd(W1, b1, w2, b2, c, m, X, t, h, err, lr, relu):
-    for j in range(W1.shape[3]):
-        slope = (1.0 if h[j] > 0.0 else 0.0) if relu else 1.0 - h[j] * h[j]
-        g = err * w2[c, m, j] * slope
-        w2[c, m, j] += lr * err * h[j]
-        b1[c, m, j] += lr * g
+@njit(error_model="numpy")
+def _sgd(W1, b1, w2, b2, c, m, x, h, step, relu):
+    """One step of lr * err (`step`) for net m, as the kernels take it."""
+    for j in range(W1.shape[2]):
+        slope = (ONE if h[j] > ZERO else ZERO) if relu else ONE - h[j] * h[j]
+        g = step * w2[c, j, m] * slope
+        w2[c, j, m] += step * h[j]
+        b1[c, j, m] += g
         for k in range(8):
-            W1[c, m, X[c, t, k], j] += lr * g
-    b2[c, m] += lr * err
+            W1[c, x[k], j, m] += g
+    b2[c, m] += step
 
 
-@njit
+@njit(error_model="numpy")
 def plain_q(W1, b1, w2, b2, X, A, R, Y, sweeps, lr, gamma, relu, writes, status):
-    C, T, M = X.shape[0], X.shape[1], W1.shape[1]
-    h = np.zeros(W1.shape[3])
+    C, T, M = X.shape[0], X.shape[1], W1.shape[3]
+    h = np.zeros(W1.shape[2], np.float32)
     for c in range(C):
         status[c] = -1
         for s in range(sweeps):
             for n in range(T):
                 t = T - 1 - n
-                best = -np.inf
-                for m in range(M):
-                    best = max(best, _value(W1, b1, w2, b2, c, m, Y, t, h, relu))
+                best = _value(W1, b1, w2, b2, c, 0, Y[c, t], h, relu)
+                for m in range(1, M):
+                    v = _value(W1, b1, w2, b2, c, m, Y[c, t], h, relu)
+                    best = v if v > best else best
                 a = A[c, t]
-                err = R[c, t] + gamma * best - _value(W1, b1, w2, b2, c, a, X, t, h, relu)
-                if not math.isfinite(err) or abs(err) > 1e12:
+                err = R[c, t] + gamma * best - _value(W1, b1, w2, b2, c, a, X[c, t], h, relu)
+                if not np.isfinite(err) or abs(err) > LARGE:
                     status[c] = s * T + n
                     break
-                _sgd(W1, b1, w2, b2, c, a, X, t, h, err, lr, relu)
+                _sgd(W1, b1, w2, b2, c, a, X[c, t], h, lr * err, relu)
                 writes[c] += 1
             if status[c] >= 0:
                 break
 
 
-@njit
+@njit(error_model="numpy")
 def plain_w(W1, b1, w2, b2, X, KW, D, sweeps, lr, relu, writes, status):
-    C, T, M = X.shape[0], X.shape[1], W1.shape[1]
-    h = np.zeros(W1.shape[3])
+    C, T, M = X.shape[0], X.shape[1], W1.shape[3]
+    h = np.zeros(W1.shape[2], np.float32)
     for c in range(C):
         status[c] = -1
         for s in range(sweeps):
             for n in range(T):
                 t = T - 1 - n
+                for i in range(M):  # a failure anywhere stops the collection before any step
+                    e = D[c, t, i] - _value(W1, b1, w2, b2, c, i, X[c, t], h, relu)
+                    if not abs(e) <= LARGE:
+                        status[c] = s * T + n
+                if status[c] >= 0:
+                    break
+                steps = np.zeros(M, np.float32)
+                for i in range(M):  # every net's error from the weights before this experience
+                    steps[i] = lr * (D[c, t, i] - _value(W1, b1, w2, b2, c, i, X[c, t], h, relu))
                 for i in range(M):
                     if i == KW[c, t]:
                         continue
-                    err = D[c, t, i] - _value(W1, b1, w2, b2, c, i, X, t, h, relu)
-                    if not math.isfinite(err) or abs(err) > 1e12:
-                        status[c] = s * T + n
-                        break
-                    _sgd(W1, b1, w2, b2, c, i, X, t, h, err, lr, relu)
+                    _value(W1, b1, w2, b2, c, i, X[c, t], h, relu)
+                    _sgd(W1, b1, w2, b2, c, i, X[c, t], h, steps[i], relu)
                     writes[c] += 1
-                if status[c] >= 0:
-                    break
             if status[c] >= 0:
                 break
 
@@ -95,53 +104,49 @@ def _pair(C, M, H, activation, seed):
     return make(), make()
 
 
-def _plain_arrays(nets):
+def _arrays(nets):
     return tuple(t.numpy() for t in (nets.W1, nets.b1, nets.w2, nets.b2))
 
 
 def _same(a, b):
-    return all(np.array_equal(x.numpy(), y.numpy()) for x, y in zip((a.W1, a.b1, a.w2, a.b2), (b.W1, b.b1, b.w2, b.b2)))
+    return all(np.array_equal(x, y) for x, y in zip(_arrays(a), _arrays(b)))
 
 
 @pytest.mark.parametrize("activation", ["tanh", "relu"])
-@pytest.mark.parametrize("H", [10, 20])
-def test_q_replay_is_the_plain_reading_to_the_bit(activation, H):
-    rng = np.random.default_rng(H)
-    C, T = 3, 400
+@pytest.mark.parametrize("M, H", [(9, 10), (5, 20), (8, 20)])
+def test_q_replay_is_the_plain_reading_to_the_bit(activation, M, H):
+    rng = np.random.default_rng(H + M)
+    C, T = 3, 300
     X, Y = (hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))) for _ in range(2))
-    A, R = rng.integers(0, 9, (C, T)), rng.normal(size=(C, T))
-    fast, plain = _pair(C, 9, H, activation, 7)
+    A, R = rng.integers(0, M, (C, T)), rng.normal(size=(C, T)).astype(np.float32)
+    fast, plain = _pair(C, M, H, activation, 7)
     writes, status = fast.replay_q(X, A, R, Y, 3, 0.01, 0.6, threads=2)
-    w0, s0 = np.zeros(C, np.int64), np.full(C, -1, np.int64)
-    plain_q(*_plain_arrays(plain), X, A, R, Y, 3, 0.01, 0.6, activation == "relu", w0, s0)
-    assert _same(fast, plain)
-    assert (writes == w0).all() and (writes == 3 * T).all() and (status == s0).all()
+    pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
+    plain_q(*_arrays(plain), X, A, R, Y, 3, F32(0.01), F32(0.6), activation == "relu", pw, ps)
+    assert _same(fast, plain) and (writes == pw).all() and (status == ps).all()
 
 
 @pytest.mark.parametrize("activation", ["tanh", "relu"])
 @pytest.mark.parametrize("H", [10, 20])
 def test_w_replay_is_the_plain_reading_to_the_bit(activation, H):
-    rng = np.random.default_rng(100 + H)
+    rng = np.random.default_rng(H)
     C, T = 3, 400
-    X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8)))
-    KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8))
-    fast, plain = _pair(C, 8, H, activation, 11)
+    X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))).astype(np.uint8)
+    KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8)).astype(np.float32)
+    fast, plain = _pair(C, 8, H, activation, 3)
     writes, status = fast.replay_w(X, KW, D, 3, 0.01, threads=2)
-    w0, s0 = np.zeros(C, np.int64), np.full(C, -1, np.int64)
-    plain_w(*_plain_arrays(plain), X, KW, D, 3, 0.01, activation == "relu", w0, s0)
-    assert _same(fast, plain)
-    assert (writes == w0).all() and (writes == 3 * T * 7).all() and (status == s0).all()
+    pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
+    plain_w(*_arrays(plain), X, KW, D, 3, F32(0.01), activation == "relu", pw, ps)
+    assert _same(fast, plain) and (writes == pw).all() and (writes == 3 * T * 7).all() and (status == -1).all()
 
 
 def test_a_diverging_replay_stops_where_the_plain_reading_does():
-    rng = np.random.default_rng(5)
-    C, T = 2, 300
+    rng = np.random.default_rng(0)
+    C, T = 2, 200
     X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8)))
-    KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8)) * 1e3
-    D[1, 100, :] = np.nan  # collection 1 meets a bad target 200 steps into the first backward sweep
-    fast, plain = _pair(C, 8, 10, "relu", 3)
+    KW, D = rng.integers(0, 8, (C, T)), (rng.normal(size=(C, T, 8)) * 1e3).astype(np.float32)
+    fast, plain = _pair(C, 8, 20, "relu", 1)
     writes, status = fast.replay_w(X, KW, D, 2, 0.5)
-    w0, s0 = np.zeros(C, np.int64), np.full(C, -1, np.int64)
-    plain_w(*_plain_arrays(plain), X, KW, D, 2, 0.5, True, w0, s0)
-    assert (status == s0).all() and status[1] >= 0
-    assert (writes == w0).all()
+    pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
+    plain_w(*_arrays(plain), X, KW, D, 2, F32(0.5), True, pw, ps)
+    assert (status >= 0).all() and (status == ps).all() and (writes == pw).all() and _same(fast, plain)

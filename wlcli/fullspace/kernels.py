@@ -1,22 +1,23 @@
-"""Compiled inner loops of the full-space methods: the sequential replay chains and table helpers.
+"""Compiled loops of the full-space methods, in single precision: the replay chains, acting in the
+trials, scoring, and the full table.
 
-Backward replay (Lin 1992, the paper's §3.2) is one long chain of dependent updates: each
-update's target reads the nets the previous update changed. A chain of 4.2 million single-sample
-updates costs 140-370 us each as torch calls on this CPU (docs/neural.md), 10-25 minutes a run,
-so on the CPU the chain runs here, in place on the very arrays that back the torch tensors
-(`torch.from_numpy` shares memory). `wlcli.fullspace.nets` holds the torch reference of the
-same arithmetic, used on other devices and tested equal to this one.
+Nets: a stack per collection c of M nets 57 -> H -> 1, tanh (or relu) hidden units, linear output,
+float32, laid out with the nets innermost so that the M nets of one collection are one vector:
 
-Nets: a stack per collection c of M nets 57 -> H -> 1, tanh (or relu) hidden units, linear output:
-    W1t[c, 57, M, H], b1[c, m, H], w2[c, m, H], b2[c, m]
-W1t is the first layer laid out by input unit (torch's W1[c, m, 57, H] transposed, copied in and
-out by `nets.NetStack`), so that one hot input's row of all M nets is one contiguous block the
-loops read and write as vectors. Inputs are given as the 8 hot unit indices of the one-hot code
-(X[c, t, 8]), the same product as the 57-vector times W1 without the 49 zeros.
+    W1[c, 57, H, M]   b1[c, H, M]   w2[c, H, M]   b2[c, M]
 
-Every sum is taken in the same order as the plain reading (tests/test_replay_order.py keeps it:
-bias first, then the hot rows in input order, then the hidden units in order), so the layout
-changes the speed and not one bit of the weights.
+A stack of M nets takes L = LANES * ceil(M / LANES) lanes (`lanes.LANES` = 8, one vector), the
+lanes past M zero and unread. An input is given as its 8 hot unit indices of the one-hot code
+(hot[8]), the same product as the 57-vector times W1 without the 49 zeros. The 8 hot units lie
+in 8 different components, so they are 8 different rows.
+
+Every sum is taken in one fixed order (a hidden unit: its bias, then the hot rows in input
+order; an output: its bias, then the hidden units in order), every operation is a float32 IEEE
+operation (no fused multiply-add, no fast-math, `tanh32` instead of the C library), and the
+vector loops run across nets, never across the terms of a sum. So the same inputs give the same
+bits on any x86-64 CPU, whatever its vector width (tests/test_fullspace_bits.py checks a CPU
+without AVX or FMA against this one). The torch code in `wlcli.fullspace.nets` does the same
+arithmetic on other devices, equal to these loops within float32 rounding.
 """
 
 from __future__ import annotations
@@ -27,164 +28,293 @@ import numpy as np
 from numba import njit
 
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
-from wlcli.fullspace.tanh import tanh
+from wlcli.fullspace.lanes import LANES, lane_backward, lane_dot, lane_errors
+from wlcli.fullspace.tanh32 import tanh32
 from wlcli.world import kernels as K
 
 N_HOT = 8
+F32 = np.float32
+ZERO, ONE = F32(0.0), F32(1.0)
+LARGE = F32(1e12)
+HOT_OFFSETS = np.concatenate([[0], np.cumsum(K.STATE_NVEC)[:-1]]).astype(np.int64)
+Q_NET, HIERARCHICAL, W_FULL, TABLE = 0, 1, 2, 3
+"""What `exploit_range` and `trial_range` run: the action nets, the switch, the W nets, the table."""
 
 
-@njit(cache=True, inline="always")
-def _inputs(W1t, b1, c, i, X, t, z):
-    """z[c, i, :] = b1 + the hot rows of net i's first layer at input X[c, t], added in input order."""
-    H = W1t.shape[3]
-    for j in range(H):
-        z[c, i, j] = b1[c, i, j]
+def hot32(fn):
+    """A kernel of this module: cached, GIL released, no reference counting (it allocates nothing),
+    and IEEE division without Python's zero check, which would keep LLVM from vectorising."""
+    return njit(cache=True, nogil=True, _nrt=False, error_model="numpy")(fn)
+
+
+def inline32(fn):
+    return njit(cache=True, inline="always", error_model="numpy")(fn)
+
+
+@inline32
+def _hot_of(obs, b, hot):
+    """hot[k] = the k-th hot unit of world b's state."""
     for k in range(N_HOT):
-        row = X[c, t, k]
-        for j in range(H):
-            z[c, i, j] += W1t[c, row, i, j]
+        hot[k] = obs[b, k] + HOT_OFFSETS[k]
 
 
-@njit(cache=True, inline="always")
-def _inputs_all(W1t, b1, c, X, t, z):
-    """_inputs for every net at once: a hot row of all M nets is one contiguous block of W1t."""
-    M, H = W1t.shape[2], W1t.shape[3]
-    for i in range(M):
-        for j in range(H):
-            z[c, i, j] = b1[c, i, j]
-    for k in range(N_HOT):
-        row = X[c, t, k]
-        for i in range(M):
-            for j in range(H):
-                z[c, i, j] += W1t[c, row, i, j]
-
-
-@njit(cache=True, inline="always")
-def _activate(z, c, lo, hi, relu):
-    """z[c, lo:hi, :] from the hidden units' inputs to their values, in place.
-
-    A pass of its own so that the loop vectorises (the tanh of `wlcli.fullspace.tanh` has no
-    branch and no call); the output's ordered sum below could not be vectorised with it.
-    """
-    H = z.shape[2]
-    zc = z[c].reshape(z.shape[1] * H)
+@inline32
+def _activate(z, relu):
+    """z from the hidden units' inputs to their values, in place (one flat, vectorised pass)."""
     if relu:
-        for f in range(lo * H, hi * H):
-            zf = zc[f]
-            zc[f] = zf if zf > 0.0 else 0.0  # not max(): -0.0 and nan give 0.0, as before
+        for f in range(z.size):
+            u = z[f]
+            z[f] = u if u > ZERO else ZERO
     else:
-        for f in range(lo * H, hi * H):
-            zc[f] = tanh(zc[f])
+        for f in range(z.size):
+            z[f] = tanh32(z[f])
 
 
-@njit(cache=True, inline="always")
-def _output(z, w2, b2, c, i):
-    """Net i's output from its hidden units z[c, i, :] (after `_activate`), summed in order."""
-    v = b2[c, i]
-    for j in range(z.shape[2]):
-        v += w2[c, i, j] * z[c, i, j]
-    return v
+@inline32
+def forward_all(W1, b1, w2, b2, c, hot, z, v, relu):
+    """v[m] = net m's output at the input `hot`, for every lane m of collection c; z[H * L] keeps the
+    hidden units' values (unit j of lane m at j * L + m)."""
+    L = v.shape[0]
+    HL = z.shape[0]
+    W1f = W1[c].reshape((W1.shape[1], HL))
+    b1f, w2f = b1[c].reshape(HL), w2[c].reshape(HL)
+    h0, h1, h2, h3, h4, h5, h6, h7 = hot[0], hot[1], hot[2], hot[3], hot[4], hot[5], hot[6], hot[7]
+    for f in range(HL):  # the bias, then the 8 hot rows in input order, held in a register
+        z[f] = (
+            b1f[f]
+            + W1f[h0, f]
+            + W1f[h1, f]
+            + W1f[h2, f]
+            + W1f[h3, f]
+            + W1f[h4, f]
+            + W1f[h5, f]
+            + W1f[h6, f]
+            + W1f[h7, f]
+        )
+    _activate(z, relu)
+    for block in range(0, L, LANES):  # LANES outputs at once, each summed in unit order
+        lane_dot(w2f, z, b2[c], v, block, HL // L, L)
 
 
-@njit(cache=True, inline="always")
-def _gradient(z, b1, w2, b2, c, i, err, lr, relu, lg):
-    """One gradient step on 0.5 * err^2 for net i's second layer and biases; lg[c, i, :] gets
-    the step of every hot first-layer weight (lr times the hidden unit's gradient)."""
-    for j in range(z.shape[2]):
-        hj = z[c, i, j]
-        slope = (1.0 if hj > 0.0 else 0.0) if relu else 1.0 - hj * hj
-        g = err * w2[c, i, j] * slope
-        w2[c, i, j] += lr * err * hj
-        b1[c, i, j] += lr * g
-        lg[c, i, j] = lr * g
-    b2[c, i] += lr * err
+@inline32
+def _argmax(v, M):
+    """The first index of the largest of v[:M] (ties: the lowest)."""
+    best = 0
+    for m in range(1, M):
+        if v[m] > v[best]:
+            best = m
+    return best
 
 
-@njit(cache=True, inline="always")
+@inline32
+def _forward_one(W1, b1, w2, b2, c, a, hot, za, relu):
+    """Net a of collection c at `hot`: its output; za[H] keeps its hidden units' values."""
+    H = W1.shape[2]
+    for j in range(H):
+        za[j] = b1[c, j, a]
+    for k in range(N_HOT):
+        row = hot[k]
+        for j in range(H):
+            za[j] += W1[c, row, j, a]
+    _activate(za, relu)
+    out = b2[c, a]
+    for j in range(H):
+        out += w2[c, j, a] * za[j]
+    return out
+
+
+@inline32
 def _bad(err):
-    return not math.isfinite(err) or abs(err) > 1e12
+    return not math.isfinite(err) or abs(err) > LARGE
 
 
-@K.hot
-def q_replay_range(lo, hi, W1t, b1, w2, b2, X, A, R, Y, sweeps, lr, gamma, relu, z, lg, writes, status):
+@hot32
+def q_replay_range(lo, hi, W1, b1, w2, b2, M, X, A, R, Y, sweeps, lr, gamma, relu, z, v, za, writes, status):
     """Collections lo..hi-1: `sweeps` backward passes over their experiences (x, a, r, y).
 
     Net A[c, t] moves toward R[c, t] + gamma max_m net_m(Y[c, t]), last experience first, so
-    Q(y) is updated before the Q(x) that led to it. status[c] = -1, or the index of the first
-    update (sweep * T + position) whose error was not finite; that collection then stops.
+    Q(y) is updated before the Q(x) that led to it (Lin 1992, the paper's §3.2). One SGD step on
+    0.5 err^2 an update. M of the L lanes are nets (L a multiple of LANES; the rest are never read).
+    status[c] = -1, or the index of the first update (sweep * T + position) whose error was not
+    finite; that collection then stops. Scratch per collection: z[c, H * L], v[c, L], za[c, H].
     """
     T = X.shape[1]
-    M, H = W1t.shape[2], W1t.shape[3]
+    H = W1.shape[2]
     for c in range(lo, hi):
         status[c] = -1
         for s in range(sweeps):
             for n in range(T):
                 t = T - 1 - n
-                _inputs_all(W1t, b1, c, Y, t, z)
-                _activate(z, c, 0, M, relu)
-                best = -np.inf
-                for m in range(M):
-                    v = _output(z, w2, b2, c, m)
-                    if v > best:
-                        best = v
+                forward_all(W1, b1, w2, b2, c, Y[c, t], z[c], v[c], relu)
+                best = v[c, 0]
+                for m in range(1, M):
+                    best = v[c, m] if v[c, m] > best else best
                 a = A[c, t]
-                _inputs(W1t, b1, c, a, X, t, z)
-                _activate(z, c, a, a + 1, relu)
-                err = R[c, t] + gamma * best - _output(z, w2, b2, c, a)
+                err = R[c, t] + gamma * best - _forward_one(W1, b1, w2, b2, c, a, X[c, t], za[c], relu)
                 if _bad(err):
                     status[c] = s * T + n
                     break
-                _gradient(z, b1, w2, b2, c, a, err, lr, relu, lg)
+                step = lr * err
+                for j in range(H):
+                    h = za[c, j]
+                    slope = (ONE if h > ZERO else ZERO) if relu else ONE - h * h
+                    g = step * w2[c, j, a] * slope
+                    w2[c, j, a] += step * h
+                    b1[c, j, a] += g
+                    za[c, j] = g  # from here on, the step of every hot first-layer weight
+                b2[c, a] += step
                 for k in range(N_HOT):
                     row = X[c, t, k]
                     for j in range(H):
-                        W1t[c, row, a, j] += lg[c, a, j]
+                        W1[c, row, j, a] += za[c, j]
                 writes[c] += 1
             if status[c] >= 0:
                 break
     return -1
 
 
-@K.hot
-def w_replay_range(lo, hi, W1t, b1, w2, b2, X, KW, D, sweeps, lr, relu, z, lg, writes, status):
-    """Collections lo..hi-1: `sweeps` backward passes; every net i but the winner KW[c, t]
-    moves toward D[c, t, i] at X[c, t] (W-learning with full space, the paper's §7).
+@hot32
+def w_replay_range(lo, hi, W1, b1, w2, b2, M, X, KW, D, sweeps, lr, relu, z, v, err, writes, status):
+    """Collections lo..hi-1: `sweeps` backward passes; every net i but the winner KW[c, t] moves
+    toward D[c, t, i] at X[c, t] (W-learning with full space, the paper's §7); D[c, t] has L columns.
 
-    A net's target never reads another net, so all M nets step together at each experience:
-    one pass over the 8 hot rows of W1t computes their inputs and one applies their steps. The
-    winner's step is -0.0, which leaves every weight as it was, to the bit.
+    A W net's target never reads a net, so the nets step together, lane by lane: one pass over
+    the 8 hot rows gives every net's inputs, one gives every net's step. The winner's error (and
+    that of the lanes past M, which are no nets) is set to 0, so its step is 0 and its weights stay
+    as they were. Scratch per collection: z[c, H * L], v[c, L], err[c, L].
     """
     T = X.shape[1]
-    M, H = W1t.shape[2], W1t.shape[3]
+    L = W1.shape[3]
+    HL = W1.shape[2] * L
     for c in range(lo, hi):
         status[c] = -1
+        zc, vc, ec = z[c], v[c], err[c]
+        W1f = W1[c].reshape((W1.shape[1], HL))
+        b1f, w2f = b1[c].reshape(HL), w2[c].reshape(HL)
         for s in range(sweeps):
             for n in range(T):
                 t = T - 1 - n
                 kw = KW[c, t]
-                _inputs_all(W1t, b1, c, X, t, z)
-                _activate(z, c, 0, M, relu)  # the winner's too: one loop, and it is never read
-                for i in range(M):
-                    if i == kw:
-                        for j in range(H):
-                            lg[c, i, j] = -0.0
-                        continue
-                    err = D[c, t, i] - _output(z, w2, b2, c, i)
-                    if _bad(err):
-                        status[c] = s * T + n
-                        break
-                    _gradient(z, b1, w2, b2, c, i, err, lr, relu, lg)
-                    writes[c] += 1
-                if status[c] >= 0:
+                forward_all(W1, b1, w2, b2, c, X[c, t], zc, vc, relu)
+                bad = False
+                for block in range(0, L, LANES):  # ec = lr * (D - v), 0 for the winner and past M
+                    bad |= lane_errors(D[c, t, block:], vc[block:], ec[block:], kw - block, M - block, lr, LARGE)
+                if bad:
+                    status[c] = s * T + n
                     break
-                for k in range(N_HOT):
-                    row = X[c, t, k]
-                    for i in range(M):
-                        for j in range(H):
-                            W1t[c, row, i, j] += lg[c, i, j]
+                for block in range(0, L, LANES):
+                    lane_backward(zc[block:], w2f[block:], b1f[block:], ec[block:], HL // L, L, relu)
+                for m in range(L):
+                    b2[c, m] += ec[m]
+                x = X[c, t]
+                h0, h1, h2, h3, h4, h5, h6, h7 = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7]
+                for f in range(HL):
+                    g = zc[f]
+                    W1f[h0, f] += g
+                    W1f[h1, f] += g
+                    W1f[h2, f] += g
+                    W1f[h3, f] += g
+                    W1f[h4, f] += g
+                    W1f[h5, f] += g
+                    W1f[h6, f] += g
+                    W1f[h7, f] += g
+                writes[c] += M - 1
             if status[c] >= 0:
                 break
     return -1
+
+
+@hot32
+def trial_range(
+    lo, hi, kind, T, world, W1, b1, w2, b2, M, relu, explore, randoms, q, agents, alpha, gamma, scratch, memory
+):
+    """One trial of `q` (kind Q_NET) or of the hierarchical switch (HIERARCHICAL) for collections
+    lo..hi-1, collection b in world b: T interactions, remembered.
+
+    At each step the nets choose greedily (ties: the lowest), or randoms[b, t] where explore[b, t];
+    the switch's choice i obeys agent agents[i], whose table gives the action. The hierarchical
+    agents keep learning their tables (rewards 1/0) from every step. Remembers memory = (X, A, R,
+    Y): hot inputs before and after, the choice (action or agent index), the global reward.
+    """
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
+    X, A, R, Y = memory
+    z, v, xs, ys = scratch
+    hierarchical = kind == HIERARCHICAL
+    for b in range(lo, hi):
+        for t in range(T):
+            _hot_of(obs, b, X[b, t])
+            if explore[b, t]:
+                choice = randoms[b, t]
+            else:
+                forward_all(W1, b1, w2, b2, b, X[b, t], z[b], v[b], relu)
+                choice = _argmax(v[b], M)
+            action = choice
+            if hierarchical:
+                for i in range(N_AGENTS):
+                    xs[b, i] = agent_state(i, obs, b)
+                agent = agents[choice]
+                action, _ = best_action(q, b, agent, xs[b, agent])
+            reward = K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            if hierarchical:
+                for i in range(N_AGENTS):
+                    ys[b, i] = agent_state(i, obs, b)
+                    s = agent_signal(i, events, b)
+                    q_update(q, b, i, xs[b, i], action, 1.0 * s, ys[b, i], alpha, gamma)
+            A[b, t] = choice
+            R[b, t] = reward
+            _hot_of(obs, b, Y[b, t])
+    return -1
+
+
+@hot32
+def exploit_range(lo, hi, kind, steps, world, W1, b1, w2, b2, M, relu, table, q, agents, cid, scratch, scores):
+    """Worlds lo..hi-1 run collection cid[b], greedily and learning nothing, for steps[b] steps:
+    the action nets (Q_NET), the switch obeying agents[i] (HIERARCHICAL), the W nets' winner
+    (W_FULL) or the full table (TABLE). `scores` as the tabular `exploit_range` fills them.
+    """
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
+    totals, wins, switches, comp_hist, updates, trace_winner, trace_action, event_totals = scores
+    z, v, xs, hot = scratch
+    n_trace = trace_winner.shape[1]
+    for b in range(lo, hi):
+        c = cid[b]
+        prev = -2
+        total = 0.0
+        for t in range(steps[b]):
+            k = -1
+            if kind == TABLE:
+                action, _ = _row_best(table, c, full_index(obs, b) * K.N_ACTIONS)
+            else:
+                _hot_of(obs, b, hot[b])
+                forward_all(W1, b1, w2, b2, c, hot[b], z[b], v[b], relu)
+                pick = _argmax(v[b], M)
+                action = pick
+                if kind != Q_NET:
+                    k = agents[pick]
+                    action, _ = best_action(q, c, k, agent_state(k, obs, b))
+            if k >= 0:
+                wins[b, k] += 1
+            if t > 0 and k != prev:
+                switches[b] += 1
+            prev = k
+            if t < n_trace:
+                trace_winner[b, t] = k
+                trace_action[b, t] = action
+            total += K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            for e in range(K.N_EVENTS):
+                event_totals[b, e] += events[b, e]
+        totals[b] = total
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def net_values(W1, b1, w2, b2, cid, hot, relu, z, v, out):
+    """out[b, m] = net m of collection cid[b] at hot[b], m < out.shape[1] (the values `wl watch` and
+    the tests read)."""
+    for b in range(hot.shape[0]):
+        forward_all(W1, b1, w2, b2, cid[b], hot[b], z, v, relu)
+        for m in range(out.shape[1]):
+            out[b, m] = v[m]
 
 
 @njit(cache=True)
@@ -217,16 +347,18 @@ def agents_learn(q, xs, obs, events, actions, r, alpha, gamma, ys, signals):
             q_update(q, b, i, xs[b, i], actions[b], r[b, i] * signals[b, i], ys[b, i], alpha, gamma)
 
 
-@njit(cache=True)
-def w_targets(q, XS, YS, SIG, r, gamma, D):
-    """D[c, t, i] = Q_i(x_i, a_i) - (r_i s_i + gamma max_b Q_i(y_i, b)): what agent i lost at step t."""
-    C, T = XS.shape[0], XS.shape[1]
-    for c in range(C):
+@K.hot
+def w_targets_range(lo, hi, q, XS, YS, SIG, r, gamma, D):
+    """D[c, t, i] = Q_i(x_i, a_i) - (r_i s_i + gamma max_b Q_i(y_i, b)): what agent i lost at step t,
+    for collections lo..hi-1 (computed in float64, stored in D's type)."""
+    T = XS.shape[1]
+    for c in range(lo, hi):
         for t in range(T):
             for i in range(N_AGENTS):
                 _, predicted = best_action(q, c, i, XS[c, t, i])
                 _, nxt = best_action(q, c, i, YS[c, t, i])
                 D[c, t, i] = predicted - (r[c, i] * SIG[c, t, i] + gamma * nxt)
+    return -1
 
 
 @njit(cache=True, inline="always")
@@ -278,23 +410,7 @@ def table_actions(table, cid, obs, out):
 
 
 @K.hot
-def wfull_collect_range(
-    lo,
-    hi,
-    T,
-    house_steps,
-    world,
-    q,
-    r,
-    alpha,
-    gamma,
-    winners,
-    X,
-    XS,
-    YS,
-    SIG,
-    offsets,
-):
+def wfull_collect_range(lo, hi, T, house_steps, world, q, r, alpha, gamma, winners, X, XS, YS, SIG):
     """`w-learning-full`'s remembered run: world b obeys winners[b, t] for T steps, a new house
     every house_steps; every agent keeps learning its table. Records the hot inputs X[b, t],
     the agents' states XS, next states YS and reward indicators SIG. Returns -1 or a failed world."""
@@ -304,8 +420,7 @@ def wfull_collect_range(
             if t > 0 and t % house_steps == 0:
                 if not K.reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
                     return b
-            for j in range(N_HOT):
-                X[b, t, j] = obs[b, j] + offsets[j]
+            _hot_of(obs, b, X[b, t])
             for i in range(N_AGENTS):
                 XS[b, t, i] = agent_state(i, obs, b)
             k = winners[b, t]

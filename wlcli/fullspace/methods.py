@@ -1,6 +1,7 @@
 """The full-space methods: `q`, `hierarchical`, `w-learning-full` (the paper's §3, §4, §7) and
 `q-table` (beyond the paper). They learn over the 1.2-million-state space, so their values
-live in nets (torch, `nets.NetStack`) or in one 10.8-million-entry table.
+live in nets (`nets.NetStack`: float32, run by compiled loops on the CPU and by torch on other
+devices) or in one 10.8-million-entry table.
 
     learnt = learn_full(method, strengths[C, 8], world, learning, seeds)  # C collections
     ev = evaluate_full(method, learnt, world, protocol, seed)            # the paper's protocol
@@ -28,6 +29,8 @@ Learning, per method (choices the paper leaves open are LearnConfig fields, docs
 
 from __future__ import annotations
 
+from collections import namedtuple
+from contextlib import contextmanager
 from dataclasses import replace
 
 import numpy as np
@@ -36,7 +39,7 @@ import torch
 from wlcli.agents.collection import HIERARCHICAL_AGENTS, N_AGENTS, N_STATES, Q_SIZE
 from wlcli.errors import WlError
 from wlcli.fullspace import kernels as FK
-from wlcli.fullspace.nets import HOT_OFFSETS, NetStack, hot_indices
+from wlcli.fullspace.nets import NetStack, hot_indices
 from wlcli.learning import MAX_ROUNDS, Learnt, child, gather, root
 from wlcli.learning import threads as n_threads
 from wlcli.selection.registry import HIERARCHICAL, Q_NET, Q_TABLE, W_FULL, Method
@@ -130,41 +133,28 @@ def _check(method: Method, status: np.ndarray, T: int, lr: float, where: str) ->
 
 def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads) -> np.ndarray:
     """`q` and the `hierarchical` switch: trials of acting, remembering, replaying backward."""
-    C, T, M = nets.collections, learning.trial_steps, nets.W1.shape[1]
+    C, T, M = nets.collections, learning.trial_steps, nets.nets
     hierarchical = method.id == HIERARCHICAL
-    cid = np.arange(C, dtype=np.int64)
-    xs = np.zeros((C, N_AGENTS), np.int64)
-    ys = np.zeros((C, N_AGENTS), np.int64)
-    sig = np.zeros((C, N_AGENTS))
-    suggested = np.zeros((C, N_AGENTS), np.int64)
-    ones = np.ones((C, N_AGENTS))
     X = np.zeros((C, T, 8), np.int64)
     Y = np.zeros((C, T, 8), np.int64)
     A = np.zeros((C, T), np.int64)
-    R = np.zeros((C, T))
+    R = np.zeros((C, T), np.float32)
     writes = np.zeros(C, np.int64)
+    kind = FK.HIERARCHICAL if hierarchical else FK.Q_NET
+    scratch = (*nets.scratch(C), np.zeros((C, N_AGENTS), np.int64), np.zeros((C, N_AGENTS), np.int64))
+    qq = q if q.shape[1] else np.zeros((C, 1))
     for trial in range(learning.trials):
         batch = _batch(world, seeds, trial, C)
         explore = np.stack([g.random(T) < learning.epsilon for g in rngs])
         randoms = np.stack([g.integers(0, M, T) for g in rngs])
-        hot = hot_indices(batch.obs)
-        for t in range(T):
-            X[:, t] = hot  # the state the last step left (Y[:, t - 1])
-            greedy = nets.values_hot(hot[:, None, :])[:, 0].argmax(-1).cpu().numpy()
-            choice = np.where(explore[:, t], randoms[:, t], greedy)
-            if hierarchical:
-                FK.agent_states(batch.obs, xs)
-                FK.agent_actions(q, cid, xs, suggested)
-                action = suggested[cid, HIER[choice]]
-            else:
-                action = choice
-            batch.step(action)
-            if hierarchical:  # the agents keep learning their own tables (rewards 1/0)
-                FK.agents_learn(q, xs, batch.obs, batch.events, action, ones, learning.alpha, learning.gamma, ys, sig)
-            A[:, t] = choice
-            R[:, t] = batch.reward
-            hot = hot_indices(batch.obs)
-            Y[:, t] = hot
+        if nets.on_cpu:
+            with nets.kernel_arrays() as arrays:
+                args = (kind, T, batch.worlds, *arrays, M, nets.relu, explore, randoms, qq, HIER)
+                args += (learning.alpha, learning.gamma, scratch, (X, A, R, Y))
+                entry = compiled_entry(FK.trial_range, (0, C, *args))
+                run_split(entry, batch.ranges, args)
+        else:
+            _act_in_torch(hierarchical, nets, qq, batch, learning, explore, randoms, X, A, R, Y)
         counts[:, 0] += T
         counts[:, 1] += T * (2 if hierarchical else 1)  # the switch's Q(x, i) (+ the agent's own Q)
         with stage("replay"):
@@ -174,13 +164,42 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
     return writes
 
 
+def _act_in_torch(hierarchical, nets, q, batch, learning, explore, randoms, X, A, R, Y) -> None:
+    """`trial_range`'s trial, step by step, with the nets' values from torch (a device other than the CPU)."""
+    C, T = A.shape
+    cid = np.arange(C, dtype=np.int64)
+    xs = np.zeros((C, N_AGENTS), np.int64)
+    ys = np.zeros((C, N_AGENTS), np.int64)
+    sig = np.zeros((C, N_AGENTS))
+    suggested = np.zeros((C, N_AGENTS), np.int64)
+    ones = np.ones((C, N_AGENTS))
+    hot = hot_indices(batch.obs)
+    for t in range(T):
+        X[:, t] = hot
+        greedy = nets.values_hot(hot[:, None, :])[:, 0].argmax(-1).cpu().numpy()
+        choice = np.where(explore[:, t], randoms[:, t], greedy)
+        action = choice
+        if hierarchical:
+            FK.agent_states(batch.obs, xs)
+            FK.agent_actions(q, cid, xs, suggested)
+            action = suggested[cid, HIER[choice]]
+        batch.step(action)
+        if hierarchical:  # the agents keep learning their own tables (rewards 1/0)
+            FK.agents_learn(q, xs, batch.obs, batch.events, action, ones, learning.alpha, learning.gamma, ys, sig)
+        A[:, t] = choice
+        R[:, t] = batch.reward
+        hot = hot_indices(batch.obs)
+        Y[:, t] = hot
+
+
 def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads) -> np.ndarray:
     """`w-learning-full`: random winners, remembered; then the losers' W nets replay backward."""
     C, T = nets.collections, learning.wfull_steps
-    X = np.zeros((C, T, 8), np.int64)
-    XS = np.zeros((C, T, N_AGENTS), np.int64)
-    YS = np.zeros((C, T, N_AGENTS), np.int64)
-    SIG = np.zeros((C, T, N_AGENTS))
+    # small types: a generation of 60 remembers 60 x 30,000 steps of each (hot units < 57, states < 30)
+    X = np.zeros((C, T, 8), np.uint8)
+    XS = np.zeros((C, T, N_AGENTS), np.uint8)
+    YS = np.zeros((C, T, N_AGENTS), np.uint8)
+    SIG = np.zeros((C, T, N_AGENTS), np.uint8)
     winners = np.stack([g.integers(0, N_AGENTS, T) for g in rngs]).astype(np.int64)
     batch = HouseBatch(world, seeds=[child(s, 0, 1000) for s in seeds], threads=threads)
     args = (
@@ -196,15 +215,15 @@ def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, coun
         XS,
         YS,
         SIG,
-        HOT_OFFSETS,
     )
     entry = compiled_entry(FK.wfull_collect_range, (0, C, *args))
     if run_split(entry, batch.ranges, args) >= 0:
         raise WlError("no connected house found; use fewer or shorter internal walls")
     counts[:, 0] += T
     counts[:, 1] += 2 * T  # a loser writes its Q and its W
-    D = np.zeros((C, T, N_AGENTS))
-    FK.w_targets(q, XS, YS, SIG, np.ascontiguousarray(strengths), learning.gamma, D)
+    D = np.zeros((C, T, N_AGENTS), np.float32)
+    args = (q, XS, YS, SIG, np.ascontiguousarray(strengths), learning.gamma, D)
+    run_split(compiled_entry(FK.w_targets_range, (0, C, *args)), world_ranges(C, threads), args)
     with stage("replay"):
         writes, status = nets.replay_w(X, winners, D, learning.wfull_sweeps, learning.net_lr, threads)
     _check(method, status, T, learning.net_lr, "the W replay")
@@ -245,6 +264,30 @@ class Policy:
         self.nets = None
         if method.id != Q_TABLE:
             self.nets = NetStack.from_arrays(learnt.extra, NET_PREFIX, _activation(learnt), device)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the compiled loops can score it (the table, or nets on the CPU)."""
+        return self.nets is None or self.nets.on_cpu
+
+    @contextmanager
+    def exploit_args(self, steps, batch: HouseBatch, cid, scores):
+        """The arguments of `kernels.exploit_range` after (lo, hi)."""
+        B = batch.batch
+        kind = {Q_NET: FK.Q_NET, HIERARCHICAL: FK.HIERARCHICAL, W_FULL: FK.W_FULL, Q_TABLE: FK.TABLE}[self.method.id]
+        table = self.table if self.table is not None else np.zeros((1, 1), np.float32)
+        q = self.q if self.q.shape[1] else np.zeros((1, 1))
+        agents = HIER if self.method.id == HIERARCHICAL else np.arange(N_AGENTS, dtype=np.int64)
+        xs, hot = np.zeros((B, N_AGENTS), np.int64), np.zeros((B, 8), np.int64)
+        if self.nets is None:
+            nets = tuple(np.zeros((1,) * d, np.float32) for d in (4, 3, 3, 2))
+            z, v = np.zeros((B, 1), np.float32), np.zeros((B, 1), np.float32)
+            yield (kind, steps, batch.worlds, *nets, 1, False, table, q, agents, cid, (z, v, xs, hot), scores)
+            return
+        with self.nets.kernel_arrays() as nets:
+            scratch = (*self.nets.scratch(B), xs, hot)
+            M, relu = self.nets.nets, self.nets.relu
+            yield (kind, steps, batch.worlds, *nets, M, relu, table, q, agents, cid, scratch, scores)
 
     def __call__(self, obs: np.ndarray, cid: np.ndarray, C: int) -> tuple[np.ndarray, np.ndarray]:
         B = obs.shape[0]
@@ -289,30 +332,48 @@ def _evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: i
     cid = np.repeat(np.arange(C, dtype=np.int64), K_ * H)
     steps = np.tile(split_steps(protocol.steps, H), C * K_)
     policy = Policy(method, learnt, device)
-    totals = np.zeros(B)
-    wins = np.zeros((B, N_AGENTS), np.int64)
-    switches = np.zeros(B, np.int64)
-    prev = np.full(B, -2, np.int64)
     n_trace = min(trace_steps, int(steps.min()))
-    tw = np.zeros((B, n_trace), np.int64)
-    ta = np.zeros((B, n_trace), np.int64)
+    scores = _Scores(
+        np.zeros(B),
+        np.zeros((B, N_AGENTS), np.int64),
+        np.zeros(B, np.int64),
+        np.zeros((B, MAX_ROUNDS), np.int64),
+        np.zeros(B, np.int64),
+        np.zeros((B, n_trace), np.int64),
+        np.zeros((B, n_trace), np.int64),
+        np.zeros((B, batch.events.shape[1]), np.int64),
+    )
+    if policy.compiled:
+        with policy.exploit_args(steps, batch, cid, scores) as args:
+            entry = compiled_entry(FK.exploit_range, (0, B, *args))
+            run_split(entry, batch.ranges, args)
+    else:
+        _exploit_in_torch(method, policy, batch, cid, C, steps, scores)
+    return gather(method, protocol, C, *scores[:1], steps, *scores[1:])
+
+
+_Scores = namedtuple("_Scores", "totals wins switches comp_hist updates trace_winner trace_action event_totals")
+
+
+def _exploit_in_torch(method, policy, batch, cid, C, steps, scores) -> None:
+    """`exploit_range`'s scoring, step by step, with the nets' values from torch (another device)."""
+    B = batch.batch
+    prev = np.full(B, -2, np.int64)
     rows = np.arange(B)
-    event_totals = np.zeros((B, batch.events.shape[1]), np.int64)
+    n_trace = scores.trace_winner.shape[1]
     with torch.inference_mode():
         for t in range(int(steps.max())):
             live = t < steps
             action, agent = policy(batch.obs, cid, C)
             batch.step(action)
-            totals += np.where(live, batch.reward, 0.0)
-            event_totals += np.where(live[:, None], batch.events, 0)
+            scores.totals[:] += np.where(live, batch.reward, 0.0)
+            scores.event_totals[:] += np.where(live[:, None], batch.events, 0)
             if method.id in (HIERARCHICAL, W_FULL):
-                np.add.at(wins, (rows[live], agent[live]), 1)
-                switches += live & (prev >= 0) & (agent != prev)
+                np.add.at(scores.wins, (rows[live], agent[live]), 1)
+                scores.switches[:] += live & (prev >= 0) & (agent != prev)
                 prev = agent
             if t < n_trace:
-                tw[:, t], ta[:, t] = agent, action
-    comp = np.zeros((B, MAX_ROUNDS), np.int64)
-    return gather(method, protocol, C, totals, steps, wins, switches, comp, np.zeros(B, np.int64), tw, ta, event_totals)
+                scores.trace_winner[:, t], scores.trace_action[:, t] = agent, action
 
 
 class FullSpace:
@@ -331,9 +392,9 @@ class FullSpace:
 
     def parameters(self, method, learnt) -> int:
         n = agent_table_values(method) if method.uses_q else 0  # hierarchical's switch reads 5 of the 8 tables
-        for key, value in learnt.extra.items():
-            if key.startswith(NET_PREFIX) or key == "table":
-                n += int(np.prod(value.shape[1:]))
+        for key in ("table", *(f"{NET_PREFIX}{k}" for k in ("W1", "b1", "w2", "b2"))):
+            if key in learnt.extra:
+                n += int(np.prod(learnt.extra[key].shape[1:]))
         return n
 
 

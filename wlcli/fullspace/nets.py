@@ -1,17 +1,21 @@
-"""The networks of the full-space methods, in torch: stacks of small nets 57 -> H -> 1.
+"""The networks of the full-space methods: stacks of small nets 57 -> H -> 1, in float32.
 
-    nets = NetStack.create(C, M, hidden=10, init=0.1, rngs=[...], device="cpu")
-    values = nets.values(one_hot_inputs)          # [C, N, 57] -> [C, N, M]
+    nets = NetStack.create(C, M, hidden=10, init=0.1, rngs=[...], activation="tanh", device="cpu")
+    values = nets.values_obs(obs)          # obs [C, N, 8] -> [C, N, M]
 
 C collections (independent seeds or population members) each own M nets (9 action nets for
-`q`, 5 switch nets for `hierarchical`, 8 W nets for `w-learning-full`), held as four tensors so
-that all C x M nets run in one batched product (the paper's §3.2: one net per action, 57
-one-hot inputs, 10 hidden units). Values are float64, so the CPU replay kernel and this torch
-reference agree to rounding.
+`q`, 5 switch nets for `hierarchical`, 8 W nets for `w-learning-full`): the paper's §3.2, one net
+per action, 57 one-hot inputs, 10 hidden units. They are held as four torch tensors in the
+layout of `wlcli.fullspace.kernels` (nets innermost):
 
-Training is sequential single-sample SGD on 0.5 * err^2 (replay, `replay_q` / `replay_w`).
-On the CPU the chain runs in `wlcli.fullspace.kernels` on the same memory; on any other
-device it runs here, step by step, in torch.
+    W1[C, 57, H, M]   b1[C, H, M]   w2[C, H, M]   b2[C, M]      float32
+
+On the CPU every computation runs in those compiled loops on the tensors' own memory
+(`torch.from_numpy` shares it): the same bits on any x86-64 CPU. On another device the same
+arithmetic runs here in torch (`_replay_q_torch`, `_replay_w_torch`, `values`), equal to the
+compiled loops within float32 rounding (tests/test_fullspace.py states the tolerance).
+
+Training is sequential single-sample SGD on 0.5 * err^2 (backward replay, `replay_q` / `replay_w`).
 """
 
 from __future__ import annotations
@@ -27,8 +31,10 @@ from wlcli.fullspace import kernels as FK
 from wlcli.world.engine import STATE_NVEC, compiled_entry, run_split, world_ranges
 
 N_INPUTS = int(STATE_NVEC.sum())  # 57
-HOT_OFFSETS = np.concatenate([[0], np.cumsum(STATE_NVEC)[:-1]]).astype(np.int64)
+HOT_OFFSETS = FK.HOT_OFFSETS
 ACTIVATIONS = ("tanh", "relu")
+LAYOUT = "W1[C,57,H,M] float32"
+"""How the saved arrays are laid out (runs made before issue 19 saved W1[C, M, 57, H] in float64)."""
 
 
 def hot_indices(obs: np.ndarray) -> np.ndarray:
@@ -51,136 +57,194 @@ def device_of(name: str) -> torch.device:
 
 @dataclass
 class NetStack:
-    """C x M nets 57 -> H -> 1 (tanh or relu hidden units, linear output)."""
+    """C x M nets 57 -> H -> 1 (tanh or relu hidden units, linear output), float32."""
 
-    W1: torch.Tensor  # [C, M, 57, H]
-    b1: torch.Tensor  # [C, M, H]
-    w2: torch.Tensor  # [C, M, H]
+    W1: torch.Tensor  # [C, 57, H, M]
+    b1: torch.Tensor  # [C, H, M]
+    w2: torch.Tensor  # [C, H, M]
     b2: torch.Tensor  # [C, M]
     activation: str = "tanh"
 
     @classmethod
     def create(cls, C: int, M: int, hidden: int, init: float, rngs, activation: str, device: str = "cpu"):
         """Weights uniform in [-init, init], collection c's from rngs[c] (numpy Generators)."""
-        shapes = ((M, N_INPUTS, hidden), (M, hidden), (M, hidden), (M,))
-        parts = [np.stack([g.uniform(-init, init, size=s) for g in rngs]) for s in shapes]
+        shapes = ((N_INPUTS, hidden, M), (hidden, M), (hidden, M), (M,))
+        parts = [np.stack([g.uniform(-init, init, size=s) for g in rngs]).astype(np.float32) for s in shapes]
         dev = device_of(device)
         return cls(*(torch.from_numpy(p).to(dev) for p in parts), activation=activation)
 
     @classmethod
     def from_arrays(cls, arrays: dict, prefix: str, activation: str, device: str = "cpu"):
+        """The nets saved by `arrays`, or by a run made before issue 19 (W1[C, M, 57, H], float64)."""
         dev = device_of(device)
-        parts = [
-            torch.from_numpy(np.array(arrays[f"{prefix}{k}"], dtype=np.float64)).to(dev)
-            for k in ("W1", "b1", "w2", "b2")
-        ]
-        return cls(*parts, activation=activation)
+        W1, b1, w2, b2 = (np.asarray(arrays[f"{prefix}{k}"]) for k in ("W1", "b1", "w2", "b2"))
+        if f"{prefix}layout" not in arrays:  # the old layout: nets first
+            W1, b1, w2 = W1.transpose(0, 2, 3, 1), b1.transpose(0, 2, 1), w2.transpose(0, 2, 1)
+        parts = [np.ascontiguousarray(a, dtype=np.float32) for a in (W1, b1, w2, b2)]
+        return cls(*(torch.from_numpy(p).to(dev) for p in parts), activation=activation)
 
     def arrays(self, prefix: str) -> dict[str, np.ndarray]:
-        return {f"{prefix}{k}": getattr(self, k).detach().cpu().numpy() for k in ("W1", "b1", "w2", "b2")}
+        out = {f"{prefix}{k}": getattr(self, k).detach().cpu().numpy() for k in ("W1", "b1", "w2", "b2")}
+        out[f"{prefix}layout"] = np.array(LAYOUT)
+        return out
 
     @property
     def collections(self) -> int:
         return self.W1.shape[0]
 
     @property
+    def nets(self) -> int:
+        return self.W1.shape[3]
+
+    @property
+    def hidden(self) -> int:
+        return self.W1.shape[2]
+
+    @property
+    def on_cpu(self) -> bool:
+        return self.W1.device.type == "cpu"
+
+    @property
+    def relu(self) -> bool:
+        return self.activation == "relu"
+
+    @property
     def parameters_per_collection(self) -> int:
         return sum(int(t[0].numel()) for t in (self.W1, self.b1, self.w2, self.b2))
 
-    def _act(self, z: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(z) if self.activation == "tanh" else torch.relu(z)
-
     def __post_init__(self) -> None:
-        # The replays change the weights in place, which autograd forbids on tensors that require
-        # grad; and with none requiring it, `values` builds no graph without torch.no_grad(), whose
-        # entry and exit cost about 5 us a call (a tenth of a learning step of `q`).
+        # The replays change the weights in place, which autograd forbids on tensors that require grad.
         for name in ("W1", "b1", "w2", "b2"):
             t = getattr(self, name)
             if t.requires_grad:
                 setattr(self, name, t.detach())
 
-    def values(self, inputs: torch.Tensor) -> torch.Tensor:
-        """inputs [C, N, 57] (the one-hot codes) -> net outputs [C, N, M]."""
-        z = torch.einsum("cnd,cmdh->cnmh", inputs.to(self.W1.dtype), self.W1) + self.b1[:, None]
-        return (self._act(z) * self.w2[:, None]).sum(-1) + self.b2[:, None]
+    @property
+    def lanes(self) -> int:
+        """L: the nets' lanes in the compiled loops, M rounded up to a multiple of kernels.LANES."""
+        return -(-self.nets // FK.LANES) * FK.LANES
+
+    @contextmanager
+    def kernel_arrays(self, write: bool = False):
+        """The compiled loops' view of the nets (CPU only): W1 [C, 57, H, L], b1 and w2 [C, H, L],
+        b2 [C, L]. With L = M these are the tensors' own memory; otherwise zero-padded copies,
+        written back on leaving when `write`."""
+        own = tuple(getattr(self, k).numpy() for k in ("W1", "b1", "w2", "b2"))
+        pad = self.lanes - self.nets
+        if pad == 0:
+            yield own
+            return
+        arrays = tuple(np.ascontiguousarray(np.pad(a, [(0, 0)] * (a.ndim - 1) + [(0, pad)])) for a in own)
+        yield arrays
+        if write:
+            for mine, padded in zip(own, arrays):
+                mine[...] = padded[..., : self.nets]
+
+    def scratch(self, rows: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per-row scratch of the compiled loops: hidden units z [rows, H * L] and outputs v [rows, L]."""
+        return np.zeros((rows, self.hidden * self.lanes), np.float32), np.zeros((rows, self.lanes), np.float32)
+
+    def _act(self, z: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(z) if self.activation == "tanh" else torch.relu(z)
+
+    def values_hot(self, hot: np.ndarray) -> torch.Tensor:
+        """hot [C, N, 8] (the hot unit indices of `hot_indices`) -> [C, N, M]; compiled on the CPU."""
+        C, N = hot.shape[:2]
+        if self.on_cpu:
+            flat = np.ascontiguousarray(hot.reshape(C * N, 8), dtype=np.int64)
+            cid = np.repeat(np.arange(C, dtype=np.int64), N)
+            out = np.zeros((C * N, self.nets), np.float32)
+            z, v = self.scratch(1)
+            with self.kernel_arrays() as nets:
+                FK.net_values(*nets, cid, flat, self.relu, z[0], v[0], out)
+            return torch.from_numpy(out.reshape(C, N, self.nets))
+        return self.values_torch(torch.from_numpy(hot).to(self.W1.device))
 
     def values_obs(self, obs: np.ndarray) -> torch.Tensor:
         """obs [C, N, 8] states -> [C, N, M], through the one-hot code."""
         return self.values_hot(hot_indices(obs))
 
-    def values_hot(self, hot: np.ndarray) -> torch.Tensor:
-        """hot [C, N, 8] (the hot unit indices of `hot_indices`) -> [C, N, M]."""
-        C, N = hot.shape[:2]
-        x = torch.zeros(C, N, N_INPUTS, dtype=self.W1.dtype, device=self.W1.device)
-        x.scatter_(2, torch.from_numpy(hot).to(self.W1.device), 1.0)
-        return self.values(x)
-
-    @contextmanager
-    def _by_input(self):
-        """The CPU kernels' view of the nets: W1 laid out by input unit ([C, 57, M, H], a copy,
-        written back on leaving), the other three the tensors' own memory."""
-        W1 = self.W1.numpy()
-        W1t = np.ascontiguousarray(W1.transpose(0, 2, 1, 3))
-        yield (W1t, self.b1.numpy(), self.w2.numpy(), self.b2.numpy())
-        W1[...] = W1t.transpose(0, 2, 1, 3)
-
-    def _scratch(self):
-        """The kernels' per-collection scratch: inputs/hidden units and first-layer steps, [C, M, H]."""
-        shape = self.b1.shape
-        return np.zeros(shape), np.zeros(shape)
+    def values_torch(self, hot: torch.Tensor) -> torch.Tensor:
+        """hot [C, N, 8] -> [C, N, M] in torch: the bias, then the 8 hot rows in input order, as the
+        compiled loops add them (any device)."""
+        C = hot.shape[0]
+        cs = torch.arange(C, device=hot.device)[:, None]
+        z = self.b1[:, None].expand(-1, hot.shape[1], -1, -1).clone()
+        for k in range(hot.shape[2]):
+            z += self.W1[cs, hot[:, :, k]]
+        h = self._act(z)
+        v = self.b2[:, None].expand(-1, hot.shape[1], -1).clone()
+        for j in range(h.shape[2]):
+            v += self.w2[:, None, j] * h[:, :, j]
+        return v
 
     def replay_q(self, X, A, R, Y, sweeps: int, lr: float, gamma: float, threads: int = 1):
         """Backward replay of Q experiences (see kernels.q_replay_range). X, Y hot indices [C, T, 8].
 
         Returns (writes [C], status [C]): updates made, and -1 or the first non-finite update.
         """
-        C = self.collections
+        C, H, M = self.collections, self.hidden, self.nets
         writes = np.zeros(C, np.int64)
         status = np.full(C, -1, np.int64)
-        if self.W1.device.type != "cpu":
+        R = np.ascontiguousarray(R, dtype=np.float32)
+        if not self.on_cpu:
             return self._replay_q_torch(X, A, R, Y, sweeps, lr, gamma, writes, status)
-        with self._by_input() as nets:
-            args = (*nets, X, A, R, Y, sweeps, lr, gamma, self.activation == "relu", *self._scratch(), writes, status)
-            _split(FK.q_replay_range, C, args, threads)
+        scratch = (*self.scratch(C), np.zeros((C, H), np.float32))
+        with self.kernel_arrays(write=True) as nets:
+            args = (*nets, M, X, A, R, Y, sweeps, np.float32(lr), np.float32(gamma), self.relu, *scratch)
+            _split(FK.q_replay_range, C, (*args, writes, status), threads)
         return writes, status
 
     def replay_w(self, X, KW, D, sweeps: int, lr: float, threads: int = 1):
         """Backward replay of W targets (see kernels.w_replay_range)."""
-        C = self.collections
+        C, M = self.collections, self.nets
         writes = np.zeros(C, np.int64)
         status = np.full(C, -1, np.int64)
-        if self.W1.device.type != "cpu":
+        D = np.ascontiguousarray(D, dtype=np.float32)
+        if not self.on_cpu:
             return self._replay_w_torch(X, KW, D, sweeps, lr, writes, status)
-        with self._by_input() as nets:
-            args = (*nets, X, KW, D, sweeps, lr, self.activation == "relu", *self._scratch(), writes, status)
-            _split(FK.w_replay_range, C, args, threads)
+        scratch = (*self.scratch(C), np.zeros((C, self.lanes), np.float32))
+        if D.shape[2] < self.lanes:  # the kernel reads a target for every lane
+            D = np.ascontiguousarray(np.pad(D, [(0, 0), (0, 0), (0, self.lanes - D.shape[2])]))
+        with self.kernel_arrays(write=True) as nets:
+            args = (*nets, M, X, KW, D, sweeps, np.float32(lr), self.relu, *scratch)
+            _split(FK.w_replay_range, C, (*args, writes, status), threads)
         return writes, status
 
-    # -- the torch reference of the same chains (any device; tested equal to the kernels) --
+    # -- the torch reference of the same chains (any device; equal to the kernels within rounding) --
     @torch.no_grad()
     def _sample(self, c: torch.Tensor, m: torch.Tensor, hot: torch.Tensor):
         """Hidden units and output of net m[j] of collection c[j] at hot indices hot[j] ([J, 8])."""
-        z = self.W1[c[:, None], m[:, None], hot].sum(1) + self.b1[c, m]
+        z = self.b1[c, :, m].clone()
+        for k in range(hot.shape[1]):
+            z += self.W1[c, hot[:, k], :, m]
         h = self._act(z)
-        return h, (h * self.w2[c, m]).sum(-1) + self.b2[c, m]
+        v = self.b2[c, m].clone()
+        for j in range(h.shape[1]):
+            v += self.w2[c, j, m] * h[:, j]
+        return h, v
 
     @torch.no_grad()
     def _step(self, c, m, hot, h, err, lr):
-        slope = (h > 0).to(h.dtype) if self.activation == "relu" else 1.0 - h * h
-        g = err[:, None] * self.w2[c, m] * slope
-        self.w2[c, m] += lr * err[:, None] * h
-        self.b1[c, m] += lr * g
-        self.W1[c[:, None], m[:, None], hot] += lr * g[:, None, :]
-        self.b2[c, m] += lr * err
+        step = lr * err
+        slope = (h > 0).to(h.dtype) if self.relu else 1.0 - h * h
+        g = step[:, None] * self.w2[c, :, m] * slope
+        self.w2[c, :, m] += step[:, None] * h
+        self.b1[c, :, m] += g
+        self.b2[c, m] += step
+        for k in range(hot.shape[1]):
+            self.W1[c, hot[:, k], :, m] += g
 
     def _replay_q_torch(self, X, A, R, Y, sweeps, lr, gamma, writes, status):
         dev = self.W1.device
         C, T = A.shape
-        M = self.W1.shape[1]
+        M = self.nets
+        X, Y = (np.asarray(a, dtype=np.int64) for a in (X, Y))  # small unsigned types would index as masks
+        R = np.asarray(R, dtype=np.float32)
         X, A, R, Y = (torch.from_numpy(np.ascontiguousarray(a)).to(dev) for a in (X, A, R, Y))
         cs = torch.arange(C, device=dev)
         allm = torch.arange(M, device=dev)
-        for _s in range(sweeps):
+        for s in range(sweeps):
             for t in range(T - 1, -1, -1):
                 _, qy = self._sample(cs.repeat_interleave(M), allm.repeat(C), Y[:, t].repeat_interleave(M, 0))
                 target = R[:, t] + gamma * qy.view(C, M).max(1).values
@@ -188,7 +252,7 @@ class NetStack:
                 err = target - q
                 if not torch.isfinite(err).all():
                     bad = int((~torch.isfinite(err)).nonzero()[0, 0])
-                    status[bad] = _s * T + (T - 1 - t)
+                    status[bad] = s * T + (T - 1 - t)
                     return writes, status
                 self._step(cs, A[:, t], X[:, t], h, err, lr)
                 writes += 1
@@ -197,22 +261,21 @@ class NetStack:
     def _replay_w_torch(self, X, KW, D, sweeps, lr, writes, status):
         dev = self.W1.device
         C, T = KW.shape
-        M = self.W1.shape[1]
+        M = self.nets
+        X = np.asarray(X, dtype=np.int64)  # small unsigned types would index as masks
         X, KW, D = (torch.from_numpy(np.ascontiguousarray(a)).to(dev) for a in (X, KW, D))
-        for _s in range(sweeps):
-            for t in range(T - 1, -1, -1):
-                for i in range(M):  # net by net, in the kernel's order
-                    cs = (KW[:, t] != i).nonzero()[:, 0]
-                    if len(cs) == 0:
-                        continue
-                    m = torch.full_like(cs, i)
-                    h, v = self._sample(cs, m, X[cs, t])
-                    err = D[cs, t, i] - v
-                    if not torch.isfinite(err).all():
-                        status[int(cs[0])] = _s * T + (T - 1 - t)
-                        return writes, status
-                    self._step(cs, m, X[cs, t], h, err, lr)
-                    writes[cs.cpu().numpy()] += 1
+        cs = torch.arange(C, device=dev).repeat_interleave(M)
+        ms = torch.arange(M, device=dev).repeat(C)
+        for s in range(sweeps):
+            for t in range(T - 1, -1, -1):  # every net of every collection at once: they never read each other
+                h, v = self._sample(cs, ms, X[cs, t])
+                err = D[cs, t, ms] - v
+                if not torch.isfinite(err).all():
+                    status[int(cs[(~torch.isfinite(err)).nonzero()[0, 0]])] = s * T + (T - 1 - t)
+                    return writes, status
+                err = torch.where(ms == KW[cs, t], torch.zeros_like(err), err)
+                self._step(cs, ms, X[cs, t], h, err, lr)
+                writes += M - 1
         return writes, status
 
 
