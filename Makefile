@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -79,3 +79,21 @@ check-results: install
 	$(BIN)/wl compare --runs $(CHECK_DIR)/runs --out $(CHECK_DIR)/tables --no-figures
 	for t in $(CHECKED_TABLES); do diff results/tables/$$t.csv $(CHECK_DIR)/tables/$$t.csv || exit 1; done
 	@echo "check-results: the tables match results/tables digit for digit"
+
+# Learning curves of the nets (issue 21): held-out score against experience, CURVE_SEEDS learning
+# seeds each, 20 repetitions a point; results/curves/*.csv and results/figures/learning_curves.png.
+CURVE_SEEDS ?= 1-5
+curves: install
+	rm -rf results/curves.new
+	$(BIN)/wl curve --recipe recipes/paper/q.toml --seeds $(CURVE_SEEDS) --every 10 --out results/curves.new
+	$(BIN)/wl curve --recipe recipes/paper/hierarchical.toml --seeds $(CURVE_SEEDS) --every 10 --out results/curves.new
+	$(BIN)/wl curve --recipe recipes/paper/w-learning-full.toml --strengths-from results/runs/evolve-w-learning-full \
+		--seeds $(CURVE_SEEDS) --every 2 --out results/curves.new --figure results/figures/learning_curves.png
+	rm -rf results/curves && mv results/curves.new results/curves
+
+# The map of worlds (issue 22, SPEC §9.1): every cell of recipes/map/grid.toml calibrated by the plain
+# program, every method run in the cells that land (resumable job by job), then results/tables/map.*
+# and results/figures/map.png. EXECUTOR=ray spreads the jobs over a Ray cluster (RAY_ADDRESS).
+EXECUTOR ?= local
+map: install
+	$(BIN)/wl map --grid recipes/map/grid.toml --out results/map --executor $(EXECUTOR)

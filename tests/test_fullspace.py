@@ -317,3 +317,36 @@ def test_bad_full_space_options_exit_2(args, message):
     result = runner.invoke(app, ["evaluate", "-m", "q", "--scale", "quick", *args])
     assert result.exit_code == 2
     assert message in result.output and "Traceback" not in result.output
+
+
+def test_frozen_targets_read_the_nets_as_they_stood_at_the_sweeps_start():
+    rng = np.random.default_rng(8)
+    C, T = 2, 80
+    X, Y = hot_indices(_states(rng, (C, T))), hot_indices(_states(rng, (C, T)))
+    A, R = rng.integers(0, 9, (C, T)), rng.normal(size=(C, T))
+    live, frozen, reference = _nets(C, 9), _nets(C, 9), _nets(C, 9)
+    live.replay_q(X, A, R, Y, 2, 0.05, 0.6)
+    frozen.replay_q(X, A, R, Y, 2, 0.05, 0.6, frozen=True)
+    reference._replay_q_torch(X, A, R, Y, 2, 0.05, 0.6, np.zeros(C, np.int64), np.full(C, -1), frozen=True)
+    assert (frozen.W1 - reference.W1).abs().max() < REPLAY_TOL
+    assert (frozen.W1 - live.W1).abs().max() > 100 * REPLAY_TOL
+    # with gamma 0 the targets read no net: frozen or live, the same updates
+    a, b = _nets(C, 9), _nets(C, 9)
+    a.replay_q(X, A, R, Y, 2, 0.05, 0.0)
+    b.replay_q(X, A, R, Y, 2, 0.05, 0.0, frozen=True)
+    assert torch.equal(a.W1, b.W1)
+
+
+def test_the_replay_memory_keeps_the_last_trials_oldest_first():
+    from wlcli.fullspace.methods import remember
+
+    def trial(k):
+        return (np.full((2, 3, 8), k), np.full((2, 3), k), np.full((2, 3), float(k)), np.full((2, 3, 8), k))
+
+    memory = None
+    for k in range(1, 6):
+        memory = remember(memory, trial(k), 3)
+        assert memory[1].shape == (2, 3 * min(k, 3))
+    assert list(memory[1][0]) == [3, 3, 3, 4, 4, 4, 5, 5, 5] and (memory[0][:, -3:] == 5).all()
+    one = remember(memory, trial(9), 1)
+    assert list(one[1][0]) == [9, 9, 9]

@@ -150,3 +150,14 @@ def test_a_diverging_replay_stops_where_the_plain_reading_does():
     pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
     plain_w(*_arrays(plain), X, KW, D, 2, F32(0.5), True, pw, ps)
     assert (status >= 0).all() and (status == ps).all() and (writes == pw).all() and _same(fast, plain)
+
+
+def test_sweeps_one_call_at_a_time_are_the_sweeps_of_one_call():
+    rng = np.random.default_rng(3)
+    C, T = 2, 300
+    X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))).astype(np.uint8)
+    KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8)).astype(np.float32)
+    once, stepped = _pair(C, 8, 20, "tanh", 5)
+    writes, _ = once.replay_w(X, KW, D, 3, 0.01)
+    total = sum(stepped.replay_w(X, KW, D, 1, 0.01)[0] for _ in range(3))
+    assert _same(once, stepped) and (writes == total).all()

@@ -69,6 +69,12 @@ class LearnConfig:
     """Interactions per trial, remembered then replayed (the paper: 1400)."""
     sweeps: int = 30
     """Backward replays of each trial's experiences (the paper: 30)."""
+    memory_trials: int = 1
+    """`q`, `hierarchical`: the trials whose experiences each replay goes over, the last one and those
+    before it (the paper: 1, the trial just made) [ours; a probe of issue 21]."""
+    frozen_targets: bool = False
+    """`q`, `hierarchical`: targets from the nets as they stood at the start of each sweep, not as they
+    are at each update (the paper: not frozen) [ours; a probe of issue 21]."""
     wfull_steps: int = 30_000
     """`w-learning-full`: steps with random winners, remembered (the paper's §7: 30,000)."""
     wfull_sweeps: int = 10
@@ -96,7 +102,17 @@ class LearnConfig:
         _range("table_alpha", self.table_alpha, 0.0, 1.0, "in (0, 1]", lower_open=True)
         if self.activation not in ("tanh", "relu"):
             raise ConfigError(f"learn.activation = {self.activation!r} is not allowed: allowed are tanh, relu")
-        for name in ("hidden", "trial_steps", "trials", "sweeps", "wfull_steps", "wfull_sweeps", "table_steps"):
+        names = (
+            "hidden",
+            "trial_steps",
+            "trials",
+            "sweeps",
+            "memory_trials",
+            "wfull_steps",
+            "wfull_sweeps",
+            "table_steps",
+        )
+        for name in names:
             if getattr(self, name) < 1:
                 raise ConfigError(f"learn.{name} = {getattr(self, name)} is out of range: allowed is at least 1")
         _range("w_init", self.w_init, 0.0, 1e6, "0 or more")

@@ -13,6 +13,7 @@ from rich.markup import escape
 from wlcli.cli import (  # noqa: F401  (each registers its command)
     bench,
     compare,
+    curve,
     evaluate,
     evolve,
     methods,

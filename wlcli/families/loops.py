@@ -16,10 +16,11 @@ from __future__ import annotations
 from collections import namedtuple
 
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
+from wlcli.selection import agent_hierarchy, hand_coded, hand_coded_plus, negotiated, random_policy, w_learning, wq
 from wlcli.selection import collective_happiness as ch
 from wlcli.selection import collective_unhappiness as cu
-from wlcli.selection import hand_coded, hand_coded_plus, negotiated, random_policy, w_learning, wq
 from wlcli.selection.registry import (
+    AGENT_HIERARCHY,
     COLLECTIVE_HAPPINESS,
     COLLECTIVE_UNHAPPINESS,
     HAND_CODED,
@@ -140,6 +141,8 @@ def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
                 upd = rounds
             elif method == COLLECTIVE_HAPPINESS:
                 action, k = ch.choose(q, c, xs, b)
+            elif method == AGENT_HIERARCHY:
+                action, k = agent_hierarchy.choose(q, c, xs, obs, b)
             else:
                 action, k = cu.choose(q, wt, c, xs, b)
             if k >= 0:

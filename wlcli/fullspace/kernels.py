@@ -124,12 +124,18 @@ def _forward_one(W1, b1, w2, b2, c, a, hot, za, relu):
 
 
 @inline32
+def _copy(dst, src):
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@inline32
 def _bad(err):
     return not math.isfinite(err) or abs(err) > LARGE
 
 
 @hot32
-def q_replay_range(lo, hi, W1, b1, w2, b2, M, X, A, R, Y, sweeps, lr, gamma, relu, z, v, za, writes, status):
+def q_replay_range(lo, hi, W1, b1, w2, b2, M, X, A, R, Y, sweeps, lr, gamma, relu, z, v, za, frozen, writes, status):
     """Collections lo..hi-1: `sweeps` backward passes over their experiences (x, a, r, y).
 
     Net A[c, t] moves toward R[c, t] + gamma max_m net_m(Y[c, t]), last experience first, so
@@ -137,15 +143,29 @@ def q_replay_range(lo, hi, W1, b1, w2, b2, M, X, A, R, Y, sweeps, lr, gamma, rel
     0.5 err^2 an update. M of the L lanes are nets (L a multiple of LANES; the rest are never read).
     status[c] = -1, or the index of the first update (sweep * T + position) whose error was not
     finite; that collection then stops. Scratch per collection: z[c, H * L], v[c, L], za[c, H].
+
+    frozen = (W1t, b1t, w2t, b2t), arrays shaped as the nets, with `frozen_targets`: each sweep's
+    targets come from the nets as they stood at the sweep's start (copied there), not as they are
+    at each update (pass arrays with a first axis of 0 for the paper's live targets).
     """
     T = X.shape[1]
     H = W1.shape[2]
+    W1t, b1t, w2t, b2t = frozen
+    live = W1t.shape[0] == 0
     for c in range(lo, hi):
         status[c] = -1
         for s in range(sweeps):
+            if not live:
+                _copy(W1t[c].reshape(W1t[c].size), W1[c].reshape(W1[c].size))
+                _copy(b1t[c].reshape(b1t[c].size), b1[c].reshape(b1[c].size))
+                _copy(w2t[c].reshape(w2t[c].size), w2[c].reshape(w2[c].size))
+                _copy(b2t[c], b2[c])
             for n in range(T):
                 t = T - 1 - n
-                forward_all(W1, b1, w2, b2, c, Y[c, t], z[c], v[c], relu)
+                if live:
+                    forward_all(W1, b1, w2, b2, c, Y[c, t], z[c], v[c], relu)
+                else:
+                    forward_all(W1t, b1t, w2t, b2t, c, Y[c, t], z[c], v[c], relu)
                 best = v[c, 0]
                 for m in range(1, M):
                     best = v[c, m] if v[c, m] > best else best

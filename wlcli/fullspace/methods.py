@@ -71,13 +71,18 @@ def n_nets(method: Method) -> int:
     return {Q_NET: N_ACTIONS, HIERARCHICAL: len(HIER), W_FULL: N_AGENTS}[method.id]
 
 
-def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None):
-    """Learn C collections of a full-space method; returns a collection.Learnt with `extra` arrays."""
+def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None, checkpoint=None):
+    """Learn C collections of a full-space method; returns a collection.Learnt with `extra` arrays.
+
+    `checkpoint(k, learnt, interactions, updates)`, if given, is called after every trial k of `q`
+    and `hierarchical` and after every replay sweep k of `w-learning-full`, with the collections as
+    they stand then (a copy), the nets' world steps of experience so far and their replayed updates.
+    """
     with stage("learning: full space (acting, targets)"):
-        return _learn_full(method, strengths, world, learning, seeds, start_q)
+        return _learn_full(method, strengths, world, learning, seeds, start_q, checkpoint)
 
 
-def _learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None):
+def _learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None, checkpoint=None):
     from wlcli.families import tabular
 
     C = strengths.shape[0]
@@ -106,15 +111,27 @@ def _learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: l
     )
     rngs = [np.random.default_rng(child(s, 4)) for s in seeds]  # 0-2 are the tabular phase's
     threads = n_threads(C)
-    if method.id in (Q_NET, HIERARCHICAL):
-        replayed = _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads)
-    else:
-        replayed = _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads)
-    extra.update(nets.arrays(NET_PREFIX))
-    extra["activation"] = np.array(learning.activation)
-    extra["replay_updates"] = replayed
     used = np.ones_like(strengths) if method.id in (Q_NET, HIERARCHICAL) else strengths  # rewards 1/0, or none
-    return Learnt(method.name, used, q, np.zeros((C, 0)), counts, extra)
+
+    def learnt(replayed, copy: bool) -> Learnt:
+        arrays = {**extra, **nets.arrays(NET_PREFIX), "activation": np.array(learning.activation)}
+        arrays["replay_updates"] = replayed
+        if copy:
+            arrays = {k: np.array(v, copy=True) for k, v in arrays.items()}
+            return Learnt(method.name, used.copy(), q.copy(), np.zeros((C, 0)), counts.copy(), arrays)
+        return Learnt(method.name, used, q, np.zeros((C, 0)), counts, arrays)
+
+    report = None
+    if checkpoint is not None:
+
+        def report(k, interactions, replayed):
+            checkpoint(k, learnt(replayed, True), interactions, int(replayed.sum() // C))
+
+    if method.id in (Q_NET, HIERARCHICAL):
+        replayed = _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads, report)
+    else:
+        replayed = _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads, report)
+    return learnt(replayed, False)
 
 
 def _batch(world, seeds, tag: int, C: int) -> HouseBatch:
@@ -131,7 +148,7 @@ def _check(method: Method, status: np.ndarray, T: int, lr: float, where: str) ->
         )
 
 
-def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads) -> np.ndarray:
+def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads, report=None) -> np.ndarray:
     """`q` and the `hierarchical` switch: trials of acting, remembering, replaying backward."""
     C, T, M = nets.collections, learning.trial_steps, nets.nets
     hierarchical = method.id == HIERARCHICAL
@@ -143,6 +160,7 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
     kind = FK.HIERARCHICAL if hierarchical else FK.Q_NET
     scratch = (*nets.scratch(C), np.zeros((C, N_AGENTS), np.int64), np.zeros((C, N_AGENTS), np.int64))
     qq = q if q.shape[1] else np.zeros((C, 1))
+    memory = None
     for trial in range(learning.trials):
         batch = _batch(world, seeds, trial, C)
         explore = np.stack([g.random(T) < learning.epsilon for g in rngs])
@@ -157,11 +175,25 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
             _act_in_torch(hierarchical, nets, qq, batch, learning, explore, randoms, X, A, R, Y)
         counts[:, 0] += T
         counts[:, 1] += T * (2 if hierarchical else 1)  # the switch's Q(x, i) (+ the agent's own Q)
+        memory = remember(memory, (X, A, R, Y), learning.memory_trials)
         with stage("replay"):
-            w, status = nets.replay_q(X, A, R, Y, learning.sweeps, learning.net_lr, learning.gamma, threads)
-        _check(method, status, T, learning.net_lr, f"trial {trial + 1}")
+            w, status = nets.replay_q(
+                *memory, learning.sweeps, learning.net_lr, learning.gamma, threads, learning.frozen_targets
+            )
+        _check(method, status, memory[1].shape[1], learning.net_lr, f"trial {trial + 1}")
         writes += w
+        if report is not None:
+            report(trial + 1, (trial + 1) * T, writes)
     return writes
+
+
+def remember(memory, trial: tuple, trials: int) -> tuple:
+    """The replay memory after a trial: its experiences (X, A, R, Y, each [C, T, ...]) after those of
+    the up to `trials` - 1 trials before it, oldest first, so a backward replay meets the newest first."""
+    if trials == 1 or memory is None:
+        return tuple(a.copy() for a in trial)
+    T = trial[1].shape[1]
+    return tuple(np.concatenate([old[:, -(trials - 1) * T :], new], axis=1) for old, new in zip(memory, trial))
 
 
 def _act_in_torch(hierarchical, nets, q, batch, learning, explore, randoms, X, A, R, Y) -> None:
@@ -192,7 +224,7 @@ def _act_in_torch(hierarchical, nets, q, batch, learning, explore, randoms, X, A
         Y[:, t] = hot
 
 
-def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads) -> np.ndarray:
+def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads, report=None) -> np.ndarray:
     """`w-learning-full`: random winners, remembered; then the losers' W nets replay backward."""
     C, T = nets.collections, learning.wfull_steps
     # small types: a generation of 60 remembers 60 x 30,000 steps of each (hot units < 57, states < 30)
@@ -224,9 +256,14 @@ def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, coun
     D = np.zeros((C, T, N_AGENTS), np.float32)
     args = (q, XS, YS, SIG, np.ascontiguousarray(strengths), learning.gamma, D)
     run_split(compiled_entry(FK.w_targets_range, (0, C, *args)), world_ranges(C, threads), args)
-    with stage("replay"):
-        writes, status = nets.replay_w(X, winners, D, learning.wfull_sweeps, learning.net_lr, threads)
-    _check(method, status, T, learning.net_lr, "the W replay")
+    writes = np.zeros(C, np.int64)
+    for sweep in range(learning.wfull_sweeps):  # one call a sweep: the same updates as one call for all
+        with stage("replay"):
+            w, status = nets.replay_w(X, winners, D, 1, learning.net_lr, threads)
+        _check(method, np.where(status >= 0, status + sweep * T, -1), T, learning.net_lr, "the W replay")
+        writes += w
+        if report is not None:
+            report(sweep + 1, T, writes)
     return writes
 
 

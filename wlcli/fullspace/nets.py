@@ -178,8 +178,9 @@ class NetStack:
             v += self.w2[:, None, j] * h[:, :, j]
         return v
 
-    def replay_q(self, X, A, R, Y, sweeps: int, lr: float, gamma: float, threads: int = 1):
-        """Backward replay of Q experiences (see kernels.q_replay_range). X, Y hot indices [C, T, 8].
+    def replay_q(self, X, A, R, Y, sweeps: int, lr: float, gamma: float, threads: int = 1, frozen: bool = False):
+        """Backward replay of Q experiences (see kernels.q_replay_range). X, Y hot indices [C, T, 8];
+        `frozen`: each sweep's targets from the nets as they stood at its start.
 
         Returns (writes [C], status [C]): updates made, and -1 or the first non-finite update.
         """
@@ -188,10 +189,11 @@ class NetStack:
         status = np.full(C, -1, np.int64)
         R = np.ascontiguousarray(R, dtype=np.float32)
         if not self.on_cpu:
-            return self._replay_q_torch(X, A, R, Y, sweeps, lr, gamma, writes, status)
+            return self._replay_q_torch(X, A, R, Y, sweeps, lr, gamma, writes, status, frozen)
         scratch = (*self.scratch(C), np.zeros((C, H), np.float32))
         with self.kernel_arrays(write=True) as nets:
-            args = (*nets, M, X, A, R, Y, sweeps, np.float32(lr), np.float32(gamma), self.relu, *scratch)
+            targets = tuple(np.zeros(a.shape if frozen else (0, *a.shape[1:]), np.float32) for a in nets)
+            args = (*nets, M, X, A, R, Y, sweeps, np.float32(lr), np.float32(gamma), self.relu, *scratch, targets)
             _split(FK.q_replay_range, C, (*args, writes, status), threads)
         return writes, status
 
@@ -210,6 +212,10 @@ class NetStack:
             args = (*nets, M, X, KW, D, sweeps, np.float32(lr), self.relu, *scratch)
             _split(FK.w_replay_range, C, (*args, writes, status), threads)
         return writes, status
+
+    def frozen_copy(self) -> NetStack:
+        """The nets as they stand now, apart from later updates (the frozen targets of a sweep)."""
+        return NetStack(*(t.clone() for t in (self.W1, self.b1, self.w2, self.b2)), self.activation)
 
     # -- the torch reference of the same chains (any device; equal to the kernels within rounding) --
     @torch.no_grad()
@@ -235,7 +241,7 @@ class NetStack:
         for k in range(hot.shape[1]):
             self.W1[c, hot[:, k], :, m] += g
 
-    def _replay_q_torch(self, X, A, R, Y, sweeps, lr, gamma, writes, status):
+    def _replay_q_torch(self, X, A, R, Y, sweeps, lr, gamma, writes, status, frozen: bool = False):
         dev = self.W1.device
         C, T = A.shape
         M = self.nets
@@ -245,8 +251,9 @@ class NetStack:
         cs = torch.arange(C, device=dev)
         allm = torch.arange(M, device=dev)
         for s in range(sweeps):
+            source = self.frozen_copy() if frozen else self
             for t in range(T - 1, -1, -1):
-                _, qy = self._sample(cs.repeat_interleave(M), allm.repeat(C), Y[:, t].repeat_interleave(M, 0))
+                _, qy = source._sample(cs.repeat_interleave(M), allm.repeat(C), Y[:, t].repeat_interleave(M, 0))
                 target = R[:, t] + gamma * qy.view(C, M).max(1).values
                 h, q = self._sample(cs, A[:, t], X[:, t])
                 err = target - q

@@ -37,6 +37,7 @@ ROW_ORDER = (
     "hand-coded-plus",
     "q",
     "hierarchical",
+    "agent-hierarchy",
     "wq",
     "collective-happiness",
     "w-learning",
@@ -167,6 +168,7 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
                 "collective-happiness": "untested",
                 "collective-unhappiness": "untested",
                 "q-table": "not in the paper",
+                "agent-hierarchy": "not in the paper",
                 "random": "not in the paper",
             }.get(name)
         rec = loaded.records.get(name)

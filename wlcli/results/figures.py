@@ -281,3 +281,28 @@ def map_figure(tidy: pd.DataFrame, calibration: pd.DataFrame, grid, path: Path) 
     )
     fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, shrink=0.6, label="ratio")
     return _save(fig, path)
+
+
+def learning_curves(folder: Path, path: Path, references: dict | None = None) -> Path | None:
+    """Every curve CSV under `folder` (`wl curve`): a panel per method, the held-out score against
+    its checkpoints, a line per learning seed with its 95% interval as a band; `references`
+    ({label: score}) are drawn as horizontal lines (the fixed programs in the same world)."""
+    frames = [pd.read_csv(p) for p in sorted(Path(folder).glob("*.csv"))]
+    frames = [f for f in frames if not f.empty and {"method", "checkpoint", "score"} <= set(f.columns)]
+    if not frames:
+        return None
+    fig, axes = plt.subplots(1, len(frames), figsize=(4.6 * len(frames), 3.6), squeeze=False)
+    for ax, frame in zip(axes[0], frames):
+        method = frame.method.iloc[0]
+        for seed, sub in frame.groupby("seed"):
+            sub = sub.sort_values("checkpoint")
+            line = ax.plot(sub.checkpoint, sub.score, marker="o", ms=3, lw=1.2, label=f"seed {seed}")[0]
+            ax.fill_between(sub.checkpoint, sub.ci_low, sub.ci_high, color=line.get_color(), alpha=0.15, lw=0)
+        for k, (label, value) in enumerate((references or {}).items()):
+            ax.axhline(value, color="0.3", ls=("--", ":", "-.")[k % 3], lw=1, label=label)
+        ax.set_title(METHODS[method].title, fontsize=9)
+        ax.set_xlabel(f"{frame.unit.iloc[0]} of learning")
+        ax.set_ylabel("held-out score per 100 steps")
+        ax.legend(fontsize=6, loc="lower right")
+    fig.suptitle("Learning curves: more experience should never make a net worse", fontsize=9)
+    return _save(fig, path)

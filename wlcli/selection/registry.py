@@ -15,6 +15,8 @@ Q_NET, HIERARCHICAL, W_FULL, Q_TABLE = range(7, 11)
 """The full-space methods (`wlcli.fullspace`): they learn over the 1.2-million-state space."""
 HAND_CODED_PLUS = 11
 """The strict hierarchy with our sidesteps and go-round-walls rule: a row beyond the paper."""
+AGENT_HIERARCHY = 12
+"""Hierarchical Q-learning's agents under the plain hierarchy's fixed switch: a probe (issue 21)."""
 
 
 @dataclass(frozen=True)
@@ -135,6 +137,20 @@ METHODS: dict[str, Method] = {
             "n.xa + n.x",
             1600,
             "8",
+            "0",
+            None,
+        ),
+        Method(
+            "agent-hierarchy",
+            AGENT_HIERARCHY,
+            "Learnt agents, the plain hierarchy's switch [beyond the paper]",
+            "§4",
+            True,
+            False,
+            False,
+            "n.xa",
+            None,
+            "1",
             "0",
             None,
         ),
