@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -35,7 +35,7 @@ clean:
 # finished. $(call comparison,DIR,WORLD)
 FIXED := hand-coded hand-coded-plus random
 SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness w-learning-full
-TRAINED := q hierarchical q-table
+TRAINED := q hierarchical q-table agent-hierarchy
 define comparison
 	rm -rf $(1).new
 	for m in $(FIXED); do $(BIN)/wl evaluate --method $$m --seed 1 --seeds 20 --world $(2) --out $(1).new/$$m || exit 1; done
@@ -97,3 +97,21 @@ curves: install
 EXECUTOR ?= local
 map: install
 	$(BIN)/wl map --grid recipes/map/grid.toml --out results/map --executor $(EXECUTOR)
+
+# The probes of the nets (issue 21, docs/neural.md): the procedure's variants as learning curves of
+# q and hierarchical, from their recipes as they stood before the replay was tuned
+# (recipes/probes/*-issue13.toml), the agents' greedy moves, and the nets' capacity.
+PROBE_DIR := results/probes
+probes: install
+	for v in "paper:" "sweeps-5:--set learn.sweeps=5" "sweeps-1:--set learn.sweeps=1" "frozen:--set learn.frozen_targets=true" \
+		"memory-10:--set learn.memory_trials=10" "memory-10-frozen:--set learn.memory_trials=10 --set learn.frozen_targets=true"; do \
+		name=$${v%%:*}; sets=$${v#*:}; \
+		for m in hierarchical q; do \
+			$(BIN)/wl curve --recipe recipes/probes/$$m-issue13.toml --seeds 1-5 --every 10 \
+				--out $(PROBE_DIR)/procedure/$$name $$sets || exit 1; \
+		done; \
+	done
+	$(BIN)/wl probe agents --recipe hierarchical --seed 1 --out $(PROBE_DIR)
+	for h in 10 20 80; do $(BIN)/wl probe capacity --seed 1 --set learn.hidden=$$h --set evaluate.repeats=20 \
+		--out $(PROBE_DIR)/capacity-hidden$$h || exit 1; done
+	$(BIN)/python docs/probe_table.py

@@ -78,6 +78,10 @@ NETS: dict[str, Param] = {
 """Every full-space method's nets."""
 EXPLORE: dict[str, Param] = {"epsilon": Float(0.05, 0.9)}
 """Exploration while a net acts in its trials (q and hierarchical)."""
+REPLAY: dict[str, Param] = {"sweeps": Choice((1, 2, 5, 10, 30)), "memory_trials": Choice((1, 3))}
+"""The amount of replay of q and hierarchical: backward sweeps over each trial's memory, and the trials
+it holds. The paper tuned it ("adjusting the amount of replay", §3.2); issue 21's curves showed the
+switch forgetting between trials at 30 sweeps (docs/neural.md)."""
 WFULL: dict[str, Param] = {"wfull_sweeps": Choice((5, 10, 20))}
 """w-learning-full's replays of its remembered steps."""
 TABLE: dict[str, Param] = {
@@ -91,17 +95,17 @@ TABLE: dict[str, Param] = {
 def space_for(method) -> dict[str, Param]:
     """The declared space of a method: the LearnConfig fields its learning reads, with their ranges.
 
-    The amount of experience the paper fixes (the nets' 100 trials x 1400 steps x 30 replays,
-    w-learning-full's 30,000 steps, gamma 0.6) is not searched; the tabular phases' lengths are
-    ours and are (docs/tune.md).
+    The amount of experience the paper fixes (the nets' 100 trials x 1400 steps, w-learning-full's
+    30,000 steps, gamma 0.6) is not searched; the amount of replay, which the paper says it
+    adjusted, and the tabular phases' lengths, ours, are (docs/tune.md).
     """
     name = method.name
     if name == "q-table":
         return dict(TABLE)
     if name == "q":
-        return {**NETS, **EXPLORE}
+        return {**NETS, **EXPLORE, **REPLAY}
     if name == "hierarchical":
-        return {**TABULAR_Q, **NETS, **EXPLORE}
+        return {**TABULAR_Q, **NETS, **EXPLORE, **REPLAY}
     if name == "w-learning-full":
         return {**TABULAR_Q, **NETS, **WFULL}
     if not method.uses_q:

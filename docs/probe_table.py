@@ -1,0 +1,35 @@
+"""The procedure probes' table of docs/neural.md, from results/probes/procedure/*/{q,hierarchical}.csv
+(`make probes`): each variant's learning curves over 5 learning seeds, summarised.
+
+    .venv/bin/python docs/probe_table.py
+"""
+
+from pathlib import Path
+
+import pandas as pd
+
+VARIANTS = {
+    "paper": "the paper's: 30 sweeps over the last trial",
+    "sweeps-5": "5 sweeps",
+    "sweeps-1": "1 sweep",
+    "frozen": "targets frozen at each sweep's start",
+    "memory-10": "memory of the last 10 trials",
+    "memory-10-frozen": "memory of 10, frozen targets",
+}
+
+
+def summary(frame: pd.DataFrame) -> list[str]:
+    last = frame[frame.checkpoint == frame.checkpoint.max()].set_index("seed").score
+    best = frame.groupby("seed").score.max()
+    return [f"{last.mean():.2f}", f"{last.min():.2f}", f"{last.max():.2f}", f"{frame.score.mean():.2f}", f"{(best - last).mean():.2f}"]
+
+
+if __name__ == "__main__":
+    root = Path("results/probes/procedure")
+    print("| method | procedure | last point, mean of 5 seeds | lowest | highest | mean of every point | best minus last |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
+    for method in ("hierarchical", "q"):
+        for name, label in VARIANTS.items():
+            path = root / name / f"{method}.csv"
+            if path.is_file():
+                print(f"| {method} | {label} | " + " | ".join(summary(pd.read_csv(path))) + " |")

@@ -1,0 +1,95 @@
+"""`wl probe`: the probes of the nets (issue 21), each a measurement with a seed and a record."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from wlcli.cli import options
+from wlcli.cli.app import app
+from wlcli.cli.console import console
+
+probe_app = typer.Typer(help="Probes of the nets (issue 21, docs/neural.md).", no_args_is_help=True)
+app.add_typer(probe_app, name="probe")
+
+
+def _save(out: Path | None, name: str, record: dict) -> None:
+    if out is None:
+        return
+    from wlcli.results.store import write_text_atomic
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / f"{name}.json", json.dumps(record, indent=2))
+    console.print(f"[dim]{out / name}.json[/]")
+
+
+@probe_app.command("agents")
+def agents(
+    method: str = options.METHOD,
+    recipe: str = options.RECIPE,
+    seed: int = options.SEED,
+    scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    world: str = options.WORLD,
+    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/agents.json)."),
+) -> None:
+    """Each agent's greedy action against its goal's straight move, state by state."""
+    from dataclasses import asdict
+
+    from wlcli.experiment.plan import resolve
+    from wlcli.experiment.probes import agents_probe
+
+    plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world)
+    rows = agents_probe(plan)
+    table = Table(title=f"{plan.method.name}'s agents (seed {seed}): greedy action against the straight move")
+    for col in ("agent", "goal's direction", "states", "straight", "within 45°"):
+        table.add_column(col, justify="right")
+    for r in rows:
+        table.add_row(r.agent, r.case, str(r.states), str(r.straight), str(r.within_45))
+    console.print(table)
+    _save(
+        out,
+        "agents",
+        {"method": plan.method.name, "seed": seed, "config": plan.to_dict(), "rows": [asdict(r) for r in rows]},
+    )
+
+
+@probe_app.command("capacity")
+def capacity(
+    recipe: str = typer.Option("q", "--recipe", help="The nets' settings: a recipe of q (default: q's own)."),
+    seed: int = options.SEED,
+    scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    world: str = options.WORLD,
+    samples: int = typer.Option(
+        100_000, "--samples", help="Visited states the nets are fitted on (80%) and tested on."
+    ),
+    sweeps: int = typer.Option(20, "--sweeps", help="Passes of the supervised fit."),
+    lr: float = typer.Option(None, "--lr", help="The fit's SGD step (default: the recipe's net_lr)."),
+    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/capacity.json)."),
+) -> None:
+    """Can the paper's nets hold a lookup table's policy? Fit them to its values, score both."""
+    from wlcli.errors import WlError
+    from wlcli.experiment.plan import resolve
+    from wlcli.experiment.probes import capacity_probe
+
+    if samples < 100 or sweeps < 1:
+        raise WlError(f"--samples {samples} / --sweeps {sweeps}: allowed are at least 100 samples and 1 sweep")
+    plan = resolve(None, None, recipe, seed, scale, sets=sets, world=world)
+    with console.status("learning the table, fitting the nets, scoring both"):
+        record = capacity_probe(plan, samples, sweeps, lr)
+    table = Table(title=f"capacity: {plan.learn.hidden}-unit nets fitted to q-table's values (seed {seed})")
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    for name in ("table", "nets"):
+        r = record[name]
+        table.add_row(f"{name}: score [95% CI]", f"{r['score']:.2f} [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]")
+    table.add_row(
+        "fit: rms error on held-out visited states", f"{record['fit_rmse']:.4f} (values' sd {record['value_sd']:.4f})"
+    )
+    table.add_row("fit: greedy action the table's", f"{record['greedy_agreement']:.1%}")
+    console.print(table)
+    _save(out, "capacity", {"seed": seed, "config": plan.to_dict(), **record})

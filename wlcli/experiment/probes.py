@@ -1,0 +1,173 @@
+"""Probes of the nets (issue 21): measurements that separate what a method's pieces can do.
+
+    rows = agents_probe(plan)        # each agent's greedy action against its goal's straight move
+    out = capacity_probe(plan, ...)  # the paper's nets fitted to a lookup table's values, then scored
+
+`agents`: Hierarchical Q-learning's switch can only obey its agents, so their tables bound it. For
+every subspace state in which an agent's goal has a direction (dirt, the plug, smoke, a human), the
+probe compares the agent's greedy action with the straight move there (toward it; away from
+family), as the plain program would move.
+
+`capacity`: can 9 nets of the paper's shape (one per action, 57 one-hot inputs, H hidden units)
+hold a policy as good as a lookup table's at all? A `q-table` is learnt (with its own recipe's
+settings), the states its greedy
+policy visits are collected, the nets are fitted to the table's values there by supervised
+regression (the replay with gamma 0: every target is a table value), and the nets' greedy
+policy is scored beside the table's, on the same houses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from wlcli.agents.collection import AGENT_NAMES, Q_OFFSET
+from wlcli.errors import WlError
+from wlcli.experiment.collection import evaluate, learn, summary
+from wlcli.experiment.plan import Plan
+from wlcli.learning import child, root
+from wlcli.world import kernels as K
+
+STRAIGHT_GOALS = {
+    0: "dirt (bag not full)",
+    1: "the plug",
+    5: "a human, not family",
+    6: "away from family",
+    7: "smoke",
+}
+"""The agents whose goal has a direction in their own state, and what they move toward."""
+
+
+def straight_moves(agent: int) -> list[tuple[int, int, str]]:
+    """(state, straight move, which) of every subspace state of `agent` in which its goal has a
+    direction 0-7: toward it, or away from identified family (A_m)."""
+    out = []
+    for direction in range(8):
+        if agent == 0:  # A_d senses (d, i): dirt, bag not full
+            out.append((direction * 2 + 0, direction, "seen"))
+        elif agent == 1:  # A_p senses (p)
+            out.append((direction, direction, "seen"))
+        elif agent == 5:  # A_s senses (h, c): toward a human not yet identified or a stranger
+            out += [(direction * 3 + 0, direction, "not identified"), (direction * 3 + 2, direction, "stranger")]
+        elif agent == 6:  # A_m: away from identified family
+            out.append((direction * 3 + 1, (direction + 4) % 8, "family"))
+        elif agent == 7:  # A_f senses (f, w_f): smoke in sight, or behind a wall
+            out += [(direction * 2 + 0, direction, "in sight"), (direction * 2 + 1, direction, "through a wall")]
+    return out
+
+
+@dataclass(frozen=True)
+class AgentRow:
+    agent: str
+    case: str
+    states: int
+    straight: int
+    """States whose greedy action is the straight move."""
+    within_45: int
+    """States whose greedy action is the straight move or one of its two neighbours."""
+
+
+def _angle(a: int, b: int) -> int:
+    return min((a - b) % 8, (b - a) % 8) if a < 8 and b < 8 else 8
+
+
+def agents_probe(plan: Plan, seed: int | None = None) -> list[AgentRow]:
+    """Learn the plan's collection (its Q phase) and compare the five agents' greedy actions with the
+    straight moves, case by case."""
+    m = plan.method
+    if not m.uses_q:
+        raise WlError(f"--method {m.name}: it has no agents' tables to probe; give a method that learns them")
+    learning = replace(plan.learn, w_steps=0)
+    if m.full_space:  # the agents as hierarchical and w-learning-full learn them: the tabular Q phase
+        from wlcli.selection.registry import get_method
+
+        weights = np.ones(8) if m.name == "hierarchical" else plan.weights
+        learnt = learn(get_method("wq"), weights, plan.world, learning, plan.seed if seed is None else seed)
+    else:
+        learnt = learn(m, plan.weights, plan.world, learning, plan.seed if seed is None else seed)
+    return compare_agents(learnt.q[0])
+
+
+def compare_agents(q: np.ndarray) -> list[AgentRow]:
+    """The probe's rows for one collection's Q tables q [Q_SIZE]."""
+    rows = []
+    for agent in STRAIGHT_GOALS:
+        cases: dict[str, list] = {}
+        for state, move, case in straight_moves(agent):
+            base = Q_OFFSET[agent] + state * K.N_ACTIONS
+            greedy = int(np.argmax(q[base : base + K.N_ACTIONS]))
+            cases.setdefault(case, []).append((greedy == move, _angle(greedy, move) <= 1))
+        for case, hits in cases.items():
+            rows.append(AgentRow(AGENT_NAMES[agent], case, len(hits), sum(h for h, _ in hits), sum(n for _, n in hits)))
+    return rows
+
+
+def capacity_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: float | None = None) -> dict:
+    """The paper's nets (plan.learn's hidden units and activation) fitted to a q-table's values on the
+    states the table's greedy policy visits, then scored beside it (same houses, the plan's protocol).
+
+    Returns the two scores with intervals, the fit's error on held-out visited states, and how often
+    the nets' greedy action is the table's there.
+    """
+    from wlcli.experiment.plan import method_recipe
+    from wlcli.fullspace.methods import NET_PREFIX
+    from wlcli.fullspace.nets import NetStack, hot_indices
+    from wlcli.learning import LearnConfig
+    from wlcli.recipe import build
+    from wlcli.selection.registry import get_method
+    from wlcli.world.engine import HouseBatch
+
+    seq = root(plan.seed)
+    table_m, q_m = get_method("q-table"), get_method("q")
+    own = method_recipe("q-table")  # the table learns as its own recipe says (its tuned rate)
+    table_learning = build(LearnConfig, plan.learn, own.learn if own else {}, "recipes/paper/q-table.toml [learn]")
+    table = learn(table_m, np.ones(8), plan.world, table_learning, child(seq, 20))
+    values = table.extra["table"][0].reshape(-1, K.N_ACTIONS)
+    # the states the table's greedy policy visits, in houses of their own
+    obs = _greedy_states(values, plan.world, samples, child(seq, 21), HouseBatch)
+    rng = np.random.default_rng(child(seq, 22))
+    order = rng.permutation(len(obs))
+    fit, test = obs[order[: int(0.8 * len(obs))]], obs[order[int(0.8 * len(obs)) :]]
+    index = _full_index(fit)
+    hot = hot_indices(fit)
+    T = len(fit) * K.N_ACTIONS
+    X = np.repeat(hot, K.N_ACTIONS, axis=0)
+    A = np.tile(np.arange(K.N_ACTIONS), len(fit))
+    R = values[np.repeat(index, K.N_ACTIONS), A].astype(np.float32)
+    shuffle = rng.permutation(T)  # supervised: no trajectory to follow backward
+    X, A, R = X[shuffle][None], A[shuffle][None], R[shuffle][None]
+    L = plan.learn
+    nets = NetStack.create(1, K.N_ACTIONS, L.hidden, L.net_init, [np.random.default_rng(child(seq, 23))], L.activation)
+    nets.replay_q(X, A, R, X, sweeps, lr or L.net_lr, 0.0)
+    predicted = nets.values_obs(test[None])[0].numpy()
+    truth = values[_full_index(test)]
+    learnt = replace(table, method="q", extra={**nets.arrays(NET_PREFIX), "activation": np.array(L.activation)})
+    learnt.extra["replay_updates"] = np.array([sweeps * T])
+    out = {"samples": int(len(obs)), "sweeps": sweeps, "lr": float(lr or L.net_lr), "hidden": L.hidden}
+    for name, method, collection in (("table", table_m, table), ("nets", q_m, learnt)):
+        ev = evaluate(method, collection, plan.world, plan.protocol, plan.seed)
+        s = summary(method, collection, ev, 0, plan.seed, plan.world)
+        out[name] = {"score": s["score_per_100"], "ci95": s["ci95"], "stuck_rate": s["stuck_rate"]}
+    out["fit_rmse"] = float(np.sqrt(((predicted - truth) ** 2).mean()))
+    out["value_sd"] = float(truth.std())
+    out["greedy_agreement"] = float((predicted.argmax(1) == truth.argmax(1)).mean())
+    return out
+
+
+def _full_index(obs: np.ndarray) -> np.ndarray:
+    return np.ravel_multi_index(tuple(np.asarray(obs).T), tuple(K.STATE_NVEC))
+
+
+def _greedy_states(values: np.ndarray, world, samples: int, seed, HouseBatch) -> np.ndarray:
+    """States visited by the table's greedy policy: 100 worlds of their own, `samples` states in all."""
+    B = 100
+    batch = HouseBatch(world, seeds=[child(seed, b) for b in range(B)])
+    out = np.zeros((samples, 8), np.int64)
+    n = 0
+    while n < samples:
+        take = min(B, samples - n)
+        out[n : n + take] = batch.obs[:take]
+        n += take
+        batch.step(values[_full_index(batch.obs)].argmax(1))
+    return out
