@@ -82,11 +82,11 @@ def test_compare_rerun_runs_only_what_is_missing(tmp_path, monkeypatch):
     runs = fixture(tmp_path)
     have = set(core.load_records(runs).records)
     calls = []
-    import wlcli.cli.evaluate as ev_cli
-    import wlcli.cli.evolve as evo_cli
+    import wlcli.experiment.jobs as jobs
 
-    monkeypatch.setattr(evo_cli, "evolve", lambda **kw: calls.append(("evolve", Path(kw["out"]).name)))
-    monkeypatch.setattr(ev_cli, "evaluate", lambda **kw: calls.append(("evaluate", Path(kw["out_dir"]).name)))
+    monkeypatch.setattr(
+        jobs, "run_job", lambda job: calls.append(("evolve" if job.searched else "evaluate", Path(job.folder).name))
+    )
     args = ["compare", "--runs", str(runs), "--out", str(tmp_path / "t"), "--no-figures", "--rerun", "--scale", "quick"]
     assert runner.invoke(app, args).exit_code == 0
     want = [n for n in core.ROW_ORDER if n not in have]

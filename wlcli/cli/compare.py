@@ -103,58 +103,30 @@ def compare(
 
 
 def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_address: str | None, world: str) -> None:
-    """Run what `runs` lacks: a search for the searched methods, a train-and-score for the rest.
-
-    The default world's runs go in `runs`, another world's in `runs/<world>`.
-    """
-    from wlcli.cli.evaluate import evaluate
-    from wlcli.cli.evolve import evolve
+    """Run what `runs` lacks, as `make reproduce` runs it: a search for the searched methods, a train
+    and score for the rest, each with its own recipe (`experiment.jobs`). Another world's runs go in
+    `runs/<world>`; a search cut short is continued."""
     from wlcli.experiment.collection import SCALES
-    from wlcli.recipe import load_world, recipes_dir
+    from wlcli.experiment.jobs import EXECUTORS, Job, run_jobs
+    from wlcli.recipe import load_world
     from wlcli.results import compare as core
     from wlcli.selection.registry import METHODS
 
     if scale not in SCALES:
         raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
-    if executor not in ("local", "ray"):
-        raise WlError(f"--executor {executor!r}: allowed are local, ray")
+    if executor not in EXECUTORS:
+        raise WlError(f"--executor {executor!r}: allowed are {', '.join(EXECUTORS)}")
     world_key = load_world(world).name
     if world_key != core.DEFAULT_WORLD:  # another world's runs go in a folder of their own, never over these
         runs = runs / Path(world_key).stem
     have = core.load_records(runs, world_key).records if runs.is_dir() else {}
     missing = [name for name in core.ROW_ORDER if name not in have]
     console.print(f"--rerun: {len(missing)} missing ({', '.join(missing) or 'none'}), scale {scale}")
-    for name in missing:
-        recipe = recipes_dir() / "paper" / f"{name}.toml"
-        recipe_arg = str(recipe) if recipe.is_file() else None
-        method = None if recipe_arg else name
-        if METHODS[name].searched:
-            folder = runs / f"evolve-{name}"
-            search = dict(seed=seed, scale=scale, sets=[], workers=workers, executor=executor, ray_address=ray_address)
-            search["world"] = world
-            search.update(share_q=None, fitness_repeats=None, rescore=None, population=None, generations=None)
-            search.update(finalists=None, rank=None)  # the recipe's [search] settings, as make reproduce uses them
-            if folder.exists():  # an interrupted search: continue it
-                evolve(method=None, out=None, recipe=None, resume=folder, **{**search, "world": None})
-            else:
-                evolve(method=method, out=folder, recipe=recipe_arg, resume=None, **search)
-        else:
-            evaluate(
-                method=method,
-                run=None,
-                weights=None,
-                recipe=recipe_arg,
-                steps=None,
-                houses=None,
-                seeds=None,
-                seed=seed,
-                scale=scale,
-                sets=[],
-                world=world,
-                device=None,
-                json_out=False,
-                out_dir=runs / name,
-            )
+    jobs = [
+        Job(str(runs / (f"evolve-{name}" if METHODS[name].searched else name)), name, world, seed, None, scale)
+        for name in missing
+    ]
+    run_jobs(jobs, executor, workers, ray_address, on_done=lambda j: console.print(f"[dim]{j.folder}[/]"))
 
 
 def _show(name: str, df) -> None:

@@ -42,6 +42,7 @@ def curve(
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
     world: str = options.WORLD,
+    defaults: bool = options.DEFAULTS,
     out: Path = typer.Option(Path("results/curves"), "--out", help="Folder of the curves' CSVs (METHOD.csv)."),
     figure: Path = typer.Option(
         None, "--figure", help="Draw every curve under --out into this PNG (e.g. results/figures/learning_curves.png)."
@@ -57,7 +58,9 @@ def curve(
     seed_list = parse_seeds(seeds)
     if repeats < 2:
         raise WlError(f"--repeats {repeats} is out of range: allowed is at least 2 (an interval needs two)")
-    plan = resolve(method, weights, recipe, seed_list[0], scale, repeats=repeats, sets=sets, world=world)
+    plan = resolve(
+        method, weights, recipe, seed_list[0], scale, repeats=repeats, sets=sets, world=world, defaults=defaults
+    )
     if strengths_from is not None:
         from wlcli.experiment.tune import strengths_from as saved
         from wlcli.recipe import recipes_dir

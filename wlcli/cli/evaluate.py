@@ -29,6 +29,7 @@ def evaluate(
     sets: list[str] = options.SET,
     world: str = options.WORLD,
     device: str = options.DEVICE,
+    defaults: bool = options.DEFAULTS,
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
     out_dir: Path = typer.Option(None, "--out", help="Also save the result record here (for `wl compare`)."),
 ) -> None:
@@ -53,7 +54,9 @@ def evaluate(
         plan.world_name = saved.get("world_name", "default")
         plan.weights = np.asarray(saved["weights"])
     else:
-        plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds, sets, device, world)
+        plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds, sets, device, world, defaults)
+        if not json_out:
+            _sources(plan)
         with console.status(f"learning {plan.method.name} ({describe(plan)})"):
             learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
     with console.status(f"scoring {plan.method.name}: {plan.protocol.repeats} x {plan.protocol.steps} steps"):
@@ -103,3 +106,13 @@ def _print(out: dict) -> None:
     console.print(table)
     console.print(breakdown_table(out))
     console.print(f"[dim]seed {out['seed']}, scale {out['scale']}, {out['wall_s']:.1f} s[/]")
+
+
+def _sources(plan) -> None:
+    """One line each: where the strengths and the learning settings of a resolved plan come from."""
+    from rich.markup import escape
+
+    if plan.method.searched:
+        console.print(f"[dim]strengths: {escape(plan.weights_from)}[/]", highlight=False, soft_wrap=True)
+    if plan.method.uses_q or plan.method.full_space:
+        console.print(f"[dim]learning settings: {escape(plan.learn_from)}[/]", highlight=False, soft_wrap=True)

@@ -26,6 +26,7 @@ def evolve(
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
     world: str = options.WORLD,
+    defaults: bool = options.DEFAULTS,
     resume: Path = typer.Option(None, "--resume", help="Continue the search in this run folder."),
     workers: int = typer.Option(0, "--workers", min=0, help="Worker processes (local) or tasks per generation (ray)."),
     executor: str = typer.Option("local", "--executor", help="local (in-process / --workers processes) or ray."),
@@ -67,7 +68,10 @@ def evolve(
         folder = resume
         state = core.load_state(folder)
     else:
-        plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world)
+        plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world, defaults=defaults)
+        from rich.markup import escape
+
+        console.print(f"[dim]learning settings: {escape(plan.learn_from)}[/]", highlight=False)
         ga = pipeline.search_config(
             plan,
             population=population,

@@ -15,7 +15,12 @@ def check_seed(value: int | None) -> int | None:
 
 
 METHOD = typer.Option(None, "--method", "-m", help="Selection method (see `wl methods`).")
-WEIGHTS = typer.Option(None, "--weights", help="Strengths, e.g. d=0.87,p=0.01,c=0.54,w=0.01,u=1,s=0.08,m=0.74,f=0.34")
+WEIGHTS = typer.Option(
+    None,
+    "--weights",
+    help="Strengths, e.g. d=0.87,p=0.01,c=0.54,w=0.01,u=1,s=0.08,m=0.74,f=0.34, or 'paper' for the paper's "
+    "collection. Default: the collection the committed search found in the world, else the paper's.",
+)
 RECIPE = typer.Option(None, "--recipe", help="A recipe TOML (recipes/paper/*.toml).")
 SEED = typer.Option(0, "--seed", callback=check_seed, help="Root seed (0 or more): same seed, same result.")
 SCALE = typer.Option("paper", "--scale", help="paper: the paper's sizes; quick: the same pipeline in seconds.")
@@ -33,4 +38,10 @@ WORLD = typer.Option(
 )
 DEVICE = typer.Option(
     None, "--device", help="torch device for the full-space methods' nets (cpu, cuda, ...); default cpu."
+)
+DEFAULTS = typer.Option(
+    False,
+    "--defaults",
+    help="LearnConfig's untuned defaults and strengths all 1, instead of the method as this project knows it "
+    "best (its recipe's tuned settings, the collection its committed search found).",
 )

@@ -23,6 +23,7 @@ def train(
     sets: list[str] = options.SET,
     world: str = options.WORLD,
     device: str = options.DEVICE,
+    defaults: bool = options.DEFAULTS,
     out: Path = typer.Option(None, "--out", help="Run folder to create (default runs/<method>-<time>)."),
 ) -> None:
     """Learn a collection's Q (and W) tables; save them with their config and seed."""
@@ -31,7 +32,10 @@ def train(
     from wlcli.experiment.plan import describe, resolve
     from wlcli.results.store import save_run
 
-    plan = resolve(method, weights, recipe, seed, scale, sets=sets, device=device, world=world)
+    plan = resolve(method, weights, recipe, seed, scale, sets=sets, device=device, world=world, defaults=defaults)
+    from wlcli.cli.evaluate import _sources
+
+    _sources(plan)
     folder = out or Path("runs") / f"{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
     start = time.perf_counter()
     with console.status(f"learning {plan.method.name} ({describe(plan)})"):

@@ -30,8 +30,9 @@ class Job:
     world: str
     """A world preset's name or a world file."""
     seed: int
-    repeats: int = 20
-    """Held-out protocol repetitions of a scored method (a search takes its recipe's final_repeats)."""
+    repeats: int | None = 20
+    """Held-out protocol repetitions of a scored method, None for the scale's (a search takes its
+    recipe's final_repeats)."""
     scale: str = "paper"
     recipe: str | None = None
     """Default: the method's own recipe, recipes/paper/METHOD.toml, where it ships one."""

@@ -9,6 +9,7 @@ import numpy as np
 
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
+from wlcli.experiment import known
 from wlcli.learning import SCALES, SIZE_KEYS, LearnConfig, Protocol, configs_dict, parse_weights
 from wlcli.recipe import Recipe, build, load_recipe, load_world
 from wlcli.selection.registry import Method, get_method
@@ -33,6 +34,10 @@ class Plan:
     """The world preset's name, or the world file's path."""
     tune: dict | None = None
     """The [tune] table of the recipe whose [learn] settings apply: the tuning budget behind them."""
+    weights_from: str = ""
+    """Where the strengths come from: the search found them, the paper's collection, --weights, ..."""
+    learn_from: str = ""
+    """Where the learning settings come from: a recipe's [learn], or the untuned defaults."""
 
     def to_dict(self) -> dict:
         return {
@@ -44,6 +49,8 @@ class Plan:
             "sets": list(self.sets or []),
             "world_name": self.world_name,
             "tune": dict(self.tune or {}),
+            "weights_from": self.weights_from,
+            "learn_from": self.learn_from,
             **configs_dict(self.world, self.learn, self.protocol),
         }
 
@@ -60,8 +67,15 @@ def resolve(
     sets: list[str] | None = None,
     device: str | None = None,
     world: str | None = None,
+    defaults: bool = False,
 ) -> Plan:
     """Options beat the recipe, the recipe beats the scale's sizes, which beat the defaults.
+
+    `--method M` without a recipe means M as this project knows it best (issue 20): M's own
+    recipe (recipes/paper/M.toml: its tuned [learn], its [search]) and, for a searched method
+    whose strengths are not given, the collection the committed search found in the chosen world
+    (`found_collection`), else the paper's. `weights` "paper" is the paper's collection (the
+    recipe's [weights]); `defaults` is LearnConfig's untuned defaults and strengths all 1.
 
     `sets` are `--set SECTION.KEY=VALUE` overrides, applied over the recipe's sections. The world
     is `world` (a preset name or a world file), else the recipe's preset, else `default`; the
@@ -75,29 +89,23 @@ def resolve(
         raise WlError("no method: give --method or a --recipe that names one")
     if recipe and method and method != recipe.method:
         raise WlError(f"--method {method} contradicts the recipe's method {recipe.method}")
+    if recipe and defaults:
+        raise WlError("--defaults and --recipe: give one (--defaults means no recipe's settings)")
     m = get_method(name)
-    if weights:
-        r = parse_weights(weights)
-    elif recipe is not None and recipe.weights is not None:
-        r = recipe.weights
-    else:
-        r = DEFAULT_WEIGHTS
+    # The recipe whose sections apply: the one given, else the method's own (none with --defaults).
+    source = recipe if recipe is not None else (None if defaults else method_recipe(m.name))
     learn0, protocol0 = SCALES[scale]
-    where = recipe.path if recipe else "recipe"
-    base = load_world(world or (recipe.world_preset if recipe else None))
-    world = build(WorldConfig, base.config, recipe.world if recipe else {}, f"{where} [world]")
-    # The learning settings: the recipe's [learn], else those of the method's own paper recipe
-    # (the tuned ones, docs/tune.md), so `--method M` learns as `--recipe M` does.
-    learn_from = recipe if recipe is not None else method_recipe(m.name)
-    learn_where = learn_from.path if learn_from else where
-    learn = build(LearnConfig, learn0, learn_from.learn if learn_from else {}, f"{learn_where} [learn]")
+    where = source.path if source else "recipe"
+    base = load_world(world or (source.world_preset if source else None))
+    world_cfg = build(WorldConfig, base.config, source.world if source else {}, f"{where} [world]")
+    learn = build(LearnConfig, learn0, source.learn if source else {}, f"{where} [learn]")
     if scale != "paper":  # a recipe describes a paper-scale run: the scale's amounts of experience win
         learn = replace(learn, **{k: getattr(learn0, k) for k in SIZE_KEYS})
-    protocol = build(Protocol, protocol0, recipe.evaluate if recipe else {}, f"{where} [evaluate]")
+    protocol = build(Protocol, protocol0, source.evaluate if source else {}, f"{where} [evaluate]")
     over = parse_sets(sets or [])
     if device is not None:
         over["learn"]["device"] = device
-    world = build(WorldConfig, world, over["world"], "--set world")
+    world_cfg = build(WorldConfig, world_cfg, over["world"], "--set world")
     learn = build(LearnConfig, learn, over["learn"], "--set learn")
     protocol = build(Protocol, protocol, over["evaluate"], "--set evaluate")
     if learn.device != "cpu":
@@ -106,18 +114,59 @@ def resolve(
         device_of(learn.device)
     cli = {k: v for k, v in (("steps", steps), ("houses", houses), ("repeats", repeats)) if v is not None}
     protocol = build(Protocol, protocol, cli, "options")
-    world_name = base.name if world == base.config else f"{base.name}+changes"
-    weights = np.asarray(r, dtype=np.float64)
-    tune = dict(learn_from.tune) if learn_from is not None and learn_from.learn else None
-    return Plan(m, weights, world, learn, protocol, seed, scale, recipe, list(sets or []), world_name, tune)
+    world_name = base.name if world_cfg == base.config else f"{base.name}+changes"
+    r, weights_from = _strengths(m, weights, recipe, source, world_name, defaults)
+    tune = dict(source.tune) if source is not None and source.learn else None
+    learn_from = f"{known.short(source.path)} [learn]" if source is not None and source.learn else known.UNTUNED
+    return Plan(
+        m,
+        np.asarray(r, dtype=np.float64),
+        world_cfg,
+        learn,
+        protocol,
+        seed,
+        scale,
+        source,
+        list(sets or []),
+        world_name,
+        tune,
+        weights_from,
+        learn_from,
+    )
+
+
+PAPER = "paper"
+"""`--weights paper`: the paper's collection of the method (its recipe's [weights])."""
+
+
+def _strengths(m: Method, weights: str | None, recipe, source, world_name: str, defaults: bool):
+    """(strengths [8], where they come from), by the rules of `resolve`."""
+    if weights == PAPER:
+        paper = recipe if recipe is not None else method_recipe(m.name)
+        if paper is None or paper.weights is None:
+            raise WlError(f"--weights paper: {m.name} has no collection of the paper's (no [weights] in its recipe)")
+        return paper.weights, f"the paper's collection ({known.short(paper.path)} [weights])"
+    if weights:
+        return parse_weights(weights), "--weights"
+    if recipe is not None and recipe.weights is not None:
+        return recipe.weights, f"{known.short(recipe.path)} [weights]"
+    if not m.searched:
+        return DEFAULT_WEIGHTS, "n/applicable"
+    if defaults:
+        return DEFAULT_WEIGHTS, "all 1 (--defaults)"
+    found = known.found_collection(m.name, world_name)
+    if found is not None:
+        return np.array(found[0]), found[1]
+    if source is not None and source.weights is not None:
+        why = f"no search of {m.name} in world {world_name} is committed"
+        return source.weights, f"the paper's collection ({known.short(source.path)} [weights]): {why}"
+    return DEFAULT_WEIGHTS, f"all 1: no search of {m.name} in world {world_name} is committed"
 
 
 def method_recipe(name: str) -> Recipe | None:
     """The method's own recipe, recipes/paper/NAME.toml, if it ships one."""
-    from wlcli.recipe import recipes_dir
-
-    path = recipes_dir() / "paper" / f"{name}.toml"
-    return load_recipe(path) if path.is_file() else None
+    path = known.method_recipe_file(name)
+    return load_recipe(path) if path is not None else None
 
 
 SET_SECTIONS = ("world", "learn", "evaluate")

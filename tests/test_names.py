@@ -1,0 +1,88 @@
+"""`--method M` is M as this project knows it best (issue 20): its recipe's tuned settings and the
+collection the committed search found; the paper's collection and the untuned defaults one flag away."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from wlcli.cli import app
+from wlcli.experiment.plan import resolve
+from wlcli.learning import LearnConfig
+from wlcli.recipe import load_recipe
+from wlcli.selection.registry import METHODS
+
+runner = CliRunner()
+RUNS = Path("results/runs")
+SEARCHED = [m for m in METHODS if METHODS[m].searched]
+TRAINED = ["q", "hierarchical", "q-table", "agent-hierarchy"]
+
+
+def _record(folder: str) -> dict:
+    return json.loads((RUNS / folder / "result.json").read_text())
+
+
+def _same_learning(plan, saved: dict) -> bool:
+    """The plan learns as the record did: every setting it saved, and any added since at its default."""
+    mine, bare = asdict(plan.learn), asdict(LearnConfig())
+    return all(mine[k] == saved.get(k, bare[k]) for k in mine) and set(saved) <= set(mine)
+
+
+@pytest.mark.parametrize("name", SEARCHED)
+def test_a_searched_method_resolves_to_its_row_of_make_reproduce(name):
+    rec = _record(f"evolve-{name}")
+    plan = resolve(name, None, None, 1, "paper")
+    weights = np.array(list(rec["summary"]["weights"].values()))
+    assert np.array_equal(plan.weights, weights), name
+    assert _same_learning(plan, rec["config"]["learn"])
+    assert f"results/runs/evolve-{name}" in plan.weights_from and "[learn]" in plan.learn_from
+
+
+@pytest.mark.parametrize("name", TRAINED)
+def test_a_trained_method_resolves_to_the_settings_of_its_row(name):
+    rec = _record(name)
+    assert _same_learning(resolve(name, None, None, 1, "paper"), rec["config"]["learn"])
+
+
+def test_the_papers_collection_and_the_defaults_are_one_flag_away():
+    paper = resolve("wq", "paper", None, 1, "paper")
+    assert np.array_equal(paper.weights, load_recipe("wq").weights) and "paper's collection" in paper.weights_from
+    bare = resolve("wq", None, None, 1, "paper", defaults=True)
+    assert np.array_equal(bare.weights, np.ones(8)) and bare.learn == LearnConfig()
+    assert "untuned" in bare.learn_from
+    result = runner.invoke(app, ["evaluate", "-m", "q", "--weights", "paper", "--scale", "quick"])
+    assert result.exit_code == 2 and "no collection of the paper's" in result.output
+
+
+def test_a_world_without_a_committed_search_falls_back_to_the_papers_collection():
+    plan = resolve("negotiated", None, None, 1, "paper", sets=["world.p_dirt=0.5"])
+    assert plan.world_name == "default+changes"
+    assert np.array_equal(plan.weights, load_recipe("negotiated").weights)
+    assert "no search of negotiated in world default+changes" in plan.weights_from
+
+
+def test_evolve_by_name_searches_with_the_recipes_settings(tmp_path):
+    out = tmp_path / "run"
+    args = ["evolve", "-m", "negotiated", "--scale", "quick", "--population", "3", "--generations", "1"]
+    result = runner.invoke(app, [*args, "--finalists", "0", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    config = json.loads((out / "config.json").read_text())
+    own = load_recipe("negotiated")
+    assert config["learn"]["alpha"] == own.learn["alpha"] and config["learn"]["q_init"] == own.learn["q_init"]
+    assert config["ga"]["share_q"] == own.search["share_q"] and config["recipe"].endswith("negotiated.toml")
+    assert "[learn]" in config["learn_from"]
+    saved = json.loads((out / "result.json").read_text())
+    assert saved["method"] == "negotiated"
+
+
+def test_a_run_names_where_its_strengths_and_settings_came_from(tmp_path):
+    result = runner.invoke(app, ["evaluate", "-m", "wq", "--scale", "quick", "--seeds", "2", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert "strengths: the collection the committed search found (results/runs/evolve-wq" in result.output
+    config = json.loads((tmp_path / "result.json").read_text())["config"]
+    assert "results/runs/evolve-wq" in config["weights_from"] and config["learn_from"].endswith("[learn]")
