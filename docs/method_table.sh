@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# `wl evaluate --method M` for every learned method, as a new user types it (issue 20): seed 1, 20
+# repetitions, default world; prints a Markdown row per method. Run: bash docs/method_table.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROW='import json, sys
+d = json.loads(sys.stdin.read())
+c = d["config"]
+lo, hi = d["ci95"]
+print("| %s | %.2f [%.2f, %.2f] | %s | %s |" % (d["method"], d["score_per_100"], lo, hi, c["weights_from"], c["learn_from"]))'
+echo "| method | score [95% CI] | strengths from | settings from |"
+echo "| --- | --- | --- | --- |"
+for m in random q hierarchical q-table agent-hierarchy wq negotiated w-learning collective-happiness collective-unhappiness w-learning-full; do
+  .venv/bin/wl evaluate --method "$m" --seed 1 --seeds 20 --json | .venv/bin/python -c "$ROW"
+done
