@@ -248,7 +248,8 @@ def map_figure(tidy: pd.DataFrame, calibration: pd.DataFrame, grid, path: Path) 
     columns = [(s, w) for s in grid.axes["wall_slide"] for w in grid.axes["internal_walls"]]
     ncol = 3
     nrow = -(-len(methods) // ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.3 * nrow), squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.4 * ncol, 3.9 * nrow), squeeze=False)
+    fig.subplots_adjust(hspace=0.6, wspace=0.3)
     cmap = plt.get_cmap("RdBu")
     norm = matplotlib.colors.TwoSlopeNorm(vmin=-1.0, vcenter=1.0, vmax=2.5)
     for ax, method in zip(axes.flat, methods):
