@@ -209,3 +209,28 @@ def test_the_map_end_to_end_at_quick_scale(tmp_path):
     assert "every W-method > hand-coded" in claims and "not run" in claims  # negotiated is not in this grid
     again = runner.invoke(app, [*args, "--cells", "noise0.30-noslide-walls1", "--steps", "run"])
     assert again.exit_code == 0 and "0 to run" in again.output
+
+
+def test_jobs_as_ray_tasks_give_the_records_jobs_in_process_give(tmp_path):
+    pytest.importorskip("ray")
+    import ray
+
+    from wlcli.experiment.jobs import run_jobs
+
+    def jobs(root):
+        return [
+            Job(str(root / "wq"), "wq", "default", seed=4, repeats=2, scale="quick"),
+            Job(str(root / "hand-coded"), "hand-coded", "default", seed=4, repeats=2, scale="quick"),
+        ]
+
+    run_jobs(jobs(tmp_path / "local"))
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        done = []
+        run_jobs(jobs(tmp_path / "ray"), executor="ray", workers=1, on_done=done.append)
+    finally:
+        ray.shutdown()
+    assert sorted(j.method for j in done) == ["hand-coded", "wq"]
+    for name in ("wq", "hand-coded"):
+        a, b = (json.loads((tmp_path / k / name / "result.json").read_text())["summary"] for k in ("local", "ray"))
+        assert a["scores"] == b["scores"] and a["weights"] == b["weights"]
