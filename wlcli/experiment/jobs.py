@@ -13,7 +13,7 @@ record an uninterrupted one gives.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from wlcli.errors import WlError
 from wlcli.experiment import pipeline
@@ -120,8 +120,3 @@ def run_jobs(
         if on_done is not None:
             on_done(refs[ready[0]])
     return todo
-
-
-def job_dict(job: Job) -> dict:
-    """A job as plain data (for a listing or a log)."""
-    return asdict(job)

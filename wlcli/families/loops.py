@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
+from numba import njit
+
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
 from wlcli.selection import agent_hierarchy, hand_coded, hand_coded_plus, negotiated, random_policy, w_learning, wq
 from wlcli.selection import collective_happiness as ch
@@ -103,6 +105,25 @@ def learn_range(lo, hi, method, phases, world, tables, rates, scratch, counts):
     return -1
 
 
+@njit(cache=True, inline="always")
+def exploited_step(b, t, k, prev, action, world, scores):
+    """One step of an exploiting loop, counted: agent k's win, a leader switch (k unlike the step
+    before's `prev`), the trace; then the world steps with `action` and its events are added up.
+    Returns the step's global reward. Both families' `exploit_range` call it."""
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
+    if k >= 0:
+        scores.wins[b, k] += 1
+    if t > 0 and k != prev:
+        scores.switches[b] += 1
+    if t < scores.trace_winner.shape[1]:
+        scores.trace_winner[b, t] = k
+        scores.trace_action[b, t] = action
+    reward = K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+    for e in range(K.N_EVENTS):
+        scores.event_totals[b, e] += events[b, e]
+    return reward
+
+
 @K.hot
 def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
     """Worlds lo..hi-1 run collection cid[b] with no learning for steps[b] steps.
@@ -113,9 +134,8 @@ def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
     If trace_winner has columns, world b's first columns' worth of winners and actions are kept.
     event_totals[b, e] adds up event e over the steps (the score's breakdown).
     """
-    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
-    totals, wins, switches, comp_hist, updates, trace_winner, trace_action, event_totals = scores
-    n_trace = trace_winner.shape[1]
+    obs = world[6]
+    totals, comp_hist, updates = scores.totals, scores.comp_hist, scores.updates
     for b in range(lo, hi):
         c = cid[b]
         prev = -2
@@ -145,17 +165,8 @@ def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
                 action, k = agent_hierarchy.choose(q, c, xs, obs, b)
             else:
                 action, k = cu.choose(q, wt, c, xs, b)
-            if k >= 0:
-                wins[b, k] += 1
-            if t > 0 and k != prev:
-                switches[b] += 1
-            prev = k
             updates[b] += upd
-            if t < n_trace:
-                trace_winner[b, t] = k
-                trace_action[b, t] = action
-            total += K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
-            for e in range(K.N_EVENTS):
-                event_totals[b, e] += events[b, e]
+            total += exploited_step(b, t, k, prev, action, world, scores)
+            prev = k
         totals[b] = total
     return -1

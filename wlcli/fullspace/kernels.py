@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
+from wlcli.families.loops import exploited_step
 from wlcli.fullspace.lanes import LANES, lane_backward, lane_dot, lane_errors
 from wlcli.fullspace.tanh32 import tanh32
 from wlcli.world import kernels as K
@@ -292,10 +293,8 @@ def exploit_range(lo, hi, kind, steps, world, W1, b1, w2, b2, M, relu, table, q,
     the action nets (Q_NET), the switch obeying agents[i] (HIERARCHICAL), the W nets' winner
     (W_FULL) or the full table (TABLE). `scores` as the tabular `exploit_range` fills them.
     """
-    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
-    totals, wins, switches, comp_hist, updates, trace_winner, trace_action, event_totals = scores
+    obs = world[6]
     z, v, xs, hot = scratch
-    n_trace = trace_winner.shape[1]
     for b in range(lo, hi):
         c = cid[b]
         prev = -2
@@ -312,18 +311,9 @@ def exploit_range(lo, hi, kind, steps, world, W1, b1, w2, b2, M, relu, table, q,
                 if kind != Q_NET:
                     k = agents[pick]
                     action, _ = best_action(q, c, k, agent_state(k, obs, b))
-            if k >= 0:
-                wins[b, k] += 1
-            if t > 0 and k != prev:
-                switches[b] += 1
+            total += exploited_step(b, t, k, prev, action, world, scores)
             prev = k
-            if t < n_trace:
-                trace_winner[b, t] = k
-                trace_action[b, t] = action
-            total += K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
-            for e in range(K.N_EVENTS):
-                event_totals[b, e] += events[b, e]
-        totals[b] = total
+        scores.totals[b] = total
     return -1
 
 

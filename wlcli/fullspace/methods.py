@@ -29,7 +29,6 @@ Learning, per method (choices the paper leaves open are LearnConfig fields, docs
 
 from __future__ import annotations
 
-from collections import namedtuple
 from contextlib import contextmanager
 from dataclasses import replace
 
@@ -38,6 +37,7 @@ import torch
 
 from wlcli.agents.collection import HIERARCHICAL_AGENTS, N_AGENTS, N_STATES, Q_SIZE
 from wlcli.errors import WlError
+from wlcli.families.loops import Scores
 from wlcli.fullspace import kernels as FK
 from wlcli.fullspace.nets import NetStack, hot_indices
 from wlcli.learning import MAX_ROUNDS, Learnt, child, gather, root
@@ -370,7 +370,7 @@ def _evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: i
     steps = np.tile(split_steps(protocol.steps, H), C * K_)
     policy = Policy(method, learnt, device)
     n_trace = min(trace_steps, int(steps.min()))
-    scores = _Scores(
+    scores = Scores(
         np.zeros(B),
         np.zeros((B, N_AGENTS), np.int64),
         np.zeros(B, np.int64),
@@ -387,9 +387,6 @@ def _evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: i
     else:
         _exploit_in_torch(method, policy, batch, cid, C, steps, scores)
     return gather(method, protocol, C, *scores[:1], steps, *scores[1:])
-
-
-_Scores = namedtuple("_Scores", "totals wins switches comp_hist updates trace_winner trace_action event_totals")
 
 
 def _exploit_in_torch(method, policy, batch, cid, C, steps, scores) -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import pandas as pd
 
 from wlcli.results.compare import PAPER_ORDERINGS, ROW_ORDER, ordering_verdict, to_markdown
-from wlcli.selection.registry import METHODS
 
 W_METHODS = ("wq", "w-learning", "negotiated")
 """The W-methods the paper tested that the map runs (w-learning-full is left out, docs/map.md)."""
@@ -193,7 +192,3 @@ def map_markdown(grid, cells) -> str:
 
 def _fmt(v, digits: int) -> str:
     return "-" if v is None or (isinstance(v, float) and pd.isna(v)) else f"{v:.{digits}f}"
-
-
-def method_title(name: str) -> str:
-    return METHODS[name].title
