@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes runs runs-presets runs-tables
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -115,3 +115,24 @@ probes: install
 	for h in 10 20 80; do $(BIN)/wl probe capacity --seed 1 --set learn.hidden=$$h --set evaluate.repeats=20 \
 		--out $(PROBE_DIR)/capacity-hidden$$h || exit 1; done
 	$(BIN)/python docs/probe_table.py
+
+# Independent runs (issue 23, docs/claims.md): N whole pipelines of every method in WORLD, run k at
+# seed k (run 1 is the single-run table of `make reproduce`), resumable job by job, into
+# results/independent/WORLD/run-KK/METHOD; then the across-runs tables (results/tables/across_runs.*,
+# claims.*) and figures over every world there. EXECUTOR=ray spreads the jobs over a Ray cluster.
+N ?= 10
+WORLD ?= default
+RUNS_DIR := results/independent
+runs: install
+	$(BIN)/wl runs --world $(WORLD) --n $(N) --out $(RUNS_DIR) --executor $(EXECUTOR)
+
+# Every preset: N_DEFAULT runs in the default world, N_OTHER in each other preset, then the tables.
+N_DEFAULT ?= 10
+N_OTHER ?= 5
+runs-presets: install
+	$(BIN)/wl runs --world default --n $(N_DEFAULT) --out $(RUNS_DIR) --executor $(EXECUTOR) --steps run
+	for w in $(SENSITIVITY_WORLDS); do $(BIN)/wl runs --world $$w --n $(N_OTHER) --out $(RUNS_DIR) --executor $(EXECUTOR) --steps run || exit 1; done
+	$(BIN)/wl runs --out $(RUNS_DIR) --steps tables
+
+runs-tables: install
+	$(BIN)/wl runs --out $(RUNS_DIR) --steps tables

@@ -18,6 +18,7 @@ from wlcli.cli import (  # noqa: F401  (each registers its command)
     evolve,
     methods,
     probe,
+    runs,
     train,
     tune,
     watch,

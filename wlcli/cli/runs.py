@@ -1,0 +1,76 @@
+"""`wl runs`: N independent runs of every method in a world (resumable job by job), then the
+across-runs tables, the claims with their probabilities and verdicts, and the figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from wlcli.cli.app import app
+from wlcli.cli.console import console
+from wlcli.errors import WlError
+
+STEPS = ("run", "tables")
+
+
+@app.command("runs")
+def runs(
+    world: str = typer.Option("default", "--world", help="World preset NAME or a world FILE."),
+    n: str = typer.Option("10", "--n", "-n", help="How many independent runs (1 to 1000)."),
+    first: str = typer.Option("1", "--first", help="The first run's number (run k is seeded k)."),
+    out: Path = typer.Option(Path("results/independent"), "--out", help="Runs go to OUT/WORLD/run-KK/METHOD."),
+    methods: str = typer.Option(None, "--methods", help="Only these methods (comma-separated; default all)."),
+    steps: str = typer.Option(",".join(STEPS), "--steps", help="Which steps: run, tables (comma-separated)."),
+    tables: Path = typer.Option(Path("results/tables"), "--tables", help="Where across_runs.* and claims.* go."),
+    figures: Path = typer.Option(Path("results/figures"), "--figures", help="Where the across-runs figures go."),
+    executor: str = typer.Option("local", "--executor", help="local (one job after another) or ray (a task each)."),
+    workers: int = typer.Option(0, "--workers", min=0, help="ray: CPUs per task (default 1)."),
+    ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
+    scale: str = typer.Option("paper", "--scale", help="paper, or quick for a smoke run of the whole pipeline."),
+) -> None:
+    """Run every method N times, independently (run k at seed k), then tabulate across runs.
+
+    Every job resumes: a finished method of a run is skipped, a search cut short continues from
+    its checkpoint. The tables step reads every world under OUT.
+    """
+    from wlcli.experiment import runs as core
+    from wlcli.experiment.jobs import run_jobs
+    from wlcli.learning import SCALES
+
+    chosen = [s.strip() for s in steps.split(",") if s.strip()]
+    bad = [s for s in chosen if s not in STEPS]
+    if bad or not chosen:
+        raise WlError(f"--steps {steps!r}: allowed are {', '.join(STEPS)} (comma-separated)")
+    if scale not in SCALES:
+        raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
+    names = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
+    jobs = core.runs_jobs(world, core.check_n(n), out, names, core.check_n(first, "--first"), scale=scale)
+    if "run" in chosen:
+        from wlcli.experiment.jobs import pending
+
+        todo = pending(jobs)
+        console.print(f"{len(jobs)} jobs ({n} runs) in {world}, {len(todo)} to run ({executor})")
+        columns = (
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[info]}"),
+            TimeElapsedColumn(),
+        )
+        with Progress(*columns, console=console) as progress:
+            task = progress.add_task("runs", total=len(todo), info="")
+            run_jobs(
+                todo,
+                executor,
+                workers,
+                ray_address,
+                on_start=lambda j: progress.update(task, info=str(Path(j.folder).relative_to(out))),
+                on_done=lambda j: progress.advance(task),
+            )
+    if "tables" in chosen:
+        from wlcli.results.claims import write_runs_tables
+
+        written = write_runs_tables(out, tables, figures)
+        console.print("[dim]" + ", ".join(map(str, written)) + "[/]")
