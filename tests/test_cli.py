@@ -12,7 +12,7 @@ from wlcli.cli import app
 runner = CliRunner()
 
 
-COMMANDS = ["bench", "evaluate", "train", "methods", "evolve", "compare", "watch", "tune", "map", "curve"]
+COMMANDS = ["bench", "evaluate", "train", "methods", "evolve", "compare", "watch", "tune", "map", "curve", "runs"]
 
 
 def test_the_list_of_commands_is_complete():

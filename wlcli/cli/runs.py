@@ -70,7 +70,39 @@ def runs(
                 on_done=lambda j: progress.advance(task),
             )
     if "tables" in chosen:
-        from wlcli.results.claims import write_runs_tables
-
         written = write_runs_tables(out, tables, figures)
         console.print("[dim]" + ", ".join(map(str, written)) + "[/]")
+
+
+def write_runs_tables(out: str | Path, tables: str | Path, figures: str | Path | None) -> list[Path]:
+    """across_runs.{md,csv}, claims.{md,csv}, claims_pairs.csv and the figures from every world under `out`."""
+    from wlcli.experiment.runs import read_runs, worlds_in
+    from wlcli.results.claims import across_runs_tidy, claims_tidy, runs_markdown
+    from wlcli.results.store import write_text_atomic
+
+    worlds = worlds_in(out)
+    by_world = {w: read_runs(out, w) for w in worlds}
+    by_world = {w: r for w, r in by_world.items() if r}
+    if not by_world:
+        raise WlError(f"--out {out}: no finished runs to tabulate (run `wl runs` first)")
+    table = across_runs_tidy(by_world)
+    pairs, claims = claims_tidy(by_world)
+    runs_md, claims_md = runs_markdown(table, pairs, claims)
+    tables = Path(tables)
+    tables.mkdir(parents=True, exist_ok=True)
+    files = {
+        "across_runs.md": runs_md,
+        "across_runs.csv": table.to_csv(index=False),
+        "claims.md": claims_md,
+        "claims.csv": claims.to_csv(index=False),
+        "claims_pairs.csv": pairs.to_csv(index=False),
+    }
+    written = []
+    for name, text in files.items():
+        write_text_atomic(tables / name, text)
+        written.append(tables / name)
+    if figures is not None:
+        from wlcli.results.figures import runs_figures
+
+        written += runs_figures(by_world, table, pairs, Path(figures))
+    return written

@@ -307,3 +307,97 @@ def learning_curves(folder: Path, path: Path, references: dict | None = None) ->
         ax.legend(fontsize=6, loc="lower right")
     fig.suptitle("Learning curves: more experience should never make a net worse", fontsize=9)
     return _save(fig, path)
+
+
+def runs_figures(by_world: dict, table: pd.DataFrame, pairs: pd.DataFrame, out: Path) -> list[Path]:
+    """The across-runs figures (issue 23): runs_intervals.png (mean, IQM and median with 95%
+    intervals per method and world, every run as a dot), runs_profiles.png (the fraction of runs
+    above each score, per world) and runs_improvement.png (P(X > Y) with its interval for each of
+    the paper's orderings, per world)."""
+    from wlcli.results.claims import run_scores
+    from wlcli.results.stats import performance_profile
+
+    written = []
+    worlds = list(dict.fromkeys(table.world))
+    if not worlds:
+        return written
+    aggs = (("mean", "Mean"), ("iqm", "IQM"), ("median", "Median"))
+    fig, axes = plt.subplots(
+        len(worlds), 3, figsize=(12, 0.32 * len(ROW_ORDER) * len(worlds) + 1.0), squeeze=False, sharey="row"
+    )
+    for i, world in enumerate(worlds):
+        sub = table[table.world == world].reset_index(drop=True)
+        ys = np.arange(len(sub))[::-1]
+        for j, (agg, label) in enumerate(aggs):
+            ax = axes[i, j]
+            for y, r in zip(ys, sub.itertuples(index=False)):
+                lo, hi, pt = getattr(r, f"{agg}_lo"), getattr(r, f"{agg}_hi"), getattr(r, agg)
+                ax.plot([lo, hi], [y, y], lw=6, color="tab:blue", alpha=0.45, solid_capstyle="butt")
+                ax.plot([pt], [y], "|", color="k", ms=12)
+                if j == 0:
+                    xs = run_scores(by_world[world][r.method])
+                    ax.plot(xs, np.full(xs.size, y) + 0.28, ".", color="0.35", ms=3)
+            ax.axvline(0.0, color="0.8", lw=0.8)
+            ax.set_title(f"{label} ({world})", fontsize=9)
+            ax.tick_params(labelsize=7)
+            if i == len(worlds) - 1:
+                ax.set_xlabel("held-out score per 100 steps", fontsize=8)
+        axes[i, 0].set_yticks(ys, [METHODS[m].title for m in sub.method], fontsize=7)
+    fig.suptitle(
+        "Across independent runs: aggregates with stratified-bootstrap 95% intervals (dots: the runs)", fontsize=9
+    )
+    fig.tight_layout()
+    written.append(_save(fig, out / "runs_intervals.png"))
+
+    main = [m for m in ROW_ORDER if m not in ("random", "hand-coded-plus", "agent-hierarchy", "q-table")]
+    fig, axes = plt.subplots(1, len(worlds), figsize=(4.6 * len(worlds), 3.8), squeeze=False)
+    for ax, world in zip(axes[0], worlds):
+        runs = by_world[world]
+        names = [m for m in main if m in runs]
+        if not names:
+            continue
+        values = np.concatenate([run_scores(runs[m]) for m in names])
+        tau = np.linspace(values.min() - 1.0, values.max() + 1.0, 200)
+        for m in names:
+            ax.plot(tau, performance_profile(run_scores(runs[m]), tau), lw=1.2, label=METHODS[m].title)
+        ax.set_title(world, fontsize=9)
+        ax.set_xlabel("score per 100 steps, tau", fontsize=8)
+        ax.set_ylabel("fraction of runs with score > tau", fontsize=8)
+        ax.tick_params(labelsize=7)
+    axes[0, -1].legend(fontsize=6, loc="upper right")
+    fig.suptitle("Performance profiles across independent runs", fontsize=9)
+    fig.tight_layout()
+    written.append(_save(fig, out / "runs_profiles.png"))
+
+    single = pairs[(pairs.verdict != "not run") & (pairs.claim == pairs.comparison)]
+    if len(single):
+        comps = list(dict.fromkeys(single.comparison))
+        scopes = list(dict.fromkeys(single.world))
+        fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(comps) + 1.2))
+        height = 0.8 / max(1, len(scopes))
+        for s, scope in enumerate(scopes):
+            sub = single[single.world == scope].set_index("comparison")
+            for c, comp in enumerate(comps):
+                if comp not in sub.index:
+                    continue
+                r = sub.loc[comp]
+                y = len(comps) - 1 - c + (s - (len(scopes) - 1) / 2) * height
+                ax.plot(
+                    [r.p_lo, r.p_hi],
+                    [y, y],
+                    lw=4,
+                    color=f"C{s}",
+                    alpha=0.6,
+                    solid_capstyle="butt",
+                    label=scope if c == 0 else None,
+                )
+                ax.plot([r.p_improve], [y], "|", color="k", ms=8)
+        ax.axvline(0.5, color="0.4", ls="--", lw=0.8)
+        ax.set_xlim(0, 1)
+        ax.set_yticks(range(len(comps))[::-1], comps, fontsize=7)
+        ax.set_xlabel("P(X > Y) across runs, 95% interval", fontsize=8)
+        ax.legend(fontsize=7, loc="lower right")
+        ax.set_title("The paper's orderings: probability of improvement", fontsize=9)
+        fig.tight_layout()
+        written.append(_save(fig, out / "runs_improvement.png"))
+    return written
