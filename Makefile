@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes runs runs-presets runs-tables
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -12,7 +12,7 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --upgrade pip >/dev/null
-	$(BIN)/pip install -e '.[test,ray]'
+	$(BIN)/pip install -e '.[test,ray,peers]'
 	touch $(STAMP)
 
 test: install
@@ -115,6 +115,14 @@ probes: install
 	for h in 10 20 80; do $(BIN)/wl probe capacity --seed 1 --set learn.hidden=$$h --set evaluate.repeats=20 \
 		--out $(PROBE_DIR)/capacity-hidden$$h || exit 1; done
 	$(BIN)/python docs/probe_table.py
+
+# The peer row (issue 21, docs/neural.md): Stable-Baselines3's DQN at its defaults, trained on
+# wl/HouseRobot-v0 with q's experience (140,000 interactions) and gamma 0.6, scored on the houses
+# of runs PEER_SEEDS (seed k = run k of results/independent); results/peers, results/tables/peers.md.
+PEER_SEEDS ?= 1-3
+peers: install
+	$(BIN)/wl peer --algo dqn --seeds $(PEER_SEEDS) --world default --out results/peers
+	$(BIN)/python docs/peer_table.py
 
 # Independent runs (issue 23, docs/claims.md): N whole pipelines of every method in WORLD, run k at
 # seed k (run 1 is the single-run table of `make reproduce`), resumable job by job, into

@@ -12,7 +12,20 @@ from wlcli.cli import app
 runner = CliRunner()
 
 
-COMMANDS = ["bench", "evaluate", "train", "methods", "evolve", "compare", "watch", "tune", "map", "curve", "runs"]
+COMMANDS = [
+    "bench",
+    "evaluate",
+    "train",
+    "methods",
+    "evolve",
+    "compare",
+    "watch",
+    "tune",
+    "map",
+    "curve",
+    "runs",
+    "peer",
+]
 
 
 def test_the_list_of_commands_is_complete():

@@ -76,7 +76,7 @@ LAYERS = [
     ["wlcli.errors", "wlcli._gym", "wlcli._numba_cache", "wlcli.config", "wlcli.timing"],
     ["wlcli.world", "wlcli.agents", "wlcli.selection", "wlcli.results.stats"],
     ["wlcli.learning"],
-    ["wlcli.families", "wlcli.fullspace"],
+    ["wlcli.families", "wlcli.fullspace", "wlcli.peers"],
     ["wlcli.experiment", "wlcli.recipe", "wlcli.results"],
     ["wlcli.cli", "wlcli.__main__"],
 ]

@@ -17,6 +17,7 @@ from wlcli.cli import (  # noqa: F401  (each registers its command)
     evaluate,
     evolve,
     methods,
+    peer,
     probe,
     runs,
     train,
