@@ -14,8 +14,8 @@ from wlcli.cli import app
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.experiment.collection import SCALES, evaluate, learn, summary
-from wlcli.fullspace import kernels as FK
-from wlcli.fullspace.nets import N_INPUTS, NetStack, hot_indices
+from wlcli.families.fullspace import kernels as FK
+from wlcli.families.fullspace.nets import N_INPUTS, NetStack, hot_indices
 from wlcli.selection.registry import get_method
 from wlcli.world.engine import STATE_NVEC, one_hot
 
@@ -338,7 +338,7 @@ def test_frozen_targets_read_the_nets_as_they_stood_at_the_sweeps_start():
 
 
 def test_the_replay_memory_keeps_the_last_trials_oldest_first():
-    from wlcli.fullspace.methods import remember
+    from wlcli.families.fullspace.methods import remember
 
     def trial(k):
         return (np.full((2, 3, 8), k), np.full((2, 3), k), np.full((2, 3), float(k)), np.full((2, 3, 8), k))

@@ -65,7 +65,7 @@ def _cycle() -> list[str] | None:
 def test_the_walk_sees_the_imports_it_should():
     # the walk itself: a known edge at the top, and one inside a function
     assert "wlcli.learning" in GRAPH["wlcli.families.tabular"]
-    assert "wlcli.fullspace.methods" in GRAPH["wlcli.experiment.collection"]
+    assert "wlcli.families.fullspace.methods" in GRAPH["wlcli.experiment.collection"]
 
 
 def test_there_is_no_import_circle():
@@ -76,7 +76,7 @@ LAYERS = [
     ["wlcli.errors", "wlcli._gym", "wlcli._numba_cache", "wlcli.config", "wlcli.timing"],
     ["wlcli.world", "wlcli.agents", "wlcli.selection", "wlcli.results.stats"],
     ["wlcli.learning"],
-    ["wlcli.families", "wlcli.fullspace", "wlcli.peers"],
+    ["wlcli.families", "wlcli.peers"],
     ["wlcli.experiment", "wlcli.recipe", "wlcli.results"],
     ["wlcli.cli", "wlcli.__main__"],
 ]

@@ -24,7 +24,7 @@ def test_an_edit_to_compiled_code_changes_the_key_and_one_to_the_cli_does_not(tm
     (pkg / "cli" / "bench.py").write_text((pkg / "cli" / "bench.py").read_text() + "\n# a comment\n")
     (pkg / "results" / "compare.py").write_text((pkg / "results" / "compare.py").read_text() + "\n")
     assert source_digest(pkg) == key
-    for edited in ("selection/hand_coded.py", "world/kernels.py", "fullspace/kernels.py", "config.py"):
+    for edited in ("selection/hand_coded.py", "world/kernels.py", "families/fullspace/kernels.py", "config.py"):
         path = pkg / edited
         original = path.read_text()
         path.write_text(original + "\n# changed\n")

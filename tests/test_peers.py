@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 from wlcli.cli import app
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
-from wlcli.fullspace.nets import N_INPUTS, hot_indices
+from wlcli.families.fullspace.nets import N_INPUTS, hot_indices
 from wlcli.learning import Protocol
 
 pytest.importorskip("stable_baselines3")  # `make test` installs the [peers] extra; a bare install skips

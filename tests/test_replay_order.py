@@ -1,6 +1,6 @@
 """The compiled replay kernels equal, to the bit, the plain reading of backward replay.
 
-`wlcli.fullspace.kernels` lays the nets out in lanes and steps all W nets of a collection as one
+`wlcli.families.fullspace.kernels` lays the nets out in lanes and steps all W nets of a collection as one
 vector (issue 19, speed). Here is the plain reading, one net at a time, scalar, in float32 with
 the same order of every sum and the same `tanh32`: the kernels must give exactly its weights,
 update counts and failure positions. So a lane is a net, and vectorising across nets moves no bit.
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from numba import njit
 
-from wlcli.fullspace.nets import NetStack, hot_indices
-from wlcli.fullspace.tanh32 import tanh32
+from wlcli.families.fullspace.nets import NetStack, hot_indices
+from wlcli.families.fullspace.tanh32 import tanh32
 from wlcli.world.engine import STATE_NVEC
 
 F32 = np.float32

@@ -16,7 +16,7 @@ import hashlib
 import os
 from pathlib import Path
 
-COMPILED = ("agents", "families", "fullspace", "selection", "world", "config.py", "errors.py", "timing.py")
+COMPILED = ("agents", "families", "selection", "world", "config.py", "errors.py", "timing.py")
 """The package's folders and files that numba compiles, or that the compiled modules import."""
 
 

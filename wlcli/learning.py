@@ -1,7 +1,7 @@
 """What every method family shares: the learning and scoring configs, the scales, the learnt
 collections and their scores, seeding, and the runner of the compiled loops.
 
-This is the layer both families (`wlcli.families.tabular`, `wlcli.fullspace`) import and the
+This is the layer both families (`wlcli.families.tabular`, `wlcli.families.fullspace`) import and the
 experiment layer builds on; it imports neither (docs/layers.md).
 
 Seeds: `SeedSequence(seed)` spawns one child for learning and one for scoring; learning spawns

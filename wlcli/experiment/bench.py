@@ -167,7 +167,7 @@ def bench_replay(repeats: int = 3, seed: int = 0, cases=REPLAY_CASES) -> list[Re
     """Backward-replay throughput in single-sample updates per second: q's chain of 9 action nets
     and w-learning-full's chain of 8 W nets (docs/neural.md), compiled as the CPU runs them, and
     q's chain in the torch reference other devices use."""
-    from wlcli.fullspace.nets import NetStack, hot_indices
+    from wlcli.families.fullspace.nets import NetStack, hot_indices
     from wlcli.world.engine import STATE_NVEC
 
     rng = np.random.default_rng(seed)

@@ -5,7 +5,7 @@
 
 Each method's family (`family_of`, by the registry's `Method.family`) does the work: the fixed
 programs and the tabular methods (`wlcli.families.tabular`) or the full-space ones
-(`wlcli.fullspace.methods`). The shared types, configs and seeding live in `wlcli.learning`
+(`wlcli.families.fullspace.methods`). The shared types, configs and seeding live in `wlcli.learning`
 and are re-exported here.
 """
 
@@ -44,7 +44,7 @@ def family_of(method: Method) -> Family:
     from wlcli.families.tabular import FIXED, TABULAR
 
     if method.family == "full-space":
-        from wlcli.fullspace.methods import FULL_SPACE
+        from wlcli.families.fullspace.methods import FULL_SPACE
 
         return FULL_SPACE
     return FIXED if method.family == "fixed" else TABULAR

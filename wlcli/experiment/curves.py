@@ -45,7 +45,7 @@ class CurvePoint:
 
 def learning_curve(plan: Plan, seeds: list[int], every: int, on_point=None) -> list[CurvePoint]:
     """Learn the plan's method once per seed, scoring it at every `every` checkpoints (and the last)."""
-    from wlcli.fullspace.methods import learn_full
+    from wlcli.families.fullspace.methods import learn_full
 
     m = plan.method
     if m.name not in CURVE_METHODS:

@@ -109,7 +109,7 @@ def resolve(
     learn = build(LearnConfig, learn, over["learn"], "--set learn")
     protocol = build(Protocol, protocol, over["evaluate"], "--set evaluate")
     if learn.device != "cpu":
-        from wlcli.fullspace.nets import device_of
+        from wlcli.families.fullspace.nets import device_of
 
         device_of(learn.device)
     cli = {k: v for k, v in (("steps", steps), ("houses", houses), ("repeats", repeats)) if v is not None}

@@ -111,8 +111,8 @@ def capacity_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: flo
     the nets' greedy action is the table's there.
     """
     from wlcli.experiment.plan import method_recipe
-    from wlcli.fullspace.methods import NET_PREFIX
-    from wlcli.fullspace.nets import NetStack, hot_indices
+    from wlcli.families.fullspace.methods import NET_PREFIX
+    from wlcli.families.fullspace.nets import NetStack, hot_indices
     from wlcli.learning import LearnConfig
     from wlcli.recipe import build
     from wlcli.selection.registry import get_method

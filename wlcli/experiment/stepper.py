@@ -42,7 +42,7 @@ class Stepper:
         self.t = 0
         self.policy = None
         if method.full_space:
-            from wlcli.fullspace.methods import Policy
+            from wlcli.families.fullspace.methods import Policy
 
             self.policy = Policy(method, learnt, device)
             return

@@ -49,7 +49,7 @@ def _sb3():
 
 def one_hot(obs: np.ndarray) -> np.ndarray:
     """obs [..., 8] -> the 57-unit one-hot code [..., 57] float32 that our nets read."""
-    from wlcli.fullspace.nets import N_INPUTS, hot_indices
+    from wlcli.families.fullspace.nets import N_INPUTS, hot_indices
 
     idx = hot_indices(obs)
     out = np.zeros(idx.shape[:-1] + (N_INPUTS,), np.float32)
@@ -61,7 +61,7 @@ def make_env(world: WorldConfig, episode_steps: int = EPISODE_STEPS):
     """wl/HouseRobot-v0 in `world`, episodes of `episode_steps` (a new house each), one-hot observations."""
     import gymnasium as gym
 
-    from wlcli.fullspace.nets import N_INPUTS
+    from wlcli.families.fullspace.nets import N_INPUTS
     from wlcli.world.env import HouseRobotEnv
 
     class OneHot(gym.ObservationWrapper):

@@ -12,7 +12,7 @@ from wlcli.errors import WlError
 
 RANDOM, HAND_CODED, W_LEARNING, WQ, NEGOTIATED, COLLECTIVE_HAPPINESS, COLLECTIVE_UNHAPPINESS = range(7)
 Q_NET, HIERARCHICAL, W_FULL, Q_TABLE = range(7, 11)
-"""The full-space methods (`wlcli.fullspace`): they learn over the 1.2-million-state space."""
+"""The full-space methods (`wlcli.families.fullspace`): they learn over the 1.2-million-state space."""
 HAND_CODED_PLUS = 11
 """The strict hierarchy with our sidesteps and go-round-walls rule: a row beyond the paper."""
 AGENT_HIERARCHY = 12
@@ -40,7 +40,7 @@ class Method:
     paper_updates_exploiting: str
     paper_score: float | None
     full_space: bool = False
-    """It learns over the full state x (nets or a full table; `wlcli.fullspace`), not subspaces."""
+    """It learns over the full state x (nets or a full table; `wlcli.families.fullspace`), not subspaces."""
     paper_memory_note: str = ""
 
     @property

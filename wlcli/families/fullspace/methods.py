@@ -37,9 +37,9 @@ import torch
 
 from wlcli.agents.collection import HIERARCHICAL_AGENTS, N_AGENTS, N_STATES, Q_SIZE
 from wlcli.errors import WlError
+from wlcli.families.fullspace import kernels as FK
+from wlcli.families.fullspace.nets import NetStack, hot_indices
 from wlcli.families.loops import Scores
-from wlcli.fullspace import kernels as FK
-from wlcli.fullspace.nets import NetStack, hot_indices
 from wlcli.learning import MAX_ROUNDS, Learnt, child, gather, root
 from wlcli.learning import threads as n_threads
 from wlcli.selection.registry import HIERARCHICAL, Q_NET, Q_TABLE, W_FULL, Method

@@ -6,7 +6,7 @@
 C collections (independent seeds or population members) each own M nets (9 action nets for
 `q`, 5 switch nets for `hierarchical`, 8 W nets for `w-learning-full`): the paper's §3.2, one net
 per action, 57 one-hot inputs, 10 hidden units. They are held as four torch tensors in the
-layout of `wlcli.fullspace.kernels` (nets innermost):
+layout of `wlcli.families.fullspace.kernels` (nets innermost):
 
     W1[C, 57, H, M]   b1[C, H, M]   w2[C, H, M]   b2[C, M]      float32
 
@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from wlcli.errors import WlError
-from wlcli.fullspace import kernels as FK
+from wlcli.families.fullspace import kernels as FK
 from wlcli.world.engine import STATE_NVEC, compiled_entry, run_split, world_ranges
 
 N_INPUTS = int(STATE_NVEC.sum())  # 57

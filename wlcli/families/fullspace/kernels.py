@@ -16,7 +16,7 @@ order; an output: its bias, then the hidden units in order), every operation is 
 operation (no fused multiply-add, no fast-math, `tanh32` instead of the C library), and the
 vector loops run across nets, never across the terms of a sum. So the same inputs give the same
 bits on any x86-64 CPU, whatever its vector width (tests/test_fullspace_bits.py checks a CPU
-without AVX or FMA against this one). The torch code in `wlcli.fullspace.nets` does the same
+without AVX or FMA against this one). The torch code in `wlcli.families.fullspace.nets` does the same
 arithmetic on other devices, equal to these loops within float32 rounding.
 """
 
@@ -28,9 +28,9 @@ import numpy as np
 from numba import njit
 
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
+from wlcli.families.fullspace.lanes import LANES, lane_backward, lane_dot, lane_errors
+from wlcli.families.fullspace.tanh32 import tanh32
 from wlcli.families.loops import exploited_step
-from wlcli.fullspace.lanes import LANES, lane_backward, lane_dot, lane_errors
-from wlcli.fullspace.tanh32 import tanh32
 from wlcli.world import kernels as K
 
 N_HOT = 8
