@@ -75,9 +75,9 @@ def test_there_is_no_import_circle():
 LAYERS = [
     ["wlcli.errors", "wlcli._gym", "wlcli._numba_cache", "wlcli.config", "wlcli.timing"],
     ["wlcli.world", "wlcli.agents", "wlcli.selection", "wlcli.results.stats"],
-    ["wlcli.learning"],
+    ["wlcli.learning", "wlcli.settings", "wlcli.recipe"],
     ["wlcli.families", "wlcli.peers"],
-    ["wlcli.experiment", "wlcli.recipe", "wlcli.results"],
+    ["wlcli.experiment", "wlcli.results"],
     ["wlcli.cli", "wlcli.__main__"],
 ]
 """Lowest first; a module may import its own layer and the ones below."""

@@ -30,6 +30,7 @@ from wlcli.config import WorldConfig
 from wlcli.errors import ConfigError, WlError
 from wlcli.learning import LearnConfig, Protocol, strengths_from_mapping
 from wlcli.selection.registry import get_method
+from wlcli.settings import TUNE_KEYS, GAConfig, TuneConfig
 
 TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "search", "tune", "paper")
 WORLD_FILE_KEYS = ("description", "world", "calibration")
@@ -159,8 +160,6 @@ def load_recipe(path: str | Path) -> Recipe:
         weights = None
         if "weights" in data:
             weights = strengths_from_mapping(dict(data["weights"]), f"recipe {where} [weights]")
-        from wlcli.experiment.evolve import GAConfig
-
         sections = (("world", WorldConfig), ("learn", LearnConfig), ("evaluate", Protocol), ("search", GAConfig))
         for section, cls in sections:
             _check_section(data.get(section, {}), cls, f"recipe {where} [{section}]")
@@ -187,8 +186,6 @@ def load_recipe(path: str | Path) -> Recipe:
 
 
 def _check_tune(values: Any, where: str) -> None:
-    from wlcli.experiment.tune import TUNE_KEYS, TuneConfig
-
     if not isinstance(values, dict):
         raise WlError(f"{where} must be a table")
     unknown = [k for k in values if k not in TUNE_KEYS]

@@ -150,7 +150,7 @@ def _apply(plan, record: dict, folder: Path) -> None:
 
 
 def _config(plan, budget, repeats, held_out):
-    from wlcli.experiment.tune import TuneConfig
+    from wlcli.settings import TuneConfig
 
     table = dict(plan.recipe.tune) if plan.recipe is not None else {}
     values = {k: table[k] for k in ("trials", "repeats", "held_out", "startup") if k in table}

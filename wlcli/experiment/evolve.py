@@ -27,7 +27,7 @@ into batches or processes:
     (11, FINAL), (11, FINAL + 1)  the finalists' selection houses, the pick's confirmation houses
     the GA's own draws: one numpy Generator, its state saved in every checkpoint.
 
-Operators (our own; docs/evolve.md says why no library): tournament selection of size 3,
+Operators (`experiment/ga.py`, our own; docs/evolve.md says why no library): tournament selection of size 3,
 uniform crossover with probability 0.9 per pair, creep mutation (each gene with probability
 1/8 moves by a rounded Normal(0, 15) hundredths, clipped to 1..100), elitism 2.
 """
@@ -52,63 +52,17 @@ from wlcli.agents.collection import AGENT_KEYS, N_ACTIONS, N_AGENTS, N_STATES
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.experiment.collection import LearnConfig, Protocol, child, evaluate, learn, summary
+from wlcli.experiment.ga import GENE_MAX, GENE_MIN, genotype_means, next_generation, ranked_genotypes  # noqa: F401
 from wlcli.results.stats import bootstrap_ci
 from wlcli.selection.registry import get_method
+from wlcli.settings import GAConfig
 from wlcli.timing import timed
 
 CHECKPOINT = "checkpoint.json"
 Q_AGENT = np.repeat(np.arange(N_AGENTS), N_STATES * N_ACTIONS)  # the agent of each Q entry
 FORMAT = 2  # 2: rank, finalists and the final round; worlds with movement noise
-GENE_MIN, GENE_MAX = 1, 100
 FINAL = 100_000
 """The generation number of the final round's seeds (no search reaches it)."""
-
-
-@dataclass(frozen=True)
-class GAConfig:
-    """The search's own settings."""
-
-    population: int = 60
-    """Individuals per generation (the paper: at most 60)."""
-    generations: int = 30
-    """Generations (the paper: at most 30)."""
-    tournament: int = 3
-    crossover: float = 0.9
-    mutation: float = 1.0 / N_AGENTS
-    mutation_sd: float = 15.0
-    """Creep mutation's standard deviation, in hundredths."""
-    elites: int = 2
-    fitness_repeats: int = 1
-    """Protocol repetitions per fitness (the paper: one); more cut the noise the best feeds on."""
-    share_q: bool = False
-    """Learn the Q phase once per generation at r = 1 and scale it by each r_i (exact, docs/evolve.md)."""
-    rank: str = "mean"
-    """Selection and elitism rank by `mean` (a genotype's mean over all its draws) or this generation's `draw`."""
-    finalists: int = 5
-    """Genotypes with the best mean fitness re-scored at the end to pick one (0: the best single draw)."""
-    final_pool: str = "draws"
-    """Finalists are the best single `draws` (learnt collections, re-scored as they were learnt) or the best
-    `genotypes` by mean (learnt afresh)."""
-    final_repeats: int = 20
-    """Repetitions for each finalist's selection score, and again for the pick's confirmation estimate."""
-
-    def __post_init__(self) -> None:
-        if self.rank not in ("mean", "draw"):
-            raise WlError(f"rank {self.rank!r} is not allowed: allowed are mean, draw")
-        if self.final_pool not in ("draws", "genotypes"):
-            raise WlError(f"final_pool {self.final_pool!r} is not allowed: allowed are draws, genotypes")
-        if self.finalists < 0:
-            raise WlError(f"finalists {self.finalists} is out of range: allowed is 0 or more")
-        if self.final_repeats < 2:
-            raise WlError(f"final_repeats {self.final_repeats} is out of range: allowed is at least 2")
-        if self.fitness_repeats < 1:
-            raise WlError(f"--fitness-repeats {self.fitness_repeats} is out of range: allowed is at least 1")
-        if self.population < 2:
-            raise WlError(f"--population {self.population} is out of range: allowed is at least 2")
-        if self.generations < 1:
-            raise WlError(f"--generations {self.generations} is out of range: allowed is at least 1")
-        if not 0 <= self.elites < self.population:
-            raise WlError(f"elites {self.elites} is out of range: allowed is 0 to population - 1")
 
 
 @dataclass
@@ -167,65 +121,6 @@ def _searched() -> list[str]:
     from wlcli.selection.registry import METHODS
 
     return [m.name for m in METHODS.values() if m.searched]
-
-
-def genotype_means(history: list) -> dict[tuple, tuple[float, int]]:
-    """Every genotype's mean fitness over all its draws in `history`, and their number."""
-    sums: dict[tuple, list] = {}
-    for _g, _i, genes, fit in history:
-        entry = sums.setdefault(tuple(genes), [0.0, 0])
-        entry[0] += fit
-        entry[1] += 1
-    return {k: (total / n, n) for k, (total, n) in sums.items()}
-
-
-def ranked_genotypes(history: list, means: dict | None = None) -> list[tuple[tuple, float, int]]:
-    """Genotypes by mean fitness, best first (ties: more draws, then first seen): (genes, mean, draws).
-
-    `means` is `genotype_means(history)` when the caller has it already.
-    """
-    means = genotype_means(history) if means is None else means
-    order = {}
-    for _g, _i, genes, _f in history:
-        order.setdefault(tuple(genes), len(order))
-    return sorted(((k, m, n) for k, (m, n) in means.items()), key=lambda t: (-t[1], -t[2], order[t[0]]))
-
-
-def next_generation(
-    genes: np.ndarray,
-    fitness: np.ndarray,
-    ga: GAConfig,
-    rng: np.random.Generator,
-    elite_genes: np.ndarray | None = None,
-) -> np.ndarray:
-    """Selection, crossover, mutation, elitism: genes [P, 8] ints with fitness [P] -> the next [P, 8].
-
-    `elite_genes` [E, 8] are carried over unchanged (default: the `ga.elites` fittest of `genes`).
-    """
-    P = genes.shape[0]
-    order = np.argsort(-fitness, kind="stable")
-    elites = genes[order[: ga.elites]] if elite_genes is None else np.asarray(elite_genes)[: ga.elites]
-    children = [g.copy() for g in elites]
-    while len(children) < P:
-        a, b = (genes[_tournament(fitness, ga.tournament, rng)] for _ in range(2))
-        if rng.random() < ga.crossover:
-            mask = rng.random(N_AGENTS) < 0.5
-            a, b = np.where(mask, a, b), np.where(mask, b, a)
-        for kid in (a, b):
-            if len(children) < P:
-                children.append(_mutate(kid.copy(), ga, rng))
-    return np.array(children, dtype=np.int64)
-
-
-def _tournament(fitness: np.ndarray, size: int, rng: np.random.Generator) -> int:
-    entrants = rng.integers(0, fitness.size, size=size)
-    return int(entrants[np.argmax(fitness[entrants])])
-
-
-def _mutate(genes: np.ndarray, ga: GAConfig, rng: np.random.Generator) -> np.ndarray:
-    hit = rng.random(N_AGENTS) < ga.mutation
-    step = np.rint(rng.normal(0.0, ga.mutation_sd, N_AGENTS)).astype(np.int64)
-    return np.clip(np.where(hit, genes + step, genes), GENE_MIN, GENE_MAX)
 
 
 def scaled_unit_q(m, strengths: np.ndarray, world: WorldConfig, learning: LearnConfig, seed) -> np.ndarray:
