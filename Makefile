@@ -39,8 +39,8 @@ TRAINED := q hierarchical q-table agent-hierarchy
 define comparison
 	rm -rf $(1).new
 	for m in $(FIXED); do $(BIN)/wl evaluate --method $$m --seed 1 --seeds 20 --world $(2) --out $(1).new/$$m || exit 1; done
-	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/paper/$$m.toml --seed 1 --seeds 20 --world $(2) --out $(1).new/$$m || exit 1; done
-	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/paper/$$m.toml --seed 1 --world $(2) --out $(1).new/evolve-$$m || exit 1; done
+	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/found/$$m.toml --seed 1 --seeds 20 --world $(2) --out $(1).new/$$m || exit 1; done
+	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/found/$$m.toml --seed 1 --world $(2) --out $(1).new/evolve-$$m || exit 1; done
 	rm -rf $(1).old; [ ! -d $(1) ] || mv $(1) $(1).old
 	mv $(1).new $(1) && rm -rf $(1).old
 endef
@@ -85,9 +85,9 @@ check-results: install
 CURVE_SEEDS ?= 1-5
 curves: install
 	rm -rf results/curves.new
-	$(BIN)/wl curve --recipe recipes/paper/q.toml --seeds $(CURVE_SEEDS) --every 10 --out results/curves.new
-	$(BIN)/wl curve --recipe recipes/paper/hierarchical.toml --seeds $(CURVE_SEEDS) --every 10 --out results/curves.new
-	$(BIN)/wl curve --recipe recipes/paper/w-learning-full.toml --strengths-from results/runs/evolve-w-learning-full \
+	$(BIN)/wl curve --recipe recipes/found/q.toml --seeds $(CURVE_SEEDS) --every 10 --out results/curves.new
+	$(BIN)/wl curve --recipe recipes/found/hierarchical.toml --seeds $(CURVE_SEEDS) --every 10 --out results/curves.new
+	$(BIN)/wl curve --recipe recipes/found/w-learning-full.toml --strengths-from results/runs/evolve-w-learning-full \
 		--seeds $(CURVE_SEEDS) --every 2 --out results/curves.new --figure results/figures/learning_curves.png
 	rm -rf results/curves && mv results/curves.new results/curves
 

@@ -8,7 +8,7 @@ WL=${WL:-.venv/bin/wl}
 row() {  # method, then --set arguments
   local method=$1; shift
   local sets=() ; for s in "$@"; do sets+=(--set "learn.$s"); done
-  score=$($WL evaluate --recipe "recipes/paper/$method.toml" --seed 1 "${sets[@]}" --json | python3 -c 'import json, sys; d = json.load(sys.stdin); low, high = d["ci95"]; print("%.1f [%.1f, %.1f]" % (d["score_per_100"], low, high))')
+  score=$($WL evaluate --recipe "recipes/found/$method.toml" --seed 1 "${sets[@]}" --json | python3 -c 'import json, sys; d = json.load(sys.stdin); low, high = d["ci95"]; print("%.1f [%.1f, %.1f]" % (d["score_per_100"], low, high))')
   echo "| $method | $* | $score |"
 }
 echo "| method | settings | score per 100 steps [95% CI] |"

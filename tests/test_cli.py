@@ -78,7 +78,7 @@ def test_bench_replay_rows_count_real_updates():
 def test_bench_generation_times_a_real_generation_by_stage():
     from wlcli.experiment.bench import bench_generation
 
-    row = bench_generation("recipes/paper/wq.toml", population=3)
+    row = bench_generation("recipes/found/wq.toml", population=3)
     assert row.method == "wq" and row.population == 3 and row.seconds > 0
     assert row.stages["scoring"] > 0 and row.stages["learning: tabular Q and W phases"] > 0
     assert sum(row.stages.values()) <= row.seconds * 1.01  # exclusive stages cannot add up to more

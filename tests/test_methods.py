@@ -210,11 +210,11 @@ def _evaluate_json(*args):
 
 
 def test_evaluate_json_is_deterministic_to_the_last_digit():
-    args = ["--recipe", "recipes/paper/negotiated.toml", "--scale", "quick", "--seed", "4"]
+    args = ["--recipe", "recipes/found/negotiated.toml", "--scale", "quick", "--seed", "4"]
     a, b = _evaluate_json(*args), _evaluate_json(*args)
     a.pop("wall_s"), b.pop("wall_s")
     assert a == b
-    c = _evaluate_json("--recipe", "recipes/paper/negotiated.toml", "--scale", "quick", "--seed", "5")
+    c = _evaluate_json("--recipe", "recipes/found/negotiated.toml", "--scale", "quick", "--seed", "5")
     assert c["scores"] != a["scores"]
     for key in (
         "method",

@@ -51,7 +51,10 @@ def test_a_trained_method_resolves_to_the_settings_of_its_row(name):
 
 def test_the_papers_collection_and_the_defaults_are_one_flag_away():
     paper = resolve("wq", "paper", None, 1, "paper")
-    assert np.array_equal(paper.weights, load_recipe("wq").weights) and "paper's collection" in paper.weights_from
+    assert np.array_equal(paper.weights, load_recipe("paper/wq").weights) and "paper's collection" in paper.weights_from
+    assert "recipes/paper/wq.toml [weights]" in paper.weights_from
+    # the paper's numbers, written here rather than read from the file under test (its §6 table)
+    assert np.allclose(paper.weights, [0.93, 0.41, 0.41, 0.80, 0.80, 0.14, 0.08, 1.00])
     bare = resolve("wq", None, None, 1, "paper", defaults=True)
     assert np.array_equal(bare.weights, np.ones(8)) and bare.learn == LearnConfig()
     assert "untuned" in bare.learn_from
@@ -62,8 +65,25 @@ def test_the_papers_collection_and_the_defaults_are_one_flag_away():
 def test_a_world_without_a_committed_search_falls_back_to_the_papers_collection():
     plan = resolve("negotiated", None, None, 1, "paper", sets=["world.p_dirt=0.5"])
     assert plan.world_name == "default+changes"
-    assert np.array_equal(plan.weights, load_recipe("negotiated").weights)
+    assert np.array_equal(plan.weights, load_recipe("paper/negotiated").weights)
     assert "no search of negotiated in world default+changes" in plan.weights_from
+    assert "recipes/paper/negotiated.toml [weights]" in plan.weights_from
+
+
+@pytest.mark.parametrize("recipe_set", ["paper", "found"])
+def test_a_recipe_of_either_set_loads_and_its_run_names_it(tmp_path, recipe_set):
+    out = tmp_path / recipe_set
+    args = ["evaluate", "--recipe", f"{recipe_set}/wq", "--scale", "quick", "--seeds", "2", "--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    config = json.loads((out / "result.json").read_text())["config"]
+    assert config["recipe"].endswith(f"recipes/{recipe_set}/wq.toml")
+    if recipe_set == "paper":  # the paper's collection and LearnConfig's (the paper's) sizes, nothing tuned
+        assert config["weights_from"].startswith("recipes/paper/wq.toml [weights]")
+        assert config["learn"]["alpha"] == LearnConfig().alpha
+    else:  # the tuned settings and the committed search's collection
+        assert config["learn"]["alpha"] == load_recipe("wq").learn["alpha"]
+        assert "results/runs/evolve-wq" in config["weights_from"]
 
 
 def test_evolve_by_name_searches_with_the_recipes_settings(tmp_path):

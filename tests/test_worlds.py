@@ -249,7 +249,11 @@ def test_recipes_resolve_whatever_the_working_directory(tmp_path, monkeypatch):
 
 def test_recipes_are_found_from_any_working_directory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    for spec in ("recipes/paper/wq.toml", "paper/wq.toml", "wq"):
-        assert load_recipe(spec).method == "wq", spec
+    for spec in ("recipes/found/wq.toml", "found/wq.toml", "found/wq", "wq"):
+        r = load_recipe(spec)
+        assert r.method == "wq" and r.path.endswith("recipes/found/wq.toml") and r.learn and r.weights is None, spec
+    for spec in ("recipes/paper/wq.toml", "paper/wq.toml", "paper/wq"):
+        r = load_recipe(spec)
+        assert r.path.endswith("recipes/paper/wq.toml") and not r.learn and r.weights is not None, spec
     result = runner.invoke(app, ["evaluate", "--recipe", "nowhere.toml", "--scale", "quick"])
     assert result.exit_code == 2 and "no such file" in result.output

@@ -120,15 +120,27 @@ def read_toml(path: Path, kind: str, allowed: tuple[str, ...]) -> dict:
     return data
 
 
+RECIPE_SETS = ("found", "paper")
+"""The shipped recipe sets, in the order a bare name is looked up."""
+
+
 def find_recipe(spec: str | Path) -> Path:
     """A recipe by path, else in the package's recipe folder, whatever the working directory.
 
-    `recipes/paper/wq.toml`, `paper/wq.toml` and the bare name `wq` (a recipe of recipes/paper/)
-    all find the shipped file; a path that exists is taken as it is.
+    The shipped recipes are two sets (recipes/README.md): `recipes/found/` (ours: the tuned
+    settings, the noise-controlled search) and `recipes/paper/` (the paper's configuration: its
+    collection, its sizes). `recipes/found/wq.toml`, `found/wq` and the bare name `wq` find our
+    recipe; `recipes/paper/wq.toml`, `paper/wq.toml` or `paper/wq` the paper's. A path that exists is taken
+    as it is.
     """
     path = Path(spec)
     shipped = recipes_dir()
-    for candidate in (path, shipped.parent / path, shipped / path, shipped / "paper" / f"{path.name}.toml"):
+    bare = (
+        []
+        if path.suffix == ".toml"
+        else [shipped / f"{spec}.toml", *(shipped / s / f"{spec}.toml" for s in RECIPE_SETS)]
+    )
+    for candidate in (path, shipped.parent / path, shipped / path, *bare):
         if candidate.is_file():
             return candidate
     return path

@@ -30,7 +30,7 @@ def bench(
     generation: str = typer.Option(
         None,
         "--generation",
-        help="Instead, time one paper-scale search generation of this method (its recipes/paper recipe) "
+        help="Instead, time one paper-scale search generation of this method (its recipes/found recipe) "
         "or recipe file, by stage.",
     ),
     population: int = typer.Option(60, min=2, help="With --generation: collections in the generation (paper: 60)."),

@@ -21,7 +21,11 @@ WEIGHTS = typer.Option(
     help="Strengths, e.g. d=0.87,p=0.01,c=0.54,w=0.01,u=1,s=0.08,m=0.74,f=0.34, or 'paper' for the paper's "
     "collection. Default: the collection the committed search found in the world, else the paper's.",
 )
-RECIPE = typer.Option(None, "--recipe", help="A recipe TOML (recipes/paper/*.toml).")
+RECIPE = typer.Option(
+    None,
+    "--recipe",
+    help="A recipe: a TOML file, or a name: wq (recipes/found/wq.toml, as wl runs it) or paper/wq (the paper's).",
+)
 SEED = typer.Option(0, "--seed", callback=check_seed, help="Root seed (0 or more): same seed, same result.")
 SCALE = typer.Option("paper", "--scale", help="paper: the paper's sizes; quick: the same pipeline in seconds.")
 SET = typer.Option(

@@ -35,7 +35,7 @@ class Job:
     recipe's final_repeats)."""
     scale: str = "paper"
     recipe: str | None = None
-    """Default: the method's own recipe, recipes/paper/METHOD.toml, where it ships one."""
+    """Default: the method's own recipe, recipes/found/METHOD.toml, where it ships one."""
     sets: tuple[str, ...] = field(default_factory=tuple)
     """`--set SECTION.KEY=VALUE` overrides."""
 

@@ -2,7 +2,7 @@
 collection its committed search found in a world, and which recipe's settings it learns with.
 
     weights, where = found_collection("wq", "default")    # or None
-    where = settings_source("wq")                         # "recipes/paper/wq.toml [learn]"
+    where = settings_source("wq")                         # "recipes/found/wq.toml [learn]"
 
 `wlcli.experiment.plan.resolve` uses both for `--method M`; `wl methods` prints them. Only json,
 tomllib and paths here, so `wl methods` stays as light as `wl --help`.
@@ -29,7 +29,13 @@ def short(path) -> str:
 
 
 def method_recipe_file(name: str) -> Path | None:
-    """recipes/paper/NAME.toml, where the checkout ships one."""
+    """recipes/found/NAME.toml (the method as we run it), where the checkout ships one."""
+    path = ROOT / "recipes" / "found" / f"{name}.toml"
+    return path if path.is_file() else None
+
+
+def paper_recipe_file(name: str) -> Path | None:
+    """recipes/paper/NAME.toml (the paper's configuration of the method), where the checkout ships one."""
     path = ROOT / "recipes" / "paper" / f"{name}.toml"
     return path if path.is_file() else None
 
@@ -68,7 +74,7 @@ def weights_source(method: str, searched: bool, world_name: str) -> str:
     found = found_collection(method, world_name)
     if found is not None:
         return found[1]
-    path = method_recipe_file(method)
+    path = paper_recipe_file(method)
     why = f"no search of {method} in world {world_name} is committed"
     if path is not None and "weights" in tomllib.loads(path.read_text()):
         return f"the paper's collection ({short(path)} [weights]): {why}"

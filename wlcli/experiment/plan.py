@@ -72,10 +72,11 @@ def resolve(
     """Options beat the recipe, the recipe beats the scale's sizes, which beat the defaults.
 
     `--method M` without a recipe means M as this project knows it best (issue 20): M's own
-    recipe (recipes/paper/M.toml: its tuned [learn], its [search]) and, for a searched method
+    recipe (recipes/found/M.toml: its tuned [learn], its [search]) and, for a searched method
     whose strengths are not given, the collection the committed search found in the chosen world
     (`found_collection`), else the paper's. `weights` "paper" is the paper's collection (the
-    recipe's [weights]); `defaults` is LearnConfig's untuned defaults and strengths all 1.
+    given recipe's [weights], else recipes/paper/M.toml's); `defaults` is LearnConfig's untuned
+    defaults and strengths all 1.
 
     `sets` are `--set SECTION.KEY=VALUE` overrides, applied over the recipe's sections. The world
     is `world` (a preset name or a world file), else the recipe's preset, else `default`; the
@@ -136,13 +137,13 @@ def resolve(
 
 
 PAPER = "paper"
-"""`--weights paper`: the paper's collection of the method (its recipe's [weights])."""
+"""`--weights paper`: the paper's collection of the method (recipes/paper/M.toml [weights])."""
 
 
 def _strengths(m: Method, weights: str | None, recipe, source, world_name: str, defaults: bool):
     """(strengths [8], where they come from), by the rules of `resolve`."""
     if weights == PAPER:
-        paper = recipe if recipe is not None else method_recipe(m.name)
+        paper = recipe if recipe is not None and recipe.weights is not None else paper_recipe(m.name)
         if paper is None or paper.weights is None:
             raise WlError(f"--weights paper: {m.name} has no collection of the paper's (no [weights] in its recipe)")
         return paper.weights, f"the paper's collection ({known.short(paper.path)} [weights])"
@@ -157,15 +158,22 @@ def _strengths(m: Method, weights: str | None, recipe, source, world_name: str, 
     found = known.found_collection(m.name, world_name)
     if found is not None:
         return np.array(found[0]), found[1]
-    if source is not None and source.weights is not None:
+    paper = paper_recipe(m.name)
+    if paper is not None and paper.weights is not None:
         why = f"no search of {m.name} in world {world_name} is committed"
-        return source.weights, f"the paper's collection ({known.short(source.path)} [weights]): {why}"
+        return paper.weights, f"the paper's collection ({known.short(paper.path)} [weights]): {why}"
     return DEFAULT_WEIGHTS, f"all 1: no search of {m.name} in world {world_name} is committed"
 
 
 def method_recipe(name: str) -> Recipe | None:
-    """The method's own recipe, recipes/paper/NAME.toml, if it ships one."""
+    """The method's own recipe, recipes/found/NAME.toml (as we run it), if it ships one."""
     path = known.method_recipe_file(name)
+    return load_recipe(path) if path is not None else None
+
+
+def paper_recipe(name: str) -> Recipe | None:
+    """The paper's configuration of the method, recipes/paper/NAME.toml, if it ships one."""
+    path = known.paper_recipe_file(name)
     return load_recipe(path) if path is not None else None
 
 

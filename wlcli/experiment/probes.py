@@ -121,7 +121,7 @@ def capacity_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: flo
     seq = root(plan.seed)
     table_m, q_m = get_method("q-table"), get_method("q")
     own = method_recipe("q-table")  # the table learns as its own recipe says (its tuned rate)
-    table_learning = build(LearnConfig, plan.learn, own.learn if own else {}, "recipes/paper/q-table.toml [learn]")
+    table_learning = build(LearnConfig, plan.learn, own.learn if own else {}, "recipes/found/q-table.toml [learn]")
     table = learn(table_m, np.ones(8), plan.world, table_learning, child(seq, 20))
     values = table.extra["table"][0].reshape(-1, K.N_ACTIONS)
     # the states the table's greedy policy visits, in houses of their own
