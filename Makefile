@@ -100,7 +100,7 @@ map: install
 
 # The probes of the nets (issue 21, docs/neural.md): the procedure's variants as learning curves of
 # q and hierarchical, from their recipes as they stood before the replay was tuned
-# (recipes/probes/*-issue13.toml), the agents' greedy moves, and the nets' capacity.
+# (recipes/probes/*-issue13.toml), the agents' greedy moves, the switch four ways, and the nets' capacity.
 PROBE_DIR := results/probes
 probes: install
 	for v in "paper:" "sweeps-5:--set learn.sweeps=5" "sweeps-1:--set learn.sweeps=1" "frozen:--set learn.frozen_targets=true" \
@@ -112,6 +112,7 @@ probes: install
 		done; \
 	done
 	$(BIN)/wl probe agents --recipe hierarchical --seed 1 --out $(PROBE_DIR)
+	for k in 1 2 3 4 5; do $(BIN)/wl probe switch --seed $$k --set evaluate.repeats=20 --out $(PROBE_DIR)/switch/seed-$$k || exit 1; done
 	for h in 10 20 80; do $(BIN)/wl probe capacity --seed 1 --set learn.hidden=$$h --set evaluate.repeats=20 \
 		--out $(PROBE_DIR)/capacity-hidden$$h || exit 1; done
 	$(BIN)/python docs/probe_table.py

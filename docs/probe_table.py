@@ -33,3 +33,16 @@ if __name__ == "__main__":
             path = root / name / f"{method}.csv"
             if path.is_file():
                 print(f"| {method} | {label} | " + " | ".join(summary(pd.read_csv(path))) + " |")
+    # the switch probe (`wl probe switch`, seeds 1-5): the four switches over the same agents
+    switch = sorted(Path("results/probes/switch").glob("seed-*/switch.json"), key=lambda p: int(p.parent.name[5:]))
+    if switch:
+        import json
+
+        records = [json.loads(p.read_text()) for p in switch]
+        names = [r["switch"] for r in records[0]["rows"]]
+        print()
+        print("| switch over the same agents | " + " | ".join(f"seed {r['seed']}" for r in records) + " | mean |")
+        print("| --- | " + " | ".join("---:" for _ in records) + " | ---: |")
+        for i, name in enumerate(names):
+            scores = [r["rows"][i]["score"] for r in records]
+            print(f"| {name} | " + " | ".join(f"{s:.2f}" for s in scores) + f" | {sum(scores) / len(scores):.2f} |")

@@ -73,3 +73,55 @@ def test_the_capacity_probe_runs_small_and_reports_both_policies():
         lo, hi = out[name]["ci95"]
         assert lo <= out[name]["score"] <= hi
     assert out == capacity_probe(plan, samples=2_000, sweeps=2)  # same seed, same record
+
+
+def test_the_imitations_fixed_switch_is_the_compiled_one_on_every_state():
+    from wlcli.experiment.probes import fixed_switch
+
+    rng = np.random.default_rng(4)
+    obs = np.stack([rng.integers(0, n, 4000) for n in K.STATE_NVEC], axis=1)
+    compiled = np.array([_winner(obs[i : i + 1]) for i in range(len(obs))])
+    assert (fixed_switch(obs) == compiled).all()
+    assert set(compiled) == {0, 1, 5, 6, 7}  # every branch met
+
+
+def test_the_switch_probe_runs_small_and_its_imitation_copies_the_fixed_switch():
+    from wlcli.experiment.plan import resolve
+    from wlcli.experiment.probes import switch_probe
+
+    plan = resolve(None, None, "hierarchical", 2, "quick")
+    out = switch_probe(plan, samples=2000, sweeps=20)
+    names = [r["switch"] for r in out["rows"]]
+    assert names == [
+        "learnt from scratch",
+        "the fixed switch",
+        "imitating the fixed switch",
+        "imitation, then Q-learning",
+    ]
+    # the nets learnt the order: well above always naming the commonest agent
+    assert out["agreement"] > out["majority"] + 0.1 and out["agreement"] > 0.75
+    assert all(r["ci95"][0] <= r["score"] <= r["ci95"][1] for r in out["rows"])
+    with pytest.raises(Exception, match="switch probe is hierarchical's"):
+        switch_probe(resolve(None, None, "q", 2, "quick"), samples=200)
+
+
+def test_learning_from_start_nets_goes_on_from_them():
+    from dataclasses import replace
+
+    from wlcli.errors import WlError
+    from wlcli.experiment.plan import resolve
+    from wlcli.families.fullspace.methods import NET_PREFIX, learn_full
+    from wlcli.families.fullspace.nets import NetStack
+    from wlcli.learning import child, root
+
+    plan = resolve(None, None, "hierarchical", 3, "quick")
+    L = replace(plan.learn, trials=1)
+    seeds = [child(root(3), 0, 0)]
+    start = NetStack.create(1, 5, L.hidden, 0.05, [np.random.default_rng(9)], L.activation)
+    before = {k: v.copy() for k, v in start.arrays(NET_PREFIX).items() if k != f"{NET_PREFIX}layout"}
+    frozen = learn_full(plan.method, plan.weights[None], plan.world, replace(L, net_lr=1e-12), seeds, start_nets=start)
+    for k, v in before.items():  # a step of 1e-12 leaves float32 weights where they started
+        assert np.allclose(frozen.extra[k], v, atol=1e-6), k
+    with pytest.raises(WlError, match="start_nets' shape"):
+        wrong = NetStack.create(1, 9, L.hidden, 0.05, [np.random.default_rng(9)], L.activation)
+        learn_full(plan.method, plan.weights[None], plan.world, L, seeds, start_nets=wrong)

@@ -93,3 +93,35 @@ def capacity(
     table.add_row("fit: greedy action the table's", f"{record['greedy_agreement']:.1%}")
     console.print(table)
     _save(out, "capacity", {"seed": seed, "config": plan.to_dict(), **record})
+
+
+@probe_app.command("switch")
+def switch(
+    recipe: str = typer.Option("hierarchical", "--recipe", help="Hierarchical Q-learning's recipe (default: its own)."),
+    seed: int = options.SEED,
+    scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    world: str = options.WORLD,
+    samples: int = typer.Option(100_000, "--samples", help="States the fixed switch visits: 80% fitted, 20% tested."),
+    sweeps: int = typer.Option(20, "--sweeps", help="Passes of the imitation's supervised fit."),
+    lr: float = typer.Option(None, "--lr", help="The fit's SGD step (default: the recipe's net_lr)."),
+    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/switch.json)."),
+) -> None:
+    """Hierarchical's switch four ways over the same agents: learnt, fixed, imitating, imitation + learning."""
+    from wlcli.errors import WlError
+    from wlcli.experiment.plan import resolve
+    from wlcli.experiment.probes import switch_probe
+
+    if samples < 100 or sweeps < 1:
+        raise WlError(f"--samples {samples} / --sweeps {sweeps}: allowed are at least 100 samples and 1 sweep")
+    plan = resolve(None, None, recipe, seed, scale, sets=sets, world=world)
+    with console.status("learning the agents and the switch, imitating the fixed switch, learning on, scoring"):
+        record = switch_probe(plan, samples, sweeps, lr)
+    table = Table(title=f"hierarchical's switch over the same agents (seed {seed})")
+    table.add_column("switch")
+    table.add_column("score [95% CI]", justify="right")
+    for r in record["rows"]:
+        table.add_row(r["switch"], f"{r['score']:.2f} [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]")
+    console.print(table)
+    console.print(f"imitation: greedy agent the fixed switch's on {record['agreement']:.1%} of held-out visited states")
+    _save(out, "switch", {"seed": seed, "config": plan.to_dict(), **record})

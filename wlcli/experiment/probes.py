@@ -171,3 +171,81 @@ def _greedy_states(values: np.ndarray, world, samples: int, seed, HouseBatch) ->
         n += take
         batch.step(values[_full_index(batch.obs)].argmax(1))
     return out
+
+
+def fixed_switch(obs: np.ndarray) -> np.ndarray:
+    """The plain hierarchy's order as `agent-hierarchy` obeys it, for states obs [N, 8]: the agent
+    index 0-7 (fire sensed: A_f; a human: A_m if family, else A_s; a full bag: A_p; else A_d)."""
+    obs = np.asarray(obs)
+    out = np.where(obs[:, K.S_I] == 1, 1, 0)  # A_p, else A_d
+    human = obs[:, K.S_H] != K.NONE_VISIBLE
+    out = np.where(human, np.where(obs[:, K.S_C] == 1, 6, 5), out)  # A_m / A_s
+    return np.where(obs[:, K.S_F] != K.NONE_VISIBLE, 7, out)  # A_f
+
+
+def switch_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: float | None = None) -> dict:
+    """Hierarchical Q-learning's switch, four ways over the same learnt agents (issue 21): learnt from
+    scratch (the method as it is); the fixed switch of the plain hierarchy (`agent-hierarchy`);
+    switch nets fitted to imitate the fixed switch (targets 1 for the agent it obeys, 0 for the
+    others, on the states it visits); and those nets then learnt on by the method's own Q-learning.
+
+    `plan` is hierarchical's. Every row is scored on the plan's houses; the imitation's fit is
+    reported as how often its greedy agent is the fixed switch's on held-out visited states.
+    """
+    from wlcli.agents.collection import HIERARCHICAL_AGENTS
+    from wlcli.experiment.stepper import Stepper
+    from wlcli.families.fullspace.methods import NET_PREFIX, learn_full
+    from wlcli.families.fullspace.nets import NetStack, hot_indices
+    from wlcli.selection.registry import get_method
+
+    if plan.method.name != "hierarchical":
+        raise WlError(f"the switch probe is hierarchical's: --recipe {plan.method.name} is not")
+    seq = root(plan.seed)
+    hier, fixed = plan.method, get_method("agent-hierarchy")
+    L = plan.learn
+    seeds = [child(seq, 0, 0)]
+    scratch = learn_full(hier, plan.weights[None], plan.world, L, seeds)
+    agents = scratch.q
+    obeyed = replace(scratch, method=fixed.name, extra={})
+    # the states the fixed switch visits over these agents, in houses of their own
+    per, parts = 10, []
+    for j in range(per):
+        stepper = Stepper(fixed, obeyed, plan.world, child(seq, 30, j))
+        parts.append(np.array([stepper.step().state for _ in range(samples // per)]))
+    obs = np.concatenate(parts)
+    rng = np.random.default_rng(child(seq, 31))
+    order = rng.permutation(len(obs))
+    fit, test = obs[order[: int(0.8 * len(obs))]], obs[order[int(0.8 * len(obs)) :]]
+    slot = {agent: i for i, agent in enumerate(HIERARCHICAL_AGENTS)}
+    target = np.array([slot[int(a)] for a in fixed_switch(fit)])
+    M = len(HIERARCHICAL_AGENTS)
+    X = np.repeat(hot_indices(fit), M, axis=0)
+    A = np.tile(np.arange(M), len(fit))
+    R = (A == np.repeat(target, M)).astype(np.float32)
+    shuffle = rng.permutation(len(A))
+    X, A, R = X[shuffle][None], A[shuffle][None], R[shuffle][None]
+    nets = NetStack.create(1, M, L.hidden, L.net_init, [np.random.default_rng(child(seq, 32))], L.activation)
+    nets.replay_q(X, A, R, X, sweeps, lr or L.net_lr, 0.0)
+    picked = nets.values_obs(test[None])[0].numpy().argmax(1)
+    truth = fixed_switch(test)
+    agreement = float((np.array(HIERARCHICAL_AGENTS)[picked] == truth).mean())
+    majority = float(np.bincount(truth).max() / truth.size)  # always naming the commonest agent
+    arrays = {**nets.arrays(NET_PREFIX), "activation": np.array(L.activation), "replay_updates": np.array([0])}
+    imitation = replace(scratch, extra={k: np.array(v, copy=True) for k, v in arrays.items()})
+    onward = learn_full(hier, plan.weights[None], plan.world, L, seeds, start_q=agents, start_nets=nets)
+    out = {"samples": int(len(obs)), "sweeps": sweeps, "lr": float(lr or L.net_lr), "agreement": agreement}
+    out["majority"] = majority
+    rows = (
+        ("learnt from scratch", hier, scratch),
+        ("the fixed switch", fixed, obeyed),
+        ("imitating the fixed switch", hier, imitation),
+        ("imitation, then Q-learning", hier, onward),
+    )
+    out["rows"] = []
+    for name, method, collection in rows:
+        ev = evaluate(method, collection, plan.world, plan.protocol, plan.seed)
+        s = summary(method, collection, ev, 0, plan.seed, plan.world)
+        out["rows"].append(
+            {"switch": name, "score": s["score_per_100"], "ci95": s["ci95"], "win_share": s["win_share"]}
+        )
+    return out

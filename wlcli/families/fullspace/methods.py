@@ -71,18 +71,25 @@ def n_nets(method: Method) -> int:
     return {Q_NET: N_ACTIONS, HIERARCHICAL: len(HIER), W_FULL: N_AGENTS}[method.id]
 
 
-def learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None, checkpoint=None):
+def learn_full(
+    method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None, checkpoint=None, start_nets=None
+):
     """Learn C collections of a full-space method; returns a collection.Learnt with `extra` arrays.
+
+    `start_nets` (a NetStack of the method's shape) replaces the nets' random start: learning goes
+    on from them (the switch probe of issue 21 starts hierarchical's switch from an imitation).
 
     `checkpoint(k, learnt, interactions, updates)`, if given, is called after every trial k of `q`
     and `hierarchical` and after every replay sweep k of `w-learning-full`, with the collections as
     they stand then (a copy), the nets' world steps of experience so far and their replayed updates.
     """
     with stage("learning: full space (acting, targets)"):
-        return _learn_full(method, strengths, world, learning, seeds, start_q, checkpoint)
+        return _learn_full(method, strengths, world, learning, seeds, start_q, checkpoint, start_nets)
 
 
-def _learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None, checkpoint=None):
+def _learn_full(
+    method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None, checkpoint=None, start_nets=None
+):
     from wlcli.families import tabular
 
     C = strengths.shape[0]
@@ -100,15 +107,20 @@ def _learn_full(method: Method, strengths: np.ndarray, world, learning, seeds: l
         r = np.atleast_2d(np.asarray(r, dtype=np.float64))
         tab = tabular.learn(get_method("wq"), r, world, replace(learning, w_steps=0), seeds, start_q=start_q)
         q = tab.q
-    nets = NetStack.create(
-        C,
-        n_nets(method),
-        learning.hidden,
-        learning.net_init,
-        [np.random.default_rng(child(s, 3)) for s in seeds],
-        learning.activation,
-        learning.device,
-    )
+    if start_nets is not None:
+        if (start_nets.collections, start_nets.nets, start_nets.hidden) != (C, n_nets(method), learning.hidden):
+            raise WlError(f"{method.name}: start_nets' shape does not match {C} collections of {n_nets(method)} nets")
+        nets = start_nets
+    else:
+        nets = NetStack.create(
+            C,
+            n_nets(method),
+            learning.hidden,
+            learning.net_init,
+            [np.random.default_rng(child(s, 3)) for s in seeds],
+            learning.activation,
+            learning.device,
+        )
     rngs = [np.random.default_rng(child(s, 4)) for s in seeds]  # 0-2 are the tabular phase's
     threads = n_threads(C)
     used = np.ones_like(strengths) if method.id in (Q_NET, HIERARCHICAL) else strengths  # rewards 1/0, or none
