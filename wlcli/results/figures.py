@@ -326,7 +326,7 @@ def runs_figures(by_world: dict, table: pd.DataFrame, pairs: pd.DataFrame, out: 
         len(worlds), 3, figsize=(12, 0.32 * len(ROW_ORDER) * len(worlds) + 1.0), squeeze=False, sharey="row"
     )
     for i, world in enumerate(worlds):
-        sub = table[table.world == world].reset_index(drop=True)
+        sub = table[(table.world == world) & (table.method != "random")].reset_index(drop=True)  # -33: off the scale
         ys = np.arange(len(sub))[::-1]
         for j, (agg, label) in enumerate(aggs):
             ax = axes[i, j]
@@ -364,7 +364,7 @@ def runs_figures(by_world: dict, table: pd.DataFrame, pairs: pd.DataFrame, out: 
         ax.set_xlabel("score per 100 steps, tau", fontsize=8)
         ax.set_ylabel("fraction of runs with score > tau", fontsize=8)
         ax.tick_params(labelsize=7)
-    axes[0, -1].legend(fontsize=6, loc="upper right")
+    axes[0, -1].legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.suptitle("Performance profiles across independent runs", fontsize=9)
     fig.tight_layout()
     written.append(_save(fig, out / "runs_profiles.png"))
@@ -391,9 +391,9 @@ def runs_figures(by_world: dict, table: pd.DataFrame, pairs: pd.DataFrame, out: 
                     solid_capstyle="butt",
                     label=scope if c == 0 else None,
                 )
-                ax.plot([r.p_improve], [y], "|", color="k", ms=8)
+                ax.plot([r.p_improve], [y], "o", color=f"C{s}", mec="k", ms=4)
         ax.axvline(0.5, color="0.4", ls="--", lw=0.8)
-        ax.set_xlim(0, 1)
+        ax.set_xlim(-0.04, 1.04)
         ax.set_yticks(range(len(comps))[::-1], comps, fontsize=7)
         ax.set_xlabel("P(X > Y) across runs, 95% interval", fontsize=8)
         ax.legend(fontsize=7, loc="lower right")
