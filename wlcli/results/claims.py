@@ -140,6 +140,9 @@ def claims_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 20_00
             }
         )
     pairs_df = pd.DataFrame(pairs)
+    for col in ("runs_x", "runs_y", "runs_to_decide"):  # counts stay integers where some rows have none
+        if col in pairs_df:
+            pairs_df[col] = pairs_df[col].astype("Int64")
     claims = []
     for (scope, claim), group in pairs_df.groupby(["world", "claim"], sort=False):
         verdicts = list(group["verdict"])
@@ -181,7 +184,9 @@ def claims_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 20_00
                 ),
             }
         )
-    return pairs_df, pd.DataFrame(claims)
+    claims_df = pd.DataFrame(claims)
+    claims_df["runs_to_decide"] = claims_df["runs_to_decide"].astype("Int64")
+    return pairs_df, claims_df
 
 
 def _ci(point, lo, hi, digits: int = 2) -> str:

@@ -139,9 +139,9 @@ def improvement_verdict(low: float, high: float) -> str:
 def runs_to_decide(p: float, low: float, high: float, runs: int) -> float:
     """How many runs per method would make P's interval clear 1/2, were P and the spread what they
     are now: the interval's half-width shrinks as 1/sqrt(runs), so runs * (half-width / |P - 1/2|)^2,
-    rounded up; inf where P is exactly 1/2 (no difference measured)."""
+    rounded up, and at least one more than now; inf where P is exactly 1/2 (no difference measured)."""
     gap = abs(p - 0.5)
     if gap == 0.0:
         return float("inf")
     half = (high - low) / 2.0
-    return float(max(runs, int(np.ceil(runs * (half / gap) ** 2 - 1e-9))))
+    return float(max(runs + 1, int(np.ceil(runs * (half / gap) ** 2 - 1e-9))))  # an open claim needs more
