@@ -209,6 +209,10 @@ def test_a_run_killed_mid_search_resumes_to_the_uninterrupted_result(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         core.run(Path(jobs[1].folder), state, core.Executor(), stop)
     assert pending(jobs) == jobs[1:]
+    status = runner.invoke(app, [*args[:-2], "--steps", "status", "--out", str(tmp_path / "cut")])
+    cells = [[c.strip() for c in line.strip("│").split("│")] for line in status.output.splitlines()]
+    rows = {c[0]: c[1:] for c in cells if len(c) == 4}  # method: finished, cut short, not begun
+    assert rows["hand-coded"] == ["1", "0", "1"] and rows["wq"] == ["0", "1", "1"], status.output
     again = runner.invoke(app, [*args, "--out", str(tmp_path / "cut")])
     assert again.exit_code == 0, again.output
     for run in ("run-01", "run-02"):

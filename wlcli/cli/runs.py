@@ -12,7 +12,7 @@ from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
 
-STEPS = ("run", "tables")
+STEPS = ("status", "run", "tables")
 
 
 @app.command("runs")
@@ -22,7 +22,9 @@ def runs(
     first: str = typer.Option("1", "--first", help="The first run's number (run k is seeded k)."),
     out: Path = typer.Option(Path("results/independent"), "--out", help="Runs go to OUT/WORLD/run-KK/METHOD."),
     methods: str = typer.Option(None, "--methods", help="Only these methods (comma-separated; default all)."),
-    steps: str = typer.Option(",".join(STEPS), "--steps", help="Which steps: run, tables (comma-separated)."),
+    steps: str = typer.Option(
+        "run,tables", "--steps", help="Which steps: status (what is done), run, tables (comma-separated)."
+    ),
     tables: Path = typer.Option(Path("results/tables"), "--tables", help="Where across_runs.* and claims.* go."),
     figures: Path = typer.Option(Path("results/figures"), "--figures", help="Where the across-runs figures go."),
     executor: str = typer.Option("local", "--executor", help="local (one job after another) or ray (a task each)."),
@@ -47,6 +49,8 @@ def runs(
         raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
     names = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
     jobs = core.runs_jobs(world, core.check_n(n), out, names, core.check_n(first, "--first"), scale=scale)
+    if "status" in chosen:
+        _status(jobs, world, out)
     if "run" in chosen:
         from wlcli.experiment.jobs import pending
 
@@ -106,3 +110,24 @@ def write_runs_tables(out: str | Path, tables: str | Path, figures: str | Path |
 
         written += runs_figures(by_world, table, pairs, Path(figures))
     return written
+
+
+def _status(jobs, world: str, out: Path) -> None:
+    """Per method: runs finished, searches cut short (a checkpoint, no result yet), runs not begun."""
+    from rich.table import Table
+
+    from wlcli.experiment.evolve import CHECKPOINT
+    from wlcli.experiment.pipeline import finished
+
+    rows: dict[str, list[int]] = {}
+    for job in jobs:
+        done = finished(job.folder)
+        started = not done and (Path(job.folder) / CHECKPOINT).is_file()
+        counts = rows.setdefault(job.method, [0, 0, 0])
+        counts[0 if done else (1 if started else 2)] += 1
+    table = Table(title=f"runs in {world} under {out}")
+    for col in ("method", "finished", "cut short (resumes)", "not begun"):
+        table.add_column(col, justify="left" if col == "method" else "right")
+    for name, (done, cut, todo) in rows.items():
+        table.add_row(name, str(done), str(cut), str(todo))
+    console.print(table)
