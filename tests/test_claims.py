@@ -256,3 +256,88 @@ def test_the_tables_step_writes_every_table_and_figure(tmp_path):
     assert "## open" in (tables / "across_runs.md").read_text()
     for name in ("runs_intervals.png", "runs_profiles.png", "runs_improvement.png"):
         assert (figures / name).stat().st_size > 1000
+
+
+def _write(out: Path, world: str, k: int, name: str, score: float, **config) -> Path:
+    folder = out / R.world_label(world) / f"run-{k:02d}" / name
+    folder.mkdir(parents=True, exist_ok=True)
+    method = name.removeprefix("evolve-")
+    rec = {"method": method, "summary": {"score_per_100": score, "scores": [score, score]}}
+    rec["config"] = {"world_name": world, "seed": k, **config}
+    (folder / "result.json").write_text(json.dumps(rec))
+    return folder
+
+
+@pytest.mark.parametrize(
+    "name, score, config, message",
+    [
+        ("hand-coded", 1.0, {"seed": 2}, "made at seed 2, but run 1 is seeded 1"),
+        ("hand-coded", float("nan"), {}, "its score is nan"),
+        ("q", 1.0, {"scale": "quick"}, "made at --scale quick"),
+    ],
+)
+def test_a_finished_folder_that_is_not_the_jobs_own_stops_the_runs(tmp_path, name, score, config, message):
+    _write(tmp_path, "default", 1, name, score, **config)
+    with pytest.raises(WlError, match=message):
+        R.runs_jobs("default", 1, tmp_path, ["hand-coded", "q"])
+
+
+def test_a_world_file_named_like_a_preset_cannot_share_its_folder(tmp_path):
+    _write(tmp_path, "default", 1, "hand-coded", 1.0)
+    own = tmp_path / "x" / "default.toml"
+    own.parent.mkdir()
+    own.write_text((Path(__file__).parent.parent / "recipes" / "worlds" / "open.toml").read_text())
+    with pytest.raises(WlError, match="give this world its own --out"):
+        R.runs_jobs(str(own), 1, tmp_path, ["hand-coded"])
+    _write(tmp_path, str(own), 2, "hand-coded", 1.0)  # a foreign record slipped in by hand
+    with pytest.raises(WlError, match="made in world"):
+        R.read_runs(tmp_path, "default")
+    folder = _write(tmp_path, "open", 1, "wq", 1.0)
+    folder.rename(folder.parent / "evolve-q")
+    with pytest.raises(WlError, match="a record of 'wq' in folder 'evolve-q'"):
+        R.read_runs(tmp_path, "open")
+
+
+def test_a_general_claim_is_reversed_by_one_reversed_comparison_whatever_else():
+    runs = fake_runs(
+        {
+            "hand-coded": [8.0, 8.1, 8.2, 8.3, 8.4],
+            "w-learning": [1.0, 1.1, 1.2, 1.3, 1.4],  # 5 runs, all below: reversed
+            "wq": [9.0, 9.5, 10.0],  # 3 runs: too few
+        }
+    )
+    _, claims = C.claims_tidy({"default": runs}, resamples=300)
+    verdict = dict(zip(claims.claim, claims.verdict))
+    assert verdict["every W-method > hand-coded"] == "reversed"  # w-learning-full not run, wq too few
+    assert C._general_verdict(["holds", "too few runs"]) == "too few runs"
+    assert C._general_verdict(["holds", "not run", "holds"]) == "not run"
+    assert C._general_verdict(["holds", "undecided"]) == "undecided"
+
+
+def test_all_worlds_use_the_worlds_that_ran_both_and_nothing_crashes_without_comparisons():
+    five = [1.0, 2.0, 3.0, 4.0, 5.0]
+    a = fake_runs({"hand-coded": five, "wq": [x + 10 for x in five]})
+    b = fake_runs({"hand-coded": five})  # wq never ran here
+    pairs, _ = C.claims_tidy({"default": a, "open": b}, resamples=300)
+    row = pairs[(pairs.world == C.ALL_WORLDS) & (pairs.comparison == "wq > hand-coded")].iloc[0]
+    assert row.worlds == 1 and row.verdict == "holds" and row.p_improve == 1.0
+    lone = fake_runs({"hand-coded": five, "random": five})  # no claim compares these two
+    pairs, claims = C.claims_tidy({"default": lone}, resamples=100)
+    assert set(pairs.verdict) == {"not run"} and set(claims.verdict) == {"not run"}
+
+
+def test_p_at_one_half_by_rounding_needs_no_finite_number_of_runs():
+    p = float(np.mean([1.0, 0.39, 0.11]))  # 0.5000000000000001
+    assert p != 0.5 and math.isinf(S.runs_to_decide(p, 0.2, 0.8, 10))
+    assert math.isinf(S.runs_to_decide(0.5001, 0.1, 0.9, 10))  # past a million runs
+    # the reach toward 1/2, not the half-width: a lopsided interval near 1
+    assert S.runs_to_decide(0.9, 0.45, 0.95, 10) == 13  # ceil(10 * (0.45 / 0.4) ** 2) = 13
+
+
+def test_similar_methods_are_not_separated_and_the_bootstrap_iqm_is_the_iqm():
+    runs = fake_runs({"hierarchical": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0], "w-learning": [1.5, 2.5, 3.5, 4.5, 5.5, 6.5]})
+    pairs, _ = C.claims_tidy({"default": runs}, resamples=500)
+    row = pairs.set_index("claim").loc["hierarchical ~ w-learning"]
+    assert row.verdict == "not separated" and row.runs_to_decide > 6
+    sample = np.random.default_rng(0).normal(size=(50, 12))
+    assert np.allclose(S._batched("iqm", sample), [S.iqm(r) for r in sample])

@@ -93,6 +93,7 @@ def runs_jobs(
         for name in chosen:
             folder = method_folder(run, name, get_method(name).searched)
             jobs.append(Job(str(folder), name, world, k, repeats, scale))
+    check_finished(jobs)
     return jobs
 
 
@@ -111,18 +112,68 @@ def worlds_in(out: str | Path) -> list[str]:
     return sorted(p.name for p in root.iterdir() if p.is_dir() and any(run_number(q) for q in p.iterdir()))
 
 
+def check_record(path: Path, rec: dict, world: str, k: int, scale: str | None = None) -> None:
+    """A run's record must be of its folder's method, its world (the full name: a preset or the same
+    file), seed k and, where the record says, the scale; else one WlError naming the file, so that no
+    foreign record is skipped over as finished or mixed into an aggregate."""
+    import math
+
+    from wlcli.results.records import record_world
+
+    try:
+        method = rec["method"]
+        score = float(rec["summary"]["score_per_100"])
+    except (KeyError, TypeError, ValueError) as err:
+        raise WlError(f"{path}: not a result record ({err})") from None
+    folder = path.parent.name
+    if folder not in (method, f"evolve-{method}"):
+        raise WlError(f"{path}: a record of {method!r} in folder {folder!r}")
+    if not math.isfinite(score):
+        raise WlError(f"{path}: its score is {score}, not a number a run can be aggregated by")
+    made_in = record_world(rec)
+    if not _same_world(made_in, world):
+        raise WlError(f"{path}: made in world {made_in!r}, not {world!r}; give this world its own --out")
+    seed = (rec.get("config") or {}).get("seed", rec["summary"].get("seed"))
+    if seed is not None and int(seed) != k:
+        raise WlError(f"{path}: made at seed {seed}, but run {k} is seeded {k}")
+    made_at = (rec.get("config") or {}).get("scale")
+    if scale is not None and made_at is not None and made_at != scale:
+        raise WlError(f"{path}: made at --scale {made_at}, not {scale}; give each scale its own --out")
+
+
+def _same_world(a: str, b: str) -> bool:
+    """The same preset name, or the same world file (paths compared resolved)."""
+    if a == b:
+        return True
+    is_file = [x.endswith(".toml") or "/" in x for x in (a, b)]
+    return all(is_file) and Path(a).resolve() == Path(b).resolve()
+
+
+def check_finished(jobs: list[Job]) -> None:
+    """Every finished job's record is the job's own (`check_record`): a folder another world, seed or
+    scale wrote stops the runs before anything is skipped or written."""
+    for job in jobs:
+        path = Path(job.folder) / "result.json"
+        if path.is_file():
+            try:
+                rec = json.loads(path.read_text())
+            except ValueError as err:
+                raise WlError(f"{path}: not a result record ({err})") from None
+            check_record(path, rec, job.world, job.seed, job.scale)
+
+
 def read_runs(out: str | Path, world: str) -> dict[str, dict[int, dict]]:
     """Every finished record of `world`'s runs: {method: {run number: result record}}.
 
-    A record whose world is not the folder's, or which cannot be read, is a WlError naming it, so
-    that no foreign or damaged record is mixed into an aggregate.
+    A record that is not its folder's own (another method, world or seed; a score that is not a
+    number) or cannot be read is a WlError naming it, so that nothing foreign or damaged is mixed
+    into an aggregate. `world` is the folder's name for a preset, or the world file for a file.
     """
-    from wlcli.results.records import record_world
-
     base = Path(out) / world_label(world)
     table: dict[str, dict[int, dict]] = {}
     if not base.is_dir():
         return table
+    named = None  # the one world every record of the folder names
     for run in sorted(base.iterdir()):
         k = run_number(run)
         if k is None or not run.is_dir():
@@ -130,11 +181,20 @@ def read_runs(out: str | Path, world: str) -> dict[str, dict[int, dict]]:
         for path in sorted(run.glob("*/result.json")):
             try:
                 rec = json.loads(path.read_text())
-                method = rec["method"]
-                rec["summary"]["score_per_100"]
-            except (OSError, ValueError, KeyError, TypeError) as err:
+            except (OSError, ValueError) as err:
                 raise WlError(f"{path}: not a result record ({err})") from None
-            if world_label(record_world(rec)) != world_label(world):
-                raise WlError(f"{path}: made in world {record_world(rec)!r}, not {world!r}")
-            table.setdefault(method, {})[k] = rec
+            named = named or _world_of(rec, world)
+            check_record(path, rec, named, k)
+            table.setdefault(rec["method"], {})[k] = rec
     return table
+
+
+def _world_of(rec: dict, world: str) -> str:
+    """The world a folder's records must name: the one asked for, or (a folder name standing for a
+    world file) the file its records name, when that file's stem is the folder's."""
+    from wlcli.results.records import record_world
+
+    made_in = record_world(rec)
+    if made_in != world and (made_in.endswith(".toml") or "/" in made_in) and world_label(made_in) == world:
+        return made_in
+    return world

@@ -15,6 +15,7 @@ interval lies above 1/2, is reversed where below, and is undecided otherwise.
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 import pandas as pd
@@ -56,8 +57,11 @@ def run_scores(runs: dict[int, dict]) -> np.ndarray:
     return np.array([runs[k]["summary"]["score_per_100"] for k in sorted(runs)], dtype=np.float64)
 
 
-def _rngs(seed: int, n: int) -> list[np.random.Generator]:
-    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
+def _rng(seed: int, *key: str) -> np.random.Generator:
+    """The bootstrap's generator for one row, keyed by the row (world, method or comparison), so that
+    a row's draws do not move when other rows are added."""
+    words = [zlib.crc32(k.encode()) for k in key]
+    return np.random.default_rng(np.random.SeedSequence([seed, *words]))
 
 
 def across_runs_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 20_000) -> pd.DataFrame:
@@ -66,9 +70,9 @@ def across_runs_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 
     from wlcli.selection.registry import METHODS
 
     keys = [(w, m) for w in sorted(by_world) for m in ROW_ORDER if m in by_world[w]]
-    rngs = _rngs(seed, len(keys))
     rows = []
-    for (world, name), rng in zip(keys, rngs):
+    for world, name in keys:
+        rng = _rng(seed, world, name)
         runs = by_world[world][name]
         x = run_scores(runs)
         row = {"world": world, "method": name, "runs": int(x.size)}
@@ -88,80 +92,90 @@ def across_runs_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 
     return pd.DataFrame(rows)
 
 
-def _scores_by_world(by_world: dict[str, dict], method: str, worlds: list[str]) -> list[np.ndarray] | None:
-    if any(method not in by_world[w] for w in worlds):
-        return None
+def _scores_by_world(by_world: dict[str, dict], method: str, worlds: list[str]) -> list[np.ndarray]:
     return [run_scores(by_world[w][method]) for w in worlds]
+
+
+def _ran_both(by_world: dict[str, dict], x: str, y: str, worlds: list[str], least: int = 1) -> list[str]:
+    """The worlds among `worlds` where both methods have at least `least` runs."""
+    return [w for w in worlds if len(by_world[w].get(x, {})) >= least and len(by_world[w].get(y, {})) >= least]
+
+
+PAIR_COLUMNS = (
+    "world", "claim", "comparison", "x", "y", "relation", "worlds", "runs_x", "runs_y", "mean_x", "mean_y",
+    "p_improve", "p_lo", "p_hi", "verdict", "runs_to_decide",
+)  # fmt: skip
+
+
+def _general_verdict(verdicts: list[str]) -> str:
+    """A claim of several comparisons: reversed if one is reversed (whatever the others), else not run
+    or too few runs if one is, holds if all hold, else undecided."""
+    if len(verdicts) == 1:
+        return verdicts[0]
+    for v in ("reversed", "not run", "too few runs"):
+        if v in verdicts:
+            return v
+    return "holds" if all(v == "holds" for v in verdicts) else "undecided"
 
 
 def claims_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 20_000) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(pairs, claims). pairs: one row per world x claim x comparison, with P(X > Y), its interval,
     its verdict and the runs that would decide it. claims: one row per world x claim, with the
     verdict of all its comparisons together and its weakest comparison. World "all" judges each
-    comparison over every world that ran both methods (worlds as strata)."""
+    comparison over every world where both methods have at least MIN_RUNS runs (worlds as strata;
+    `worlds` counts them)."""
     worlds = sorted(by_world)
     scopes = [(w, [w]) for w in worlds]
     if len(worlds) > 1:
         scopes.append((ALL_WORLDS, worlds))
-    comparisons = [(scope, ws, claim, c) for scope, ws in scopes for claim, cs in CLAIMS for c in cs]
-    rngs = _rngs(seed + 1, len(comparisons))
     pairs = []
-    for (scope, ws, claim, (x, rel, y)), rng in zip(comparisons, rngs):
-        row = {"world": scope, "claim": claim, "comparison": f"{x} {rel} {y}", "x": x, "y": y, "relation": rel}
-        sx, sy = _scores_by_world(by_world, x, ws), _scores_by_world(by_world, y, ws)
-        if sx is None or sy is None:
-            pairs.append({**row, "verdict": "not run"})
-            continue
-        p, lo, hi = S.probability_of_improvement(sx, sy, rng, resamples=resamples)
-        runs = min(min(a.size for a in sx), min(b.size for b in sy))
-        verdict = S.improvement_verdict(lo, hi)
-        if runs < MIN_RUNS:
-            verdict = "too few runs"
-        elif rel == "~":
-            verdict = "not separated" if verdict == "undecided" else "differs"
-        mx, my = float(np.mean(np.concatenate(sx))), float(np.mean(np.concatenate(sy)))
-        need = None
-        if verdict in ("undecided", "not separated"):
-            need = S.runs_to_decide(p, lo, hi, runs)
-        elif verdict == "too few runs":
-            need = max(MIN_RUNS, S.runs_to_decide(p, lo, hi, runs))
-        pairs.append(
-            {
-                **row,
-                "runs_x": int(sum(a.size for a in sx)),
-                "runs_y": int(sum(b.size for b in sy)),
-                "mean_x": mx,
-                "mean_y": my,
-                "p_improve": p,
-                "p_lo": lo,
-                "p_hi": hi,
-                "verdict": verdict,
-                "runs_to_decide": None if need is None else (None if math.isinf(need) else int(need)),
-            }
-        )
-    pairs_df = pd.DataFrame(pairs)
-    for col in ("runs_x", "runs_y", "runs_to_decide"):  # counts stay integers where some rows have none
-        if col in pairs_df:
-            pairs_df[col] = pairs_df[col].astype("Int64")
+    for scope, ws in scopes:
+        for claim, comparisons in CLAIMS:
+            for x, rel, y in comparisons:
+                comparison = f"{x} {rel} {y}"
+                row = {"world": scope, "claim": claim, "comparison": comparison, "x": x, "y": y, "relation": rel}
+                used = _ran_both(by_world, x, y, ws, MIN_RUNS if scope == ALL_WORLDS else 1)
+                if not used:
+                    pairs.append({**row, "worlds": 0, "verdict": "not run"})
+                    continue
+                sx, sy = _scores_by_world(by_world, x, used), _scores_by_world(by_world, y, used)
+                rng = _rng(seed + 1, scope, comparison)
+                p, lo, hi = S.probability_of_improvement(sx, sy, rng, resamples=resamples)
+                runs = min(min(a.size for a in sx), min(b.size for b in sy))
+                verdict = S.improvement_verdict(lo, hi)
+                if runs < MIN_RUNS:
+                    verdict = "too few runs"
+                elif rel == "~":
+                    verdict = "not separated" if verdict == "undecided" else "differs"
+                need = None
+                if verdict in ("undecided", "not separated"):
+                    need = S.runs_to_decide(p, lo, hi, runs)
+                elif verdict == "too few runs":
+                    need = max(MIN_RUNS, S.runs_to_decide(p, lo, hi, runs))
+                pairs.append(
+                    {
+                        **row,
+                        "worlds": len(used),
+                        "runs_x": int(sum(a.size for a in sx)),
+                        "runs_y": int(sum(b.size for b in sy)),
+                        "mean_x": float(np.mean(np.concatenate(sx))),
+                        "mean_y": float(np.mean(np.concatenate(sy))),
+                        "p_improve": p,
+                        "p_lo": lo,
+                        "p_hi": hi,
+                        "verdict": verdict,
+                        "runs_to_decide": None if need is None or math.isinf(need) else int(need),
+                    }
+                )
+    pairs_df = pd.DataFrame(pairs, columns=list(PAIR_COLUMNS))
+    for col in ("worlds", "runs_x", "runs_y", "runs_to_decide"):  # counts stay integers where some rows have none
+        pairs_df[col] = pairs_df[col].astype("Int64")
     claims = []
     for (scope, claim), group in pairs_df.groupby(["world", "claim"], sort=False):
-        verdicts = list(group["verdict"])
-        if "not run" in verdicts:
-            verdict = "not run"
-        elif len(verdicts) == 1:
-            verdict = verdicts[0]
-        elif "too few runs" in verdicts:
-            verdict = "too few runs"
-        elif all(v == "holds" for v in verdicts):
-            verdict = "holds"
-        elif any(v == "reversed" for v in verdicts):
-            verdict = "reversed"
-        else:
-            verdict = "undecided"
+        verdict = _general_verdict(list(group["verdict"]))
         ran = group[group["verdict"] != "not run"]
         weakest = ran.loc[ran["p_improve"].idxmin()] if len(ran) else None
-        open_ = ran[ran["verdict"].isin(["undecided", "not separated", "too few runs"])]
-        need = open_["runs_to_decide"]
+        need = ran[ran["verdict"].isin(["undecided", "not separated", "too few runs"])]["runs_to_decide"]
         claims.append(
             {
                 "world": scope,
@@ -174,13 +188,11 @@ def claims_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 20_00
                 "p_lo": None if weakest is None else float(weakest["p_lo"]),
                 "p_hi": None if weakest is None else float(weakest["p_hi"]),
                 "verdict": verdict,
-                # every open comparison must close; one that never would (P exactly 1/2) leaves it empty
+                # every open comparison must close; one that never would (P at 1/2) leaves it empty
                 "runs_to_decide": (
-                    None
-                    if verdict not in ("undecided", "not separated", "too few runs")
-                    or need.isna().any()
-                    or not len(need)
-                    else int(need.max())
+                    int(need.max())
+                    if verdict in ("undecided", "not separated", "too few runs") and len(need) and not need.isna().any()
+                    else None
                 ),
             }
         )

@@ -138,10 +138,14 @@ def improvement_verdict(low: float, high: float) -> str:
 
 def runs_to_decide(p: float, low: float, high: float, runs: int) -> float:
     """How many runs per method would make P's interval clear 1/2, were P and the spread what they
-    are now: the interval's half-width shrinks as 1/sqrt(runs), so runs * (half-width / |P - 1/2|)^2,
-    rounded up, and at least one more than now; inf where P is exactly 1/2 (no difference measured)."""
+    are now: the interval's reach toward 1/2 (P - low above 1/2, high - P below) shrinks as
+    1/sqrt(runs), so runs * (reach / |P - 1/2|)^2, rounded up, and at least one more than now; inf
+    where P is 1/2 (no difference measured) or the answer passes a million runs."""
     gap = abs(p - 0.5)
-    if gap == 0.0:
+    if gap < 1e-9:  # P averaged over worlds can miss 1/2 by a rounding error
         return float("inf")
-    half = (high - low) / 2.0
-    return float(max(runs + 1, int(np.ceil(runs * (half / gap) ** 2 - 1e-9))))  # an open claim needs more
+    reach = (p - low) if p > 0.5 else (high - p)
+    need = runs * (reach / gap) ** 2
+    if need > 1e6:
+        return float("inf")
+    return float(max(runs + 1, int(np.ceil(need - 1e-9))))  # an open claim needs more
