@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -124,6 +124,16 @@ PEER_SEEDS ?= 1-3
 peers: install
 	$(BIN)/wl peer --algo dqn --seeds $(PEER_SEEDS) --world default --out results/peers
 	$(BIN)/python docs/peer_table.py
+
+# Opportunism (issue 24, docs/further.md): how often each method's action also serves an agent other
+# than the one it obeyed, judged by one reference set of agents, seeds 1-3, in the default world.
+OPPORTUNISM_METHODS := random hand-coded hand-coded-plus q hierarchical q-table agent-hierarchy wq negotiated \
+	w-learning collective-happiness collective-unhappiness w-learning-full
+opportunism: install
+	for k in 1 2 3; do for m in $(OPPORTUNISM_METHODS); do \
+		$(BIN)/wl probe opportunism --method $$m --seed $$k --out results/probes/opportunism/seed-$$k || exit 1; \
+	done; done
+	$(BIN)/python docs/opportunism_table.py
 
 # Independent runs (issue 23, docs/claims.md): N whole pipelines of every method in WORLD, run k at
 # seed k (run 1 is the single-run table of `make reproduce`), resumable job by job, into

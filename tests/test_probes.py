@@ -125,3 +125,34 @@ def test_learning_from_start_nets_goes_on_from_them():
     with pytest.raises(WlError, match="start_nets' shape"):
         wrong = NetStack.create(1, 9, L.hidden, 0.05, [np.random.default_rng(9)], L.activation)
         learn_full(plan.method, plan.weights[None], plan.world, L, seeds, start_nets=wrong)
+
+
+def test_an_action_serves_the_agents_whose_best_it_is_near_but_not_the_winner():
+    from wlcli.experiment.probes import served
+
+    rows = np.zeros((8, 9))
+    rows[0] = np.arange(9.0)  # A_d: action 8 best; within 10% of its range 8 means at least 7.2
+    rows[0, 7] = 7.5
+    rows[1] = -np.arange(9.0)  # A_p: action 0 best
+    rows[2, 3] = 1e-3  # A_c: a tiny stake
+    rows[3] = np.arange(9.0)  # A_w: the winner, never counted
+    got = served(rows, 8, winner=3)
+    assert got.tolist() == [True, False, False, False, False, False, False, False]
+    assert served(rows, 7, winner=3)[0] and not served(rows, 6, winner=3)[0]
+    assert served(rows, 3, winner=-1)[2]  # any stake counts without a yardstick
+    widest = np.full(8, 8.0)
+    assert not served(rows, 3, winner=-1, widest=widest)[2]  # 1e-3 of a widest 8 is no stake
+    assert served(rows, 0, winner=-1, widest=widest)[1]
+
+
+def test_the_opportunism_probe_runs_small():
+    from wlcli.experiment.plan import resolve
+    from wlcli.experiment.probes import opportunism_probe
+
+    out = opportunism_probe(resolve("wq", None, None, 2, "quick"), houses=2, steps=50)
+    assert 0.0 <= out["opportune_share"] <= 1.0 and out["goal_switches_per_100"] is not None
+    assert max(out["served_share"].values()) <= out["opportune_share"] + 1e-12
+    assert (
+        opportunism_probe(resolve("random", None, None, 2, "quick"), houses=1, steps=20)["goal_switches_per_100"]
+        is None
+    )

@@ -125,3 +125,35 @@ def switch(
     console.print(table)
     console.print(f"imitation: greedy agent the fixed switch's on {record['agreement']:.1%} of held-out visited states")
     _save(out, "switch", {"seed": seed, "config": plan.to_dict(), **record})
+
+
+@probe_app.command("opportunism")
+def opportunism(
+    method: str = options.METHOD,
+    recipe: str = options.RECIPE,
+    seed: int = options.SEED,
+    scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    world: str = options.WORLD,
+    houses: int = typer.Option(10, "--houses", help="Houses watched."),
+    steps: int = typer.Option(2000, "--steps", help="Steps in each house."),
+    margin: float = typer.Option(0.1, "--margin", help="Within this share of an agent's Q range of its best."),
+    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/opportunism-METHOD.json)."),
+) -> None:
+    """How often the executed action also serves an agent other than the one obeyed (issue 24)."""
+    from wlcli.errors import WlError
+    from wlcli.experiment.plan import resolve
+    from wlcli.experiment.probes import opportunism_probe
+
+    if houses < 1 or steps < 1 or not 0.0 <= margin <= 1.0:
+        raise WlError(f"--houses {houses} / --steps {steps} / --margin {margin}: allowed are 1 or more, and 0 to 1")
+    plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world)
+    with console.status(f"learning {plan.method.name} and the reference agents, watching {houses} houses"):
+        record = opportunism_probe(plan, houses, steps, margin)
+    switches = record["goal_switches_per_100"]
+    console.print(
+        f"{plan.method.name}: the action serves another agent on {record['opportune_share']:.1%} of steps; "
+        + ("no agent obeyed" if switches is None else f"{switches:.1f} goal switches per 100 steps"),
+        highlight=False,
+    )
+    _save(out, f"opportunism-{plan.method.name}", {"seed": seed, "config": plan.to_dict(), **record})

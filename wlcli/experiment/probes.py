@@ -249,3 +249,80 @@ def switch_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: float
             {"switch": name, "score": s["score_per_100"], "ci95": s["ci95"], "win_share": s["win_share"]}
         )
     return out
+
+
+OPPORTUNISM_MARGIN = 0.1
+"""[ours] An action serves an agent when its Q there is within this share of the agent's range of
+Q over the actions (max - min in its state) of its best (issue 24)."""
+OPPORTUNISM_LIVE = 0.25
+"""[ours] An agent has a stake in a state when its range of Q over the actions there is at least
+this share of its widest range over all its states (its goal is in play, not merely present)."""
+
+
+def served(
+    rows: np.ndarray, action: int, winner: int, widest: np.ndarray | None = None, margin: float = OPPORTUNISM_MARGIN
+) -> np.ndarray:
+    """rows [8, 9]: each agent's Q over the 9 actions in its own state -> bool [8]: agent i, not the
+    winner and with a stake here (its range at least OPPORTUNISM_LIVE of `widest[i]`, its widest
+    range anywhere; any range above 0 when not given), is served by `action`."""
+    rows = np.asarray(rows, dtype=np.float64)
+    best, worst = rows.max(axis=1), rows.min(axis=1)
+    spread = best - worst
+    floor = 1e-12 if widest is None else np.maximum(1e-12, OPPORTUNISM_LIVE * np.asarray(widest))
+    out = (spread >= floor) & (rows[:, action] >= best - margin * spread)
+    if winner >= 0:
+        out[winner] = False
+    return out
+
+
+def opportunism_probe(plan: Plan, houses: int = 10, steps: int = 2000, margin: float = OPPORTUNISM_MARGIN) -> dict:
+    """How often a method's executed action also serves an agent other than the one it obeyed, and how
+    often the obeyed agent changes (issue 24's measure). The agents that judge "serves" are one
+    reference collection for every method: the 8 agents of a W=Q Q phase (its recipe's settings,
+    rewards 1/0) learnt at the plan's seed, so that methods without agents (the fixed programs, the
+    monolithic nets) are measured by the same yardstick. `houses` houses of `steps` steps each."""
+    from wlcli.agents.collection import AGENT_NAMES, N_AGENTS, N_STATES, Q_OFFSET, agent_state
+    from wlcli.experiment.plan import method_recipe
+    from wlcli.experiment.stepper import Stepper
+    from wlcli.learning import LearnConfig
+    from wlcli.recipe import build
+    from wlcli.selection.registry import get_method
+
+    seq = root(plan.seed)
+    wq = get_method("wq")
+    own = method_recipe("wq")
+    ref_learning = build(LearnConfig, plan.learn, own.learn if own else {}, "recipes/found/wq.toml [learn]")
+    reference = learn(wq, np.ones(N_AGENTS), plan.world, ref_learning, child(seq, 40)).q[0]
+    tables = [
+        reference[Q_OFFSET[i] : Q_OFFSET[i] + N_STATES[i] * K.N_ACTIONS].reshape(-1, K.N_ACTIONS) for i in range(8)
+    ]
+    widest = np.array([(t.max(axis=1) - t.min(axis=1)).max() for t in tables])
+    learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
+    per_agent = np.zeros(N_AGENTS)
+    opportune = switches = obeyed = total = 0
+    for h in range(houses):
+        stepper = Stepper(plan.method, learnt, plan.world, child(seq, 41, h))
+        prev = None
+        for _ in range(steps):
+            t = stepper.step()
+            winner = AGENT_NAMES.index(t.winner) if t.winner else -1
+            obs = np.asarray(t.state)[None]
+            rows = np.stack([tables[i][agent_state(i, obs, 0)] for i in range(N_AGENTS)])
+            hit = served(rows, t.action, winner, widest, margin)
+            per_agent += hit
+            opportune += bool(hit.any())
+            if winner >= 0:
+                obeyed += 1
+                switches += prev is not None and winner != prev
+                prev = winner
+            total += 1
+    return {
+        "method": plan.method.name,
+        "live": OPPORTUNISM_LIVE,
+        "houses": houses,
+        "steps": steps,
+        "margin": margin,
+        "opportune_share": opportune / total,
+        "served_share": {name: float(per_agent[i] / total) for i, name in enumerate(AGENT_NAMES)},
+        "goal_switches_per_100": (100.0 * switches / max(1, obeyed)) if obeyed else None,
+    }
