@@ -37,8 +37,12 @@ MAX_RUNS = 1000
 
 
 def world_label(world: str) -> str:
-    """A world's folder name: its preset's name, or a world file's stem."""
-    return Path(world).stem if world.endswith(".toml") or "/" in world else world
+    """A world's folder name: its preset's name, or a world file's stem (a map cell's `world.toml`:
+    its cell's folder name)."""
+    if not (world.endswith(".toml") or "/" in world):
+        return world
+    path = Path(world)
+    return path.parent.name if path.stem == "world" and path.parent.name else path.stem
 
 
 def run_folder(out: str | Path, world: str, k: int) -> Path:
