@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism further-runs
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -134,6 +134,16 @@ opportunism: install
 		$(BIN)/wl probe opportunism --method $$m --seed $$k --out results/probes/opportunism/seed-$$k || exit 1; \
 	done; done
 	$(BIN)/python docs/opportunism_table.py
+
+# Experiment 1 of issue 24 (docs/further.md): the opportunity world calibrated by the plain program
+# (recipes/further/opportunity.toml, as a one-cell map), then 5 independent runs of hand-coded, W=Q,
+# W-learning and negotiated W-learning in it; results/tables/further_opportunity.md beside the default's.
+FURTHER_CELL := results/further/opportunity/cells/noise0.30-noslide-walls3/world.toml
+further-runs: install
+	$(BIN)/wl map --grid recipes/further/opportunity.toml --out results/further/opportunity --steps calibrate
+	$(BIN)/wl runs --world $(FURTHER_CELL) --n 5 --methods hand-coded,wq,w-learning,negotiated \
+		--out results/further/runs --steps run
+	$(BIN)/python docs/further_table.py
 
 # Independent runs (issue 23, docs/claims.md): N whole pipelines of every method in WORLD, run k at
 # seed k (run 1 is the single-run table of `make reproduce`), resumable job by job, into

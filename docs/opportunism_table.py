@@ -37,7 +37,9 @@ for name in ROW_ORDER:
         {
             "method": METHODS[name].title,
             "seeds": len(sub),
-            "serves another agent (share of steps)": f"{sub.opportune_share.mean():.3f} ({sub.opportune_share.min():.3f}-{sub.opportune_share.max():.3f})",
+            "serves another agent (share of steps)": (
+                f"{sub.opportune_share.mean():.3f} ({sub.opportune_share.min():.3f}-{sub.opportune_share.max():.3f})"
+            ),
             "of which A_w": f"{sub.served_A_w.mean():.3f}",
             "the other 6 agents, summed": f"{others.mean():.3f}",
             "goal switches per 100 steps": "-" if switches.empty else f"{switches.mean():.1f}",
