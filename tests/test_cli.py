@@ -109,9 +109,19 @@ def test_search_and_compare_have_help(command):
     assert result.exit_code == 0 and "Usage" in result.output
 
 
-RECIPES = sorted(  # worlds: test_worlds; the map grid: test_map
-    str(p) for p in Path("recipes").rglob("*.toml") if p.parent.name not in ("worlds", "map")
+RECIPES = sorted(  # worlds: test_worlds; the map grid: test_map; issue 24's world and grid: below
+    str(p) for p in Path("recipes").rglob("*.toml") if p.parent.name not in ("worlds", "map", "further")
 )
+
+
+def test_the_further_work_world_and_its_grid_load():
+    from wlcli.experiment.worldmap import load_grid
+    from wlcli.recipe import load_world
+
+    world = load_world("recipes/further/opportunity-base.toml").config
+    assert world.p_dirt == 0.9 and world.p_enter == 0.08
+    grid = load_grid("recipes/further/opportunity.toml")
+    assert len(grid.cells()) == 1 and grid.methods == ("hand-coded", "wq", "w-learning", "negotiated")
 
 
 @pytest.mark.parametrize("recipe", RECIPES)
