@@ -144,6 +144,7 @@ further-runs: install
 	$(BIN)/wl runs --world $(FURTHER_CELL) --n 5 --methods hand-coded,wq,w-learning,negotiated \
 		--out results/further/runs --steps run
 	$(BIN)/python docs/further_table.py
+	$(BIN)/python docs/further_opportunism.py
 
 # Independent runs (issue 23, docs/claims.md): N whole pipelines of every method in WORLD, run k at
 # seed k (run 1 is the single-run table of `make reproduce`), resumable job by job, into
