@@ -26,6 +26,19 @@ def _save(out: Path | None, name: str, record: dict) -> None:
     console.print(f"[dim]{out / name}.json[/]")
 
 
+def _check_fit(samples: int, sweeps: int) -> None:
+    """The supervised fits' sizes (capacity, switch): one WlError saying what is allowed."""
+    from wlcli.errors import WlError
+
+    if samples < 100 or sweeps < 1:
+        raise WlError(f"--samples {samples} / --sweeps {sweeps}: allowed are at least 100 samples and 1 sweep")
+
+
+def _score(row: dict) -> str:
+    """A probe row's score with its 95% interval, as the tables print it."""
+    return f"{row['score']:.2f} [{row['ci95'][0]:.2f}, {row['ci95'][1]:.2f}]"
+
+
 @probe_app.command("agents")
 def agents(
     method: str = options.METHOD,
@@ -72,12 +85,10 @@ def capacity(
     out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/capacity.json)."),
 ) -> None:
     """Can the paper's nets hold a lookup table's policy? Fit them to its values, score both."""
-    from wlcli.errors import WlError
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import capacity_probe
 
-    if samples < 100 or sweeps < 1:
-        raise WlError(f"--samples {samples} / --sweeps {sweeps}: allowed are at least 100 samples and 1 sweep")
+    _check_fit(samples, sweeps)
     plan = resolve(None, None, recipe, seed, scale, sets=sets, world=world)
     with console.status("learning the table, fitting the nets, scoring both"):
         record = capacity_probe(plan, samples, sweeps, lr)
@@ -86,7 +97,7 @@ def capacity(
     table.add_column("value", justify="right")
     for name in ("table", "nets"):
         r = record[name]
-        table.add_row(f"{name}: score [95% CI]", f"{r['score']:.2f} [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]")
+        table.add_row(f"{name}: score [95% CI]", _score(r))
     table.add_row(
         "fit: rms error on held-out visited states", f"{record['fit_rmse']:.4f} (values' sd {record['value_sd']:.4f})"
     )
@@ -108,12 +119,10 @@ def switch(
     out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/switch.json)."),
 ) -> None:
     """Hierarchical's switch four ways over the same agents: learnt, fixed, imitating, imitation + learning."""
-    from wlcli.errors import WlError
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import switch_probe
 
-    if samples < 100 or sweeps < 1:
-        raise WlError(f"--samples {samples} / --sweeps {sweeps}: allowed are at least 100 samples and 1 sweep")
+    _check_fit(samples, sweeps)
     plan = resolve(None, None, recipe, seed, scale, sets=sets, world=world)
     with console.status("learning the agents and the switch, imitating the fixed switch, learning on, scoring"):
         record = switch_probe(plan, samples, sweeps, lr)
@@ -121,7 +130,7 @@ def switch(
     table.add_column("switch")
     table.add_column("score [95% CI]", justify="right")
     for r in record["rows"]:
-        table.add_row(r["switch"], f"{r['score']:.2f} [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]")
+        table.add_row(r["switch"], _score(r))
     console.print(table)
     console.print(f"imitation: greedy agent the fixed switch's on {record['agreement']:.1%} of held-out visited states")
     _save(out, "switch", {"seed": seed, "config": plan.to_dict(), **record})

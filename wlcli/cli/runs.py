@@ -6,10 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from wlcli.cli.app import app
 from wlcli.cli.console import console
+from wlcli.cli.progress import run_jobs_with_progress
 from wlcli.errors import WlError
 
 STEPS = ("status", "run", "tables")
@@ -38,7 +38,6 @@ def runs(
     its checkpoint. The tables step reads every world under OUT.
     """
     from wlcli.experiment import runs as core
-    from wlcli.experiment.jobs import run_jobs
     from wlcli.learning import SCALES
 
     chosen = [s.strip() for s in steps.split(",") if s.strip()]
@@ -56,23 +55,7 @@ def runs(
 
         todo = pending(jobs)
         console.print(f"{len(jobs)} jobs ({n} runs) in {world}, {len(todo)} to run ({executor})")
-        columns = (
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[info]}"),
-            TimeElapsedColumn(),
-        )
-        with Progress(*columns, console=console) as progress:
-            task = progress.add_task("runs", total=len(todo), info="")
-            run_jobs(
-                todo,
-                executor,
-                workers,
-                ray_address,
-                on_start=lambda j: progress.update(task, info=str(Path(j.folder).relative_to(out))),
-                on_done=lambda j: progress.advance(task),
-            )
+        run_jobs_with_progress(todo, "runs", out, executor, workers, ray_address)
     if "tables" in chosen:
         written = write_runs_tables(out, tables, figures)
         console.print("[dim]" + ", ".join(map(str, written)) + "[/]")

@@ -6,10 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from wlcli.cli.app import app
 from wlcli.cli.console import console
+from wlcli.cli.progress import job_progress, run_jobs_with_progress
 from wlcli.errors import WlError
 
 STEPS = ("calibrate", "run", "tables")
@@ -36,7 +36,7 @@ def map_(
     search cut short continues from its checkpoint.
     """
     from wlcli.experiment import worldmap as core
-    from wlcli.experiment.jobs import run_jobs
+    from wlcli.experiment.jobs import pending
 
     chosen = [s.strip() for s in steps.split(",") if s.strip()]
     bad = [s for s in chosen if s not in STEPS]
@@ -55,14 +55,8 @@ def map_(
         if unknown:
             raise WlError(f"--methods: {unknown[0]!r} is not run by {grid}; its methods: {', '.join(g.methods)}")
     shapes = [c for c in g.cells() if not only or core.cell_id(c) in only]
-    columns = (
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[info]}"),
-    )
     if "calibrate" in chosen:
-        with Progress(*columns, TimeElapsedColumn(), console=console) as progress:
+        with job_progress() as progress:
             task = progress.add_task("calibrate", total=len(shapes), info="")
             for shape in shapes:
                 progress.update(task, info=core.cell_id(shape))
@@ -72,18 +66,9 @@ def map_(
                 progress.advance(task)
     if "run" in chosen:
         jobs = core.map_jobs(g, out, names, only)
-        todo = [j for j in jobs if not (Path(j.folder) / "result.json").is_file()]
+        todo = pending(jobs)
         console.print(f"{len(jobs)} jobs in the landed cells, {len(todo)} to run ({executor})")
-        with Progress(*columns, TimeElapsedColumn(), console=console) as progress:
-            task = progress.add_task("run", total=len(todo), info="")
-            run_jobs(
-                todo,
-                executor,
-                workers,
-                ray_address,
-                on_start=lambda j: progress.update(task, info=str(Path(j.folder).relative_to(out))),
-                on_done=lambda j: progress.advance(task),
-            )
+        run_jobs_with_progress(todo, "run", out, executor, workers, ray_address)
     if "tables" in chosen:
         written = write_tables(g, out, tables, figures)
         console.print("[dim]" + ", ".join(map(str, written)) + "[/]")
