@@ -23,7 +23,9 @@ def test_defaults_are_the_spec():
     assert (cfg.p_enter, cfg.p_family, cfg.p_path, cfg.p_dirt) == (0.04, 0.5, 0.75, 0.3)
     assert (cfg.p_ignite, cfg.p_grow, cfg.large_fire) == (0.01, 0.2, 5)  # p_grow moved by calibration
     assert (cfg.vision_radius, cfg.smoke_radius, cfg.id_distance) == (5, 10, 1)
-    assert dataclasses.astuple(cfg.reward) == (-1.0, 1.0, 5.0, 0.1, -0.1, -0.1, -0.5)
+    assert dataclasses.astuple(cfg.reward)[:7] == (-1.0, 1.0, 5.0, 0.1, -0.1, -0.1, -0.5)
+    # Beyond SPEC §4: issue 24's burn-down, off by default (its points count only where it is on).
+    assert (cfg.burn_after, cfg.reward.burnt_down) == (0, -25.0)
 
 
 def test_config_is_frozen():

@@ -109,6 +109,25 @@ def test_the_world_file_of_a_cell_loads_as_the_world_calibrated(tmp_path):
     assert world.calibration["program"] == "hand-coded"
 
 
+def test_a_cell_keeps_the_base_worlds_points_and_rules(tmp_path):
+    # A base world that moves a reward point (the burn-down world of issue 24): the cell's world
+    # file carries the point, so the runs in it score what the calibration scored.
+    from wlcli.recipe import load_world
+
+    base = tmp_path / "base.toml"
+    base.write_text("[world]\nburn_after = 20\n\n[world.reward]\nburnt_down = -50.0\n")
+    path = grid_file(tmp_path)
+    path.write_text(path.read_text().replace("base = 'default'", f"base = '{base}'"))
+    grid = M.load_grid(path)
+    shape = grid.cells()[0]
+    seen = []
+    rec = M.calibrate_cell(grid, shape, tmp_path / "map", score=lambda w: seen.append(w) or 3.0 + 10.0 * w.p_grow)
+    world = load_world(str(tmp_path / "map/cells" / M.cell_id(shape) / "world.toml")).config
+    assert world == M.cell_world(grid, shape, rec["knobs"])
+    assert (world.burn_after, world.reward.burnt_down) == (20, -50.0)
+    assert all(w.reward.burnt_down == -50.0 for w in seen)
+
+
 @pytest.mark.parametrize(
     "over, message",
     [

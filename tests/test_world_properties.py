@@ -343,7 +343,7 @@ def test_long_busy_run_sees_every_event(ref, spec_points):
         for j, v in enumerate(hb.obs[0]):
             obs_seen[j].add(int(v))
     missing = [name for name, n in zip(EVENT_NAMES, seen, strict=True) if n == 0]
-    assert not missing
+    assert missing == ["burnt_down"]  # its rule is off here (burn_after 0): tests/test_burn_down.py
     assert all(len(vals) >= 2 for vals in obs_seen)
 
 

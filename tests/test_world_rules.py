@@ -721,6 +721,7 @@ class TestGlobalReward:
         scored = list(spec_points)
         for bits in itertools.product((0, 1), repeat=len(scored)):
             events = rng.integers(0, 2, size=(1, K.N_EVENTS)).astype(np.int8)  # the rest: noise
+            events[0, EVENT_NAMES.index("burnt_down")] = 0  # not SPEC §4's: tests/test_burn_down.py
             for name, bit in zip(scored, bits, strict=True):
                 events[0, EVENT_NAMES.index(name)] = bit
             expected = sum(spec_points[name] for name, bit in zip(scored, bits, strict=True) if bit)

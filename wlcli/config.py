@@ -32,6 +32,8 @@ class GlobalReward:
     """Per step while anything burns."""
     fire_large: float = -0.5
     """Per step while the fire is large."""
+    burnt_down: float = -25.0
+    """Once, when the house burns down (only with `WorldConfig.burn_after` > 0) [ours, issue 24]."""
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,9 @@ class WorldConfig:
     """Chance that a uniform one of the 9 actions is executed, not the chosen [ours, SPEC §2.1; calibrated]."""
     wall_slide: bool = False
     """A diagonal move blocked by a wall moves along its free axis instead, if one is free [ours, SPEC §2.1]."""
+    burn_after: int = 0
+    """A fire large for this many steps in a row burns the house down: the `burnt_down` points, and
+    the house starts again from its start state; 0 never [ours, issue 24, docs/further.md]."""
     house_attempts: int = 1000
     """Layouts drawn before giving up on a house that passes the connectivity check."""
     reward: GlobalReward = field(default_factory=GlobalReward)
@@ -132,6 +137,7 @@ class WorldConfig:
         _check(1 <= self.vision_radius <= 15, "vision_radius", self.vision_radius, "between 1 and 15")
         _check(1 <= self.smoke_radius <= 30, "smoke_radius", self.smoke_radius, "between 1 and 30")
         _check(self.id_distance >= 1, "id_distance", self.id_distance, "at least 1")
+        _check(self.burn_after >= 0, "burn_after", self.burn_after, "0 (never) or a number of steps")
         _check(self.house_attempts >= 1, "house_attempts", self.house_attempts, "at least 1")
 
     @classmethod

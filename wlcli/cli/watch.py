@@ -33,6 +33,7 @@ SHORT = {
     "stranger_unseen": "stranger unseen",
     "fire_exists": "fire",
     "fire_large": "large fire",
+    "burnt_down": "burnt down",
 }
 
 
@@ -95,7 +96,7 @@ def watch(
                 stepper.batch.snapshot(0), status_line(t.step, t.state, t.action, t.next_state, t.winner)
             )
             extra = f"\nscore so far {100 * total / (t.step + 1):.2f} per 100 steps"
-            extra += "\n" + breakdown_line(breakdown(counts, t.step + 1, world.reward))
+            extra += "\n" + breakdown_line(breakdown(counts, t.step + 1, world.reward, world.burn_after > 0))
             if t.rounds is not None:
                 extra += f"   competition length {t.rounds}"
             live.update(Text(f"{m.title}\n{frame}{extra}\n{legend()}\n"), refresh=True)

@@ -132,7 +132,7 @@ def summary(
         "updates_exploiting": float(ev.updates[c] / steps),
         "win_share": {name: float(ev.wins[c, i] / steps) for i, name in enumerate(AGENT_NAMES)},
         "leader_switch_rate": float(ev.switches[c] / max(1, steps - ev.protocol.houses * ev.protocol.repeats)),
-        **breakdown(ev.events[c], steps, (world or WorldConfig()).reward),
+        **breakdown(ev.events[c], steps, (world or WorldConfig()).reward, (world or WorldConfig()).burn_after > 0),
         "weights": {k: float(v) for k, v in zip(AGENT_KEYS, learnt.strengths[c])},
         "paper": {
             "memory": method.paper_memory,

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wlcli.config import WorldConfig
+from wlcli.config import GlobalReward, WorldConfig
 from wlcli.errors import ConfigError, WlError
 from wlcli.experiment.calibrate import Knob, calibrate_knobs, score_hand_coded
 from wlcli.experiment.jobs import Job
@@ -290,6 +290,10 @@ def world_file_text(grid: Grid, shape: dict, world: WorldConfig, record: dict) -
     ]
     for name, value in _shape_dict(world).items():
         lines.append(f"{name} = {_toml(value)}")
+    moved = {f.name: getattr(world.reward, f.name) for f in fields(GlobalReward)}
+    moved = {k: v for k, v in moved.items() if v != getattr(GlobalReward(), k)}
+    if moved:  # the points the base world moved (a world with the default points has no table)
+        lines += ["", "[world.reward]"] + [f"{k} = {_toml(v)}" for k, v in moved.items()]
     lines += [
         "",
         "[calibration]",

@@ -146,7 +146,7 @@ def score_dqn(model, world: WorldConfig, protocol: Protocol, seed: int) -> dict:
         "houses": protocol.houses,
         "repeats": protocol.repeats,
         "parameters": n_params,
-        **breakdown(ev.events[0], int(ev.steps_run[0]), world.reward),
+        **breakdown(ev.events[0], int(ev.steps_run[0]), world.reward, world.burn_after > 0),
     }
 
 

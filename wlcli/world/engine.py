@@ -40,14 +40,14 @@ Params = namedtuple(
     "Params",
     "height width doors_min doors_max internal_walls wall_length_min wall_length_max initial_dirt "
     "bag_capacity p_enter p_family p_path p_dirt p_ignite p_grow large_fire vision_radius "
-    "smoke_radius id_distance house_attempts action_noise wall_slide code_radius",
+    "smoke_radius id_distance house_attempts action_noise wall_slide burn_after code_radius",
 )
 """The scalars of a WorldConfig, as the kernels read them."""
 
 Worlds = namedtuple("Worlds", "w prm off_dr off_dc off_index dir_code obs events points")
 """A batch as the compiled loops take it (`HouseBatch.worlds`): its arrays (WorldArrays), its
 rates (Params), the movement tables (offsets and their direction codes), and the buffers the
-step writes: the observation [B, 8], the events [B, N_EVENTS] and the points [7]."""
+step writes: the observation [B, 8], the events [B, N_EVENTS] and the points [8]."""
 
 EVENT_NAMES = (
     "picked_up_dirt",
@@ -65,6 +65,7 @@ EVENT_NAMES = (
     "fire_large",
     "stuck",
     "stayed",
+    "burnt_down",
 )
 """Column names of `events`, in column order (the E_* constants of `kernels`)."""
 
@@ -76,20 +77,25 @@ REWARD_TERMS = (
     ("stranger_unseen", "stranger_unseen", "stranger_unseen"),
     ("fire_exists", "fire_exists", "fire_exists"),
     ("fire_large", "fire_large", "fire_large"),
+    ("burnt_down", "burnt_down", "burnt_down"),
 )
-"""The global reward's terms (SPEC §4): (term, its `GlobalReward` field, the event that earns it)."""
+"""The global reward's terms (SPEC §4, and the burn-down of issue 24): (term, its `GlobalReward`
+field, the event that earns it)."""
 
 
-def breakdown(event_totals: np.ndarray, steps: int, reward: GlobalReward) -> dict:
+def breakdown(event_totals: np.ndarray, steps: int, reward: GlobalReward, burns: bool = False) -> dict:
     """Where the score comes from: per reward term, events and points per 100 steps.
 
     `event_totals` [N_EVENTS] sums a run's events (columns EVENT_NAMES) over `steps` steps; the
-    terms' points add up to the run's score per 100 steps. Also `stuck_rate` (steps whose chosen
+    terms' points add up to the run's score per 100 steps; the burn-down's term only where the
+    world has the rule (`burns`, `WorldConfig.burn_after` > 0). Also `stuck_rate` (steps whose chosen
     move left the animat where it was) and `stay_rate` (steps whose chosen action was stay).
     """
     per_100 = 100.0 / max(1, steps)
     terms = {}
     for term, field_name, event in REWARD_TERMS:
+        if term == "burnt_down" and not burns:
+            continue
         rate = float(event_totals[EVENT_NAMES.index(event)]) * per_100
         terms[term] = {"events_per_100": rate, "points_per_100": rate * getattr(reward, field_name)}
     return {

@@ -37,7 +37,8 @@ WS_PLUG = 5
 WS_N_IGN = 6  # cells where a fire may start
 WS_STEP = 7
 WS_LAST_ACTION = 8
-WS_FIELDS = 9
+WS_LARGE_RUN = 9  # consecutive steps the fire has been large (the burn-down rule, `burn_after`)
+WS_FIELDS = 10
 
 # --- per-human fields: hum[b, slot, :] --------------------------------------------------
 H_PRESENT = 0
@@ -69,7 +70,8 @@ E_FIRE_EXISTS = 11
 E_FIRE_LARGE = 12
 E_STUCK = 13  # the chosen action was a move, and the animat is where it was
 E_STAYED = 14  # the chosen action was 8, stay still
-N_EVENTS = 15
+E_BURNT_DOWN = 15  # the fire stayed large for `burn_after` steps: the house burnt down and starts again
+N_EVENTS = 16
 
 # Action a in 0..7 moves by (DR[a], DC[a]); 8 stays still.
 DR = np.array([-1, -1, 0, 1, 1, 1, 0, -1, 0], dtype=np.int64)
@@ -395,26 +397,39 @@ def reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
     if not generate_house(b, w, prm):
         return False
     precompute_house(b, w, prm, off_dr, off_dc, off_index, dir_code)
+    start_state(b, w, prm)
+    sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs)
+    w.ws[b, WS_PREV_W] = obs[b, S_W]
+    return True
+
+
+@njit(cache=True, inline="always")
+def start_state(b, w, prm):
+    """The start state of SPEC §1 in world b's house as it stands: animat on the plug, bag empty,
+    nothing burning, no humans, `initial_dirt` dirt cells drawn afresh (any dirt left is swept)."""
     plug = w.ws[b, WS_PLUG]
     w.ws[b, WS_ANIMAT] = plug
     w.ws[b, WS_BAG] = 0
+    n_fire = w.ws[b, WS_FIRE_N]
+    for j in range(n_fire):
+        w.cells[b, w.fire_list[b, j]] &= ~FIRE
     w.ws[b, WS_FIRE_N] = 0
     w.ws[b, WS_STEP] = 0
     w.ws[b, WS_LAST_ACTION] = -1
+    w.ws[b, WS_LARGE_RUN] = 0
     for s in range(w.hum.shape[1]):
         for f in range(H_FIELDS):
             w.hum[b, s, f] = 0
-    # Initial dirt on free interior non-plug cells (the fire-start cells are exactly those).
+    for cell in range(w.cells.shape[1]):  # a fresh house has none; a burnt one may
+        w.cells[b, cell] &= ~DIRT
     n_ign = w.ws[b, WS_N_IGN]
+    # Initial dirt on free interior non-plug cells (the fire-start cells are exactly those).
     placed = 0
     while placed < prm.initial_dirt and placed < n_ign:
         cell = w.ign_list[b, rand_int(w.rng, b, n_ign)]
         if not (w.cells[b, cell] & DIRT):
             w.cells[b, cell] |= DIRT
             placed += 1
-    sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs)
-    w.ws[b, WS_PREV_W] = obs[b, S_W]
-    return True
 
 
 # --- one time step ----------------------------------------------------------------------
@@ -690,8 +705,18 @@ def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, even
             if near and _human_visible(w, b, prm, off_index, animat, pos):
                 w.hum[b, s, H_IDENT] = 1
                 events[b, E_MADE_ID] += 1
-    # 5. Fire.
+    # 5. Fire. With `burn_after` > 0 a fire that stays large that many steps in a row burns the
+    #    house down [ours, issue 24]: the house starts again from its start state (the event).
     _fire(b, w, prm)
+    if w.ws[b, WS_FIRE_N] >= prm.large_fire:
+        w.ws[b, WS_LARGE_RUN] += 1
+    else:
+        w.ws[b, WS_LARGE_RUN] = 0
+    if prm.burn_after > 0 and w.ws[b, WS_LARGE_RUN] >= prm.burn_after:
+        step = w.ws[b, WS_STEP]
+        start_state(b, w, prm)
+        w.ws[b, WS_STEP] = step
+        events[b, E_BURNT_DOWN] = 1
     # 7. Sense the next state (6, the conditions, read it below).
     sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs)
     # 6. Conditions, and the events that compare this state with the last.
@@ -732,6 +757,7 @@ def global_reward(events, b, gr):
         + gr[4] * events[b, E_STRANGER_UNSEEN]
         + gr[5] * events[b, E_FIRE_EXISTS]
         + gr[6] * events[b, E_FIRE_LARGE]
+        + gr[7] * events[b, E_BURNT_DOWN]
     )
 
 
