@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism further-runs
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem further
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -145,6 +145,25 @@ further-runs: install
 		--out results/further/runs --steps run
 	$(BIN)/python docs/further_table.py
 	$(BIN)/python docs/further_opportunism.py
+
+# Experiment 2 of issue 24 (docs/further.md): the burn-down world (a fire left large for 20 steps
+# burns the house down) calibrated by the plain program, then 5 independent runs of hand-coded, W=Q,
+# W-learning, negotiated and both collective methods; results/tables/further_burn.md.
+BURN_CELL := results/further/burn/cells/noise0.30-noslide-walls3/world.toml
+further-burn: install
+	$(BIN)/wl map --grid recipes/further/burn.toml --out results/further/burn --steps calibrate
+	$(BIN)/wl runs --world $(BURN_CELL) --n 5 \
+		--methods hand-coded,wq,w-learning,negotiated,collective-happiness,collective-unhappiness \
+		--out results/further/burn-runs --steps run
+	$(BIN)/python docs/further_burn.py
+
+# Experiment 4 of issue 24 (docs/further.md): agents arriving and leaving, nothing re-learnt, for
+# W=Q and negotiated W-learning from runs 1-5 of the default world; results/tables/further_ecosystem.md.
+ecosystem: install
+	$(BIN)/python docs/further_ecosystem.py
+
+# Every experiment of issue 24 that is built.
+further: further-runs further-burn ecosystem
 
 # Independent runs (issue 23, docs/claims.md): N whole pipelines of every method in WORLD, run k at
 # seed k (run 1 is the single-run table of `make reproduce`), resumable job by job, into

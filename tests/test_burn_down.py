@@ -34,7 +34,11 @@ def test_a_large_fire_left_alone_burns_the_house_down_on_the_kth_step(room):
     for t in range(3):
         _, reward, events = r.step(8)
         assert "burnt_down" not in events and "fire_large" in events
-        assert reward == pytest.approx(SPEC_POINTS["fire_exists"] + SPEC_POINTS["fire_large"] + SPEC_POINTS["stranger_unseen"] * ("stranger_unseen" in events))
+        assert reward == pytest.approx(
+            SPEC_POINTS["fire_exists"]
+            + SPEC_POINTS["fire_large"]
+            + SPEC_POINTS["stranger_unseen"] * ("stranger_unseen" in events)
+        )
         assert r.n_fire == 5 and r.a.ws[0, K.WS_LARGE_RUN] == t + 1
     _, reward, events = r.step(8)
     assert "burnt_down" in events

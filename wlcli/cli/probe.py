@@ -166,3 +166,70 @@ def opportunism(
         highlight=False,
     )
     _save(out, f"opportunism-{plan.method.name}", {"seed": seed, "config": plan.to_dict(), **record})
+
+
+@probe_app.command("ecosystem")
+def ecosystem(
+    method: str = options.METHOD,
+    recipe: str = options.RECIPE,
+    seed: int = options.SEED,
+    scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    world: str = options.WORLD,
+    weights: str = typer.Option(
+        None, "--weights", help="The strengths r_i (d=0.87,p=0.01,...); default: the recipe's."
+    ),
+    newcomer: str = typer.Option(
+        "all", "--newcomer", help="The agent that arrives and leaves (d, p, c, w, u, s, m, f), or all."
+    ),
+    houses: int = typer.Option(200, "--houses", help="Houses run."),
+    steps: int = typer.Option(1500, "--steps", help="Steps in each house."),
+    window: int = typer.Option(50, "--window", help="Steps per point of the score's curve."),
+    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/ecosystem-METHOD.json)."),
+) -> None:
+    """Agents arriving and leaving while the animat runs, nothing re-learnt (issue 24, experiment 4).
+
+    The collection is learnt once; in each house the newcomer arrives at a third of the steps and
+    leaves at two thirds. Prints the score's response and the residents' bids in the states the
+    newcomer contests (docs/further.md)."""
+    from wlcli.agents.collection import AGENT_KEYS
+    from wlcli.errors import WlError
+    from wlcli.experiment.collection import learn
+    from wlcli.experiment.ecosystem import METHODS, run_ecosystem
+    from wlcli.experiment.plan import resolve
+
+    if method not in METHODS:
+        raise WlError(f"--method {method}: the ecosystem probe runs {' or '.join(METHODS)} (no W table to re-learn)")
+    if newcomer == "all":
+        chosen = list(range(len(AGENT_KEYS)))
+    elif newcomer in AGENT_KEYS:
+        chosen = [AGENT_KEYS.index(newcomer)]
+    else:
+        raise WlError(f"--newcomer {newcomer!r}: allowed are {', '.join(AGENT_KEYS)} or all")
+    plan = resolve(method, weights, recipe, seed, scale, sets=sets, world=world)
+    with console.status(f"learning {plan.method.name}, then {len(chosen)} newcomer(s) x {houses} houses"):
+        learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
+        records = [
+            run_ecosystem(method, learnt.q[0], plan.world, seed, n, houses, steps, window=window) for n in chosen
+        ]
+    table = Table(title=f"{method}: a newcomer for steps {records[0]['arrive']}-{records[0]['leave']} of {steps}")
+    for col in (
+        "newcomer",
+        "arrival effect",
+        "departure effect",
+        "wins contested",
+        "residents' bid without -> with",
+        "rose / fell",
+    ):
+        table.add_column(col, justify="right")
+    for r in records:
+        table.add_row(
+            r["newcomer"],
+            f"{r['arrival_effect']:+.2f}",
+            f"{r['departure_effect']:+.2f}",
+            f"{r['newcomer_wins_contested']:.1%}",
+            f"{r['residents_bid_without']:.4f} -> {r['residents_bid_with']:.4f}",
+            f"{r['bid_rose_share']:.1%} / {r['bid_fell_share']:.1%}",
+        )
+    console.print(table)
+    _save(out, f"ecosystem-{method}", {"seed": seed, "config": plan.to_dict(), "newcomers": records})
