@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem further
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -162,8 +162,13 @@ further-burn: install
 ecosystem: install
 	$(BIN)/python docs/further_ecosystem.py
 
-# Every experiment of issue 24 that is built.
-further: further-runs further-burn ecosystem
+# Experiment 3 of issue 24 (docs/further.md): crowds of 8, 16, 32 agents after putting out fire,
+# arbitrated by W-learning and negotiated W-learning, against one Q-learner; results/tables/further_crowd.md.
+crowd: install
+	$(BIN)/python docs/further_crowd.py
+
+# Every experiment of issue 24.
+further: further-runs further-burn crowd ecosystem
 
 # Independent runs (issue 23, docs/claims.md): N whole pipelines of every method in WORLD, run k at
 # seed k (run 1 is the single-run table of `make reproduce`), resumable job by job, into

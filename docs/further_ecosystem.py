@@ -101,7 +101,8 @@ text = "\n".join(
         "",
         f"Prediction (negotiated residents' bids rise when a newcomer arrives, W=Q's cannot): **{verdict}**.",
         f"Negotiated: bids rise for {rises} of the {len(counted)} newcomers that win at least {MIN_WINS:.0%} of the",
-        "states they contest; W=Q: " + ("unchanged in every state, as its rule says." if wq_still else "moved (a bug)."),
+        "states they contest; W=Q: "
+        + ("unchanged in every state, as its rule says." if wq_still else "moved (a bug)."),
     ]
 )
 write_text_atomic(ROOT / "results" / "tables" / "further_ecosystem.md", text)

@@ -233,3 +233,57 @@ def ecosystem(
         )
     console.print(table)
     _save(out, f"ecosystem-{method}", {"seed": seed, "config": plan.to_dict(), "newcomers": records})
+
+
+@probe_app.command("crowd")
+def crowd(
+    method: str = typer.Option("w-learning", "--method", help="w-learning or negotiated."),
+    size: int = typer.Option(16, "--size", help="Agents in the crowd, all after putting out fire."),
+    seed: int = options.SEED,
+    world: str = options.WORLD,
+    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/crowd-METHOD-SIZE.json)."),
+) -> None:
+    """A crowd after one goal (putting out fire) against one Q-learner on it, and the crowd with a
+    random quarter removed (issue 24, experiment 3; docs/further.md)."""
+    import numpy as np
+
+    from wlcli.experiment import crowd as C
+    from wlcli.experiment.plan import resolve
+    from wlcli.learning import Protocol, child, root
+
+    if method not in C.METHODS:
+        from wlcli.errors import WlError
+
+        raise WlError(f"--method {method}: a crowd is arbitrated by {' or '.join(C.METHODS)}")
+    C.crowd_spec(size, np.random.default_rng(0))  # the size's own check
+    plan = resolve("w-learning", None, None, seed, "paper", world=world)
+    seq = root(seed)
+    g = np.random.default_rng(child(seq, 60, size))
+    spec = C.crowd_spec(size, g)
+    present = np.ones(size, bool)
+    present[g.choice(size, size=size // 4, replace=False)] = False
+    held_out = child(seq, 62)
+    with console.status(f"learning a crowd of {size} and one Q-learner, scoring both"):
+        single = C.single_spec()
+        one = C.evaluate_crowd(
+            "negotiated", single, C.learn_crowd("negotiated", single, plan.world, plan.learn, child(seq, 61)),
+            plan.world, Protocol(), held_out,
+        )  # fmt: skip
+        learnt = C.learn_crowd(method, spec, plan.world, plan.learn, child(seq, 61))
+        full = C.evaluate_crowd(method, spec, learnt, plan.world, Protocol(), held_out)
+        part = C.evaluate_crowd(method, spec, learnt, plan.world, Protocol(), held_out, present=present)
+    table = Table(title=f"{method}, {size} agents, seed {seed}: the goal's score (fire points per 100 steps)")
+    for col in ("who", "goal's score", "global score", "unexpressed (< 1% of steps)"):
+        table.add_column(col, justify="right")
+    for who, ev, mask in (("one Q-learner (A_f)", one, None), ("the crowd", full, None),
+                          ("a quarter removed", part, present)):  # fmt: skip
+        share = ev["win_share"] if mask is None else ev["win_share"][mask]
+        table.add_row(who, f"{ev['fire_score'].mean():.2f}", f"{ev['score'].mean():.2f}", f"{(share < 0.01).mean():.0%}")
+    console.print(table)
+    record = {
+        "seed": seed, "method": method, "size": size, "kinds": [spec.kind(j) for j in range(size)],
+        "strengths": spec.r.tolist(), "removed": np.flatnonzero(~present).tolist(),
+        **{f"{who}_{key}": np.asarray(ev[key]).tolist() for who, ev in (("single", one), ("crowd", full), ("reduced", part))
+           for key in ("score", "fire_score", "win_share")},
+    }  # fmt: skip
+    _save(out, f"crowd-{method}-{size}", record)

@@ -1,0 +1,307 @@
+"""Competition in a single-goal problem (issue 24, experiment 3; the paper's §12.1): a crowd of agents
+all after one goal, putting out fire, with different reward functions and senses.
+
+    spec = crowd_spec(16, np.random.default_rng(1))          # 16 agents: kinds and strengths
+    learnt = learn_crowd("w-learning", spec, world, learning, seed)
+    ev = evaluate_crowd("w-learning", spec, learnt, world, protocol, seed, present)
+
+Every agent is a tabular Q-learner over its own subspace, as the house robot's agents are (SPEC
+§5), and the collection is arbitrated by W-learning (W tables learnt as in §5) or negotiated
+W-learning (§8). Its kinds [ours]: one of four senses times one of two rewards.
+
+- Senses: (f, w_f) as A_f (20 states); (f) alone (10); (f, w_f, w), the smoke and the nearest wall
+  (200); (f, w_f, p), the smoke and the plug (200, the plug a sense with nothing to say).
+- Rewards, times the agent's strength r_j: *put out fire* (A_f's), or *no large fire* (r_j every
+  step the fire is not large, 0 when it is; A_m's form).
+
+Agent j of a crowd of n has kind j mod 8 and a strength uniform in [0.2, 1] from the run's
+generator. The goal's score [ours] is the fire's share of the global reward: put out fire (+5 a
+cell), fire exists (-0.1 a step), fire is large (-0.5 a step), per 100 steps. "One Q-learner on the
+same goal" is a crowd of one: the (f, w_f) agent with the put-out reward, strength 1, obeyed always
+(the paper's A_f on its own).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from wlcli.errors import WlError
+from wlcli.learning import LearnConfig, Protocol, child, root, run_kernel, threads
+from wlcli.results.stats import split_steps
+from wlcli.world import kernels as K
+from wlcli.world.engine import HouseBatch
+
+SENSES = ("(f, w_f)", "(f)", "(f, w_f, w)", "(f, w_f, p)")
+SENSE_STATES = np.array([20, 10, 200, 200], dtype=np.int64)
+REWARDS = ("put out fire", "no large fire")
+KINDS = len(SENSES) * len(REWARDS)
+METHODS = ("w-learning", "negotiated")
+_W_LEARNING, _NEGOTIATED = 0, 1
+
+
+@dataclass(frozen=True)
+class CrowdSpec:
+    """n agents: sense[j] (index of SENSES), reward[j] (of REWARDS), strength r[j] in (0, 1]."""
+
+    sense: np.ndarray
+    reward: np.ndarray
+    r: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.sense.size)
+
+    @property
+    def q_off(self) -> np.ndarray:
+        sizes = SENSE_STATES[self.sense] * K.N_ACTIONS
+        return np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+
+    @property
+    def w_off(self) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(SENSE_STATES[self.sense])[:-1]]).astype(np.int64)
+
+    @property
+    def q_size(self) -> int:
+        return int((SENSE_STATES[self.sense] * K.N_ACTIONS).sum())
+
+    @property
+    def w_size(self) -> int:
+        return int(SENSE_STATES[self.sense].sum())
+
+    def kind(self, j: int) -> str:
+        return f"{SENSES[self.sense[j]]}, {REWARDS[self.reward[j]]}"
+
+
+def crowd_spec(n: int, rng: np.random.Generator) -> CrowdSpec:
+    """A crowd of n: agent j of kind j mod 8 (sense j mod 4, reward (j // 4) mod 2), strength U[0.2, 1]."""
+    if n < 1:
+        raise WlError(f"crowd size {n}: allowed is 1 or more agents")
+    j = np.arange(n)
+    return CrowdSpec((j % 4).astype(np.int64), ((j // 4) % 2).astype(np.int64), rng.uniform(0.2, 1.0, size=n))
+
+
+def single_spec() -> CrowdSpec:
+    """One Q-learner on the goal: A_f's sense and reward, strength 1."""
+    return CrowdSpec(np.zeros(1, np.int64), np.zeros(1, np.int64), np.ones(1))
+
+
+@njit(cache=True, inline="always")
+def crowd_state(sense, obs, b):
+    """The index of a sense's state in world b's state obs[b]."""
+    fx = obs[b, K.S_F] * 2 + obs[b, K.S_WF]
+    if sense == 0:
+        return fx
+    if sense == 1:
+        return obs[b, K.S_F]
+    if sense == 2:
+        return fx * 10 + obs[b, K.S_W]
+    return fx * 10 + obs[b, K.S_P]
+
+
+@njit(cache=True, inline="always")
+def crowd_signal(reward, events, b):
+    if reward == 0:
+        return 1.0 if events[b, K.E_PUT_OUT_FIRE] > 0 else 0.0
+    return 1.0 if events[b, K.E_FIRE_LARGE] == 0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def _best(q, c, off, x):
+    base = off + x * K.N_ACTIONS
+    best = 0
+    value = q[c, base]
+    for a in range(1, K.N_ACTIONS):
+        if q[c, base + a] > value:
+            value = q[c, base + a]
+            best = a
+    return best, value
+
+
+@njit(cache=True, inline="always")
+def _w_winner(wt, c, w_off, xs, b, present):
+    k = -1
+    top = -1e300
+    for i in range(xs.shape[1]):
+        if present[i]:
+            v = wt[c, w_off[i] + xs[b, i]]
+            if k < 0 or v > top:
+                top = v
+                k = i
+    return k
+
+
+@njit(cache=True, inline="always")
+def _negotiated(q, c, q_off, xs, b, rng, present, n_present):
+    j = K.rand_int(rng, b, n_present)
+    k = -1
+    for i in range(xs.shape[1]):
+        if present[i]:
+            if j == 0:
+                k = i
+                break
+            j -= 1
+    w_k = 0.0
+    a_k, _ = _best(q, c, q_off[k], xs[b, k])
+    while True:
+        top = -1e300
+        top_i = -1
+        for i in range(xs.shape[1]):
+            if i == k or not present[i]:
+                continue
+            _, best = _best(q, c, q_off[i], xs[b, i])
+            w_i = best - q[c, q_off[i] + xs[b, i] * K.N_ACTIONS + a_k]
+            if w_i > top:
+                top = w_i
+                top_i = i
+        if top_i >= 0 and top > w_k:
+            k = top_i
+            w_k = top
+            a_k, _ = _best(q, c, q_off[k], xs[b, k])
+        else:
+            return a_k, k
+
+
+@K.hot
+def crowd_learn_range(lo, hi, learns_w, phases, world, q, wt, spec, rates, rng, xs, ys, sig):
+    """World b learns collection b: a Q phase of uniform random actions (every agent updates its Q),
+    then for W-learning a W phase (the highest W_i(x_i) is obeyed; every other agent moves W_i(x_i)
+    toward what it lost, Q_i(x_i, a_i) - (r_i s_i + gamma max Q_i(y_i)); every Q keeps learning)."""
+    q_steps, w_steps, house_steps = phases
+    sense, reward, r, q_off, w_off, present = spec
+    alpha, beta, gamma = rates
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
+    n = xs.shape[1]
+    total = q_steps + (w_steps if learns_w else 0)
+    for b in range(lo, hi):
+        for t in range(total):
+            if t > 0 and t % house_steps == 0:
+                if not K.reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
+                    return b
+            for i in range(n):
+                xs[b, i] = crowd_state(sense[i], obs, b)
+            k = -1
+            if t < q_steps:
+                action = K.rand_int(rng, b, K.N_ACTIONS)
+            else:
+                k = _w_winner(wt, b, w_off, xs, b, present)
+                action, _ = _best(q, b, q_off[k], xs[b, k])
+            K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            for i in range(n):
+                ys[b, i] = crowd_state(sense[i], obs, b)
+                sig[b, i] = crowd_signal(reward[i], events, b)
+            if k >= 0:  # W first: it reads Q as it stood when x was seen
+                for i in range(n):
+                    if i == k:
+                        continue
+                    _, predicted = _best(q, b, q_off[i], xs[b, i])
+                    _, nxt = _best(q, b, q_off[i], ys[b, i])
+                    j = w_off[i] + xs[b, i]
+                    wt[b, j] += beta * (predicted - (r[i] * sig[b, i] + gamma * nxt) - wt[b, j])
+            for i in range(n):
+                _, nxt = _best(q, b, q_off[i], ys[b, i])
+                j = q_off[i] + xs[b, i] * K.N_ACTIONS + action
+                q[b, j] += alpha * (r[i] * sig[b, i] + gamma * nxt - q[b, j])
+    return -1
+
+
+@K.hot
+def crowd_exploit_range(lo, hi, method, steps, world, q, wt, cid, spec, rng, xs, totals, fire, wins):
+    """Worlds lo..hi-1 run collection cid[b] with no learning for steps[b] steps, over the present
+    agents. totals[b]: the global reward; fire[b]: its fire terms; wins[b, i]: steps agent i decided."""
+    sense, reward, r, q_off, w_off, present = spec
+    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
+    n = xs.shape[1]
+    n_present = 0
+    for i in range(n):
+        if present[i]:
+            n_present += 1
+    for b in range(lo, hi):
+        c = cid[b]
+        for _t in range(steps[b]):
+            for i in range(n):
+                xs[b, i] = crowd_state(sense[i], obs, b)
+            if method == _W_LEARNING:
+                k = _w_winner(wt, c, w_off, xs, b, present)
+                action, _ = _best(q, c, q_off[k], xs[b, k])
+            else:
+                action, k = _negotiated(q, c, q_off, xs, b, rng, present, n_present)
+            wins[b, k] += 1
+            totals[b] += K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
+            fire[b] += gr[2] * events[b, K.E_PUT_OUT_FIRE] + gr[5] * events[b, K.E_FIRE_EXISTS]
+            fire[b] += gr[6] * events[b, K.E_FIRE_LARGE]
+    return -1
+
+
+def _spec_tuple(spec: CrowdSpec, present: np.ndarray | None = None):
+    mask = np.ones(spec.n, np.bool_) if present is None else np.asarray(present, np.bool_)
+    if mask.shape != (spec.n,) or not mask.any():
+        raise WlError(f"present: a mask of {spec.n} agents with at least one present is needed")
+    return (spec.sense, spec.reward, spec.r.astype(np.float64), spec.q_off, spec.w_off, mask)
+
+
+@dataclass
+class CrowdLearnt:
+    q: np.ndarray  # [1, q_size]
+    w: np.ndarray  # [1, w_size]
+
+
+def learn_crowd(method: str, spec: CrowdSpec, world, learning: LearnConfig, seed) -> CrowdLearnt:
+    """Learn one crowd: the tables start as the house robot's agents' do (Q uniform in [0, q_init)
+    times r_j, W uniform in (-w_init, 0]), then the Q phase, then W-learning's W phase."""
+    if method not in METHODS:
+        raise WlError(f"method {method!r}: a crowd is arbitrated by {' or '.join(METHODS)}")
+    seq = root(seed)
+    g = np.random.default_rng(child(seq, 2))
+    per_entry = np.repeat(np.arange(spec.n), SENSE_STATES[spec.sense] * K.N_ACTIONS)
+    q = (g.uniform(0.0, learning.q_init, size=spec.q_size) * spec.r[per_entry])[None].copy()
+    w = (-g.uniform(0.0, learning.w_init, size=spec.w_size))[None].copy()
+    batch = HouseBatch(world, seeds=[child(seq, 0)], threads=1)
+    rng = np.array([child(seq, 1).generate_state(1, np.uint64)[0]], dtype=np.uint64)
+    xs = np.zeros((1, spec.n), np.int64)
+    args = (
+        method == "w-learning",
+        (learning.q_steps, learning.w_steps, learning.house_steps),
+        batch.worlds,
+        q,
+        w,
+        _spec_tuple(spec),
+        (learning.alpha, learning.beta, learning.gamma),
+        rng,
+        xs,
+        np.zeros_like(xs),
+        np.zeros((1, spec.n)),
+    )
+    run_kernel(crowd_learn_range, batch, args)
+    if not (np.isfinite(q).all() and np.isfinite(w).all()):
+        raise WlError("a crowd's Q or W became NaN or infinite while learning; lower the rates")
+    return CrowdLearnt(q, w)
+
+
+def evaluate_crowd(method: str, spec: CrowdSpec, learnt: CrowdLearnt, world, protocol: Protocol, seed, present=None):
+    """The paper's protocol (K repetitions x houses) for one crowd over its present agents.
+    Returns per-repetition global and fire scores per 100 steps [K], and each agent's share of steps won."""
+    if method not in METHODS:
+        raise WlError(f"method {method!r}: a crowd is arbitrated by {' or '.join(METHODS)}")
+    K_, H = protocol.repeats, protocol.houses
+    seq = root(seed)
+    house_seeds = [child(seq, 1, j) for j in range(K_ * H)]
+    batch = HouseBatch(world, seeds=house_seeds, threads=threads(len(house_seeds)))
+    B = batch.batch
+    steps = np.tile(split_steps(protocol.steps, H), K_)
+    rng = np.array([child(h, 0).generate_state(1, np.uint64)[0] for h in house_seeds], dtype=np.uint64)
+    xs = np.zeros((B, spec.n), np.int64)
+    totals, fire = np.zeros(B), np.zeros(B)
+    wins = np.zeros((B, spec.n), np.int64)
+    mid = _W_LEARNING if method == "w-learning" else _NEGOTIATED
+    args = (mid, steps, batch.worlds, learnt.q, learnt.w, np.zeros(B, np.int64), _spec_tuple(spec, present),
+            rng, xs, totals, fire, wins)  # fmt: skip
+    run_kernel(crowd_exploit_range, batch, args)
+    per_rep = steps.reshape(K_, H).sum(axis=1)
+    return {
+        "score": totals.reshape(K_, H).sum(axis=1) / per_rep * 100.0,
+        "fire_score": fire.reshape(K_, H).sum(axis=1) / per_rep * 100.0,
+        "win_share": wins.sum(axis=0) / steps.sum(),
+    }
