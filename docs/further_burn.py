@@ -110,3 +110,15 @@ text = "\n".join(
 )
 write_text_atomic(RESULTS / "tables" / "further_burn.md", text)
 print(text)
+
+from wlcli.results.figures import run_strips  # noqa: E402
+
+scores = {world: {n: run_scores(runs[n]) for n in METHODS if n in runs} for world, runs in WORLDS.items()}
+burnt = {"burn-down": {n: burns(WORLDS["burn-down"][n]) for n in METHODS if n in WORLDS["burn-down"]}}
+print(
+    run_strips(
+        [("Score, per run", scores, "points / 100 steps"), ("Burn-downs, per run", burnt, "per 100 steps")],
+        RESULTS / "figures" / "further_burn.png",
+        "Non-recoverable states: the burn-down world beside the default (issue 24, experiment 2)",
+    )
+)

@@ -131,3 +131,17 @@ text = "\n".join(
 )
 write_text_atomic(ROOT / "results" / "tables" / "further_crowd.md", text)
 print(text)
+
+from wlcli.results.figures import run_strips  # noqa: E402
+
+groups = {}
+for agents in ("all", "a quarter removed"):
+    sub = tidy[tidy.agents == agents]
+    groups[agents] = {c: g.sort_values("run").fire_score.to_numpy() for c, g in sub.groupby("crowd", sort=False)}
+print(
+    run_strips(
+        [(f"The goal's score, runs 1-{max(MORE_RUNS)}", groups, "fire points / 100 steps")],
+        ROOT / "results" / "figures" / "further_crowd.png",
+        "Single-goal crowds against one Q-learner (issue 24, experiment 3)",
+    )
+)

@@ -50,7 +50,9 @@ for (label, name), sub in tidy.groupby(["world", "method"], sort=False):
     cells = {}
     for col in ("opportune_share", "served_goal_agents", "goal_switches_per_100"):
         m, lo, hi = interval_estimate(sub[col].to_numpy(float), "mean", rng, resamples=20_000)
-        cells[col] = f"{m:.3f} [{lo:.3f}, {hi:.3f}]" if col != "goal_switches_per_100" else f"{m:.1f} [{lo:.1f}, {hi:.1f}]"
+        cells[col] = (
+            f"{m:.3f} [{lo:.3f}, {hi:.3f}]" if col != "goal_switches_per_100" else f"{m:.1f} [{lo:.1f}, {hi:.1f}]"
+        )
     show.append({"world": label, "method": name, "runs": len(sub), **cells})
 text = "\n".join(
     [

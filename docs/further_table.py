@@ -60,3 +60,15 @@ text = "\n".join(
 )
 write_text_atomic(ROOT / "results" / "tables" / "further_opportunity.md", text)
 print(text)
+
+from wlcli.results.figures import run_strips  # noqa: E402
+
+groups = {label: {n: run_scores(runs[n]) for n in ("hand-coded", "wq", "w-learning", "negotiated") if n in runs}
+          for label, runs in ((label, read_runs(out, folder)) for label, (out, folder) in WORLDS.items())}  # fmt: skip
+print(
+    run_strips(
+        [("Score, per run", groups, "points / 100 steps")],
+        ROOT / "results" / "figures" / "further_opportunity.png",
+        "Opportunity: W-learning against W=Q, default and opportunity worlds (issue 24, experiment 1)",
+    )
+)

@@ -155,3 +155,12 @@ def test_the_command_writes_its_record_and_refuses_bad_input(tmp_path):
         r = runner.invoke(app, [*base, *bad, "--out", str(tmp_path / "bad")])
         assert r.exit_code == 2 and message in r.output and "Traceback" not in r.output
         assert not (tmp_path / "bad").exists()
+
+
+def test_run_strips_draws_every_group_and_skips_empty_labels(tmp_path):
+    from wlcli.results.figures import run_strips
+
+    groups = {"default": {"wq": np.array([1.0, 2.0, 3.0]), "negotiated": np.array([2.0, 2.5])},
+              "burn-down": {"wq": np.array([-4.0, 0.0])}}  # fmt: skip
+    path = run_strips([("score", groups, "points")], tmp_path / "f.png", "title")
+    assert path.is_file() and path.stat().st_size > 1000 and not list(tmp_path.glob(".f.*"))

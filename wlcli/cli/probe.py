@@ -278,12 +278,14 @@ def crowd(
     for who, ev, mask in (("one Q-learner (A_f)", one, None), ("the crowd", full, None),
                           ("a quarter removed", part, present)):  # fmt: skip
         share = ev["win_share"] if mask is None else ev["win_share"][mask]
-        table.add_row(who, f"{ev['fire_score'].mean():.2f}", f"{ev['score'].mean():.2f}", f"{(share < 0.01).mean():.0%}")
+        goal, score = f"{ev['fire_score'].mean():.2f}", f"{ev['score'].mean():.2f}"
+        table.add_row(who, goal, score, f"{(share < 0.01).mean():.0%}")
     console.print(table)
+    evaluations = (("single", one), ("crowd", full), ("reduced", part))
     record = {
         "seed": seed, "method": method, "size": size, "kinds": [spec.kind(j) for j in range(size)],
         "strengths": spec.r.tolist(), "removed": np.flatnonzero(~present).tolist(),
-        **{f"{who}_{key}": np.asarray(ev[key]).tolist() for who, ev in (("single", one), ("crowd", full), ("reduced", part))
+        **{f"{who}_{key}": np.asarray(ev[key]).tolist() for who, ev in evaluations
            for key in ("score", "fire_score", "win_share")},
     }  # fmt: skip
     _save(out, f"crowd-{method}-{size}", record)

@@ -401,3 +401,38 @@ def runs_figures(by_world: dict, table: pd.DataFrame, pairs: pd.DataFrame, out: 
         fig.tight_layout()
         written.append(_save(fig, out / "runs_improvement.png"))
     return written
+
+
+def run_strips(panels: list[tuple[str, dict[str, dict[str, np.ndarray]], str]], path: Path, title: str) -> Path:
+    """One panel per (title, {group: {label: values across runs}}, y label): every run a dot, its mean a
+    bar with the 95% stratified-bootstrap interval, the groups (worlds, or crowds whole and reduced)
+    side by side in their own colours. The further-work experiments' figures (issue 24)."""
+    from wlcli.results.stats import interval_estimate
+
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.2), squeeze=False)
+    for ax, (name, groups, ylabel) in zip(axes[0], panels, strict=True):
+        labels = list(dict.fromkeys(label for g in groups.values() for label in g))
+        width = 0.8 / max(1, len(groups))
+        for gi, (group, by_label) in enumerate(groups.items()):
+            colour = f"C{gi}"
+            for li, label in enumerate(labels):
+                x = np.asarray(by_label.get(label, []), float)
+                if x.size == 0:
+                    continue
+                pos = li - 0.4 + width * (gi + 0.5)
+                jitter = np.linspace(-width / 4, width / 4, x.size) if x.size > 1 else np.zeros(1)
+                ax.plot(pos + jitter, x, "o", ms=3, color=colour, alpha=0.6)
+                m, lo, hi = interval_estimate(x, "mean", np.random.default_rng(0), resamples=5000)
+                ax.plot([pos - width / 3, pos + width / 3], [m, m], color=colour, lw=2)
+                ax.plot([pos, pos], [lo, hi], color=colour, lw=1)
+            ax.plot([], [], "o", color=colour, label=group)
+        ax.set_xticks(range(len(labels)))
+        ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=8)
+        ax.set_title(name)
+        ax.set_ylabel(ylabel)
+        ax.axhline(0, color="0.7", lw=0.8)
+        if len(groups) > 1:
+            ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return _save(fig, path)
