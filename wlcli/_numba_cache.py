@@ -16,8 +16,19 @@ import hashlib
 import os
 from pathlib import Path
 
-COMPILED = ("agents", "families", "selection", "world", "config.py", "errors.py", "timing.py")
-"""The package's folders and files that numba compiles, or that the compiled modules import."""
+COMPILED = (
+    "agents",
+    "families",
+    "selection",
+    "world",
+    "config.py",
+    "errors.py",
+    "timing.py",
+    "experiment/crowd.py",
+    "experiment/ecosystem.py",
+)
+"""The package's folders and files that numba compiles, or that the compiled modules import (the
+two experiments of issue 24 that carry loops of their own included)."""
 
 
 def source_digest(package: Path) -> str:
