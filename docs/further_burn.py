@@ -30,16 +30,24 @@ MIN_RUNS = 5
 
 burn_out = RESULTS / "further" / "burn-runs"
 WORLDS = {"default": read_runs(RESULTS / "independent", "default")}
-for folder in worlds_in(burn_out):
+folders = worlds_in(burn_out)
+if len(folders) > 1:
+    raise SystemExit(
+        f"error: {burn_out} holds {len(folders)} worlds ({', '.join(folders)}); the burn-down runs are one"
+    )
+for folder in folders:
     WORLDS["burn-down"] = read_runs(burn_out, folder)
 
 
 def burns(records: dict) -> np.ndarray:
-    """Burn-downs per 100 held-out steps, run by run (0 where the world has no such rule)."""
+    """Burn-downs per 100 held-out steps, run by run (a record without the term is an error: its world
+    had no burn-down rule, or the record predates it)."""
     out = []
     for k in sorted(records):
         terms = records[k]["summary"].get("breakdown", {})
-        out.append(terms.get("burnt_down", {}).get("events_per_100", 0.0))
+        if "burnt_down" not in terms:
+            raise SystemExit(f"error: run {k}'s record of {records[k]['summary'].get('method')} has no burn-down term")
+        out.append(terms["burnt_down"]["events_per_100"])
     return np.array(out, dtype=float)
 
 

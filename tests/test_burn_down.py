@@ -98,19 +98,60 @@ def test_burn_after_must_not_be_negative():
         WorldConfig(burn_after=-1)
 
 
-def test_the_rule_off_leaves_a_world_unchanged():
-    # burn_after = 0 and any penalty: the same steps as the default world, to the bit.
+DEFAULT_DIGEST = "dc699c03cfa09082c05790905090dc12bbbf7aebf915242b0f9b582511742a13"
+"""sha256 of the default world's states, first 15 event columns and rewards (8 worlds, seed 11, 2,000
+random steps, actions from default_rng(5)), computed by this test's code at commit 01f5e0d~1, before
+the burn-down rule existed."""
+
+
+def test_the_default_world_steps_as_before_the_rule_to_the_bit():
+    import hashlib
+
     from wlcli.world.engine import HouseBatch
 
-    a = HouseBatch(WorldConfig(), batch=8, seed=3)
-    b = HouseBatch(WorldConfig(reward={"burnt_down": -99.0}), batch=8, seed=3)
-    a.reset()
-    b.reset()
-    rng = np.random.default_rng(0)
-    for _ in range(2000):
-        act = rng.integers(0, 9, size=8)
-        oa, ob = a.step(act), b.step(act)
-        assert (oa.obs == ob.obs).all() and (oa.reward == ob.reward).all()
+    for reward in ({}, {"burnt_down": -99.0}):  # burn_after 0: its points never count
+        hb = HouseBatch(WorldConfig(reward=reward), batch=8, seed=11)
+        hb.reset()
+        rng = np.random.default_rng(5)
+        h = hashlib.sha256()
+        for _ in range(2000):
+            out = hb.step(rng.integers(0, 9, size=8))
+            h.update(out.obs.astype(np.int64).tobytes())
+            h.update(out.events[:, :15].astype(np.int8).tobytes())
+            h.update(out.reward.astype(np.float64).tobytes())
+            assert not out.events[:, 15].any()
+        assert h.hexdigest() == DEFAULT_DIGEST
+
+
+def test_no_wall_event_crosses_a_burn_down(room):
+    # The animat beside a wall, the plug elsewhere: the burn step must not compare the old wall
+    # with the new house's.
+    marks = {(3, 1): "A", (5, 1): "P", **{c: "*" for c in FIRE5}}
+    r = room(grid(7, 9, marks), burn_after=1)
+    _, _, events = r.step(8)
+    assert "burnt_down" in events
+    assert not {"wall_same_direction", "lost_sight_of_wall"} & events
+    _, _, events = r.step(8)  # the next step compares as usual
+    assert "wall_same_direction" in events or r.obs["w"] == K.NONE_VISIBLE
+
+
+def test_a_burn_worlds_breakdown_adds_up_to_its_score():
+    from wlcli.world.engine import EVENT_NAMES, HouseBatch, breakdown
+
+    cfg = WorldConfig(burn_after=10, p_ignite=0.05, p_grow=0.5)
+    hb = HouseBatch(cfg, batch=4, seed=2)
+    hb.reset()
+    rng = np.random.default_rng(3)
+    totals, reward, steps = np.zeros(len(EVENT_NAMES)), 0.0, 3000
+    for _ in range(steps):
+        out = hb.step(rng.integers(0, 9, size=4))
+        totals += out.events.sum(axis=0)
+        reward += float(out.reward.sum())
+    b = breakdown(totals, steps * 4, cfg.reward, burns=True)
+    assert b["breakdown"]["burnt_down"]["events_per_100"] > 0
+    points = sum(t["points_per_100"] for t in b["breakdown"].values())
+    assert points == pytest.approx(reward / (steps * 4) * 100.0)
+    assert "burnt_down" not in breakdown(totals, steps * 4, cfg.reward)["breakdown"]
 
 
 def test_burn_downs_happen_under_random_actions_and_cost_the_score():
@@ -122,8 +163,9 @@ def test_burn_downs_happen_under_random_actions_and_cost_the_score():
     rng = np.random.default_rng(1)
     burns = 0
     col = list(__import__("wlcli.world.engine", fromlist=["EVENT_NAMES"]).EVENT_NAMES).index("burnt_down")
-    for _ in range(3000):
+    for t in range(3000):
         out = hb.step(rng.integers(0, 9, size=16))
+        assert (hb.arrays.ws[:, K.WS_STEP] == t + 1).all()  # a burn-down keeps the world's clock
         burns += int(out.events[:, col].sum())
         hit = out.events[:, col] > 0
         # The burnt house starts again: nothing burns, the animat on the plug, the start's dirt.

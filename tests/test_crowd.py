@@ -84,3 +84,19 @@ def test_learning_writes_w_only_for_w_learning_and_is_repeatable():
     assert np.array_equal(short.q, ng.q)
     with pytest.raises(WlError, match="arbitrated by"):
         C.learn_crowd("wq", spec, WorldConfig(), SMALL, 4)
+
+
+def test_a_crowd_of_af_learns_the_house_robots_af_table():
+    # The same houses, the same random actions, tables from 0: the crowd's (f, w_f) put-out agent at
+    # strength 1 ends its Q phase with the house robot's A_f table, to the bit.
+    from wlcli.agents.collection import N_STATES, Q_OFFSET
+    from wlcli.families.tabular import learn
+    from wlcli.learning import root
+    from wlcli.selection.registry import get_method
+
+    learning = LearnConfig(q_steps=6000, w_steps=0, house_steps=1000, q_init=0.0, w_init=0.0)
+    seed = root(7)
+    house = learn(get_method("wq"), np.ones((1, 8)), WorldConfig(), learning, [seed]).q[0]
+    crowd = C.learn_crowd("negotiated", C.single_spec(), WorldConfig(), learning, seed).q[0]
+    af = house[Q_OFFSET[7] : Q_OFFSET[7] + N_STATES[7] * 9]
+    assert np.abs(af).sum() > 0 and np.array_equal(crowd, af)

@@ -31,7 +31,8 @@ def run(method, q, houses=4, steps=600, arrive=200, leave=400, newcomer=7, seed=
     B = houses
     windows = np.zeros((B, steps))  # a window of one step: the reward of every step
     stats = np.zeros((B, E.N_STATS))
-    args = (method, steps, arrive, leave, newcomer, 1, batch.worlds, q, rng, np.zeros((B, N_AGENTS), np.int64),
+    cf_rng = np.array([child(h, 1).generate_state(1, np.uint64)[0] for h in seeds], dtype=np.uint64)
+    args = (method, steps, arrive, leave, newcomer, 1, batch.worlds, q, rng, cf_rng, np.zeros((B, N_AGENTS), np.int64),
             np.zeros((B, N_AGENTS), np.bool_), windows, stats)  # fmt: skip
     run_kernel(E.ecosystem_range, batch, args)
     return windows, stats, seeds, rng
@@ -118,6 +119,20 @@ def test_negotiated_residents_bid_against_the_newcomers_action():
     assert rec["bid_rose_share"] == 1.0
 
 
+def test_a_newcomer_that_never_wins_moves_no_compared_bid():
+    # A newcomer whose Q is 0 everywhere loses every competition it enters (its W is never above the
+    # leader's), so where the same resident leads first with and without it, the competition runs
+    # exactly as without it: every compared bid is unchanged. (Where it is drawn to lead first, the
+    # residents start elsewhere; those steps are counted apart and not compared.)
+    q = tables(4)
+    lo, n = Q_OFFSET[2], N_STATES[2] * 9
+    q[0, lo : lo + n] = 0.0
+    rec = E.run_ecosystem("negotiated", q[0], WORLD, 1, newcomer=2, houses=4, steps=600)
+    assert rec["contested_share"] > 0.5 and 0.05 < rec["newcomer_led_first"] < 0.25
+    assert rec["bid_rose_share"] == 0.0 and rec["bid_fell_share"] == 0.0
+    assert rec["residents_bid_with"] == rec["residents_bid_without"]
+
+
 @pytest.mark.parametrize(
     "kw, message",
     [
@@ -126,12 +141,22 @@ def test_negotiated_residents_bid_against_the_newcomers_action():
         ({"arrive": 0}, "0 < arrive < leave < steps"),
         ({"arrive": 200, "leave": 100}, "0 < arrive < leave < steps"),
         ({"houses": 0}, "at least"),
+        ({"arrive": 101, "window": 50}, "multiples of the window"),
     ],
 )
 def test_bad_schedules_are_one_clear_error(kw, message):
     args = {"method": "wq", "newcomer": 7, **kw}
     with pytest.raises(WlError, match=message):
-        E.run_ecosystem(args.pop("method"), tables()[0], WORLD, 1, houses=args.pop("houses", 2), steps=300, **args)
+        E.run_ecosystem(
+            args.pop("method"),
+            tables()[0],
+            WORLD,
+            1,
+            houses=args.pop("houses", 2),
+            steps=300,
+            window=args.pop("window", 1),
+            **args,
+        )
 
 
 def test_the_command_writes_its_record_and_refuses_bad_input(tmp_path):

@@ -19,6 +19,7 @@ from wlcli.cli import (  # noqa: F401  (each registers its command)
     methods,
     peer,
     probe,
+    problem,
     runs,
     train,
     tune,

@@ -40,10 +40,12 @@ from wlcli.world.engine import HouseBatch
 METHODS = ("wq", "negotiated")
 """The two methods the paper names for it: neither keeps a W table that an arrival would need."""
 
-N_STATS = 8
-"""Per world: contested steps, steps the newcomer won them, the residents' best bid summed without
-the newcomer and with it, the steps the newcomer was present, the steps it won in all, and the
-contested steps whose residents' best bid rose with the newcomer, and fell."""
+N_STATS = 10
+"""Per world: [0] contested steps, [1] of them won by the newcomer, [2] [3] the residents' best bid
+summed without the newcomer and with it, [4] the steps the newcomer was present, [5] the steps it won
+in all, [6] [7] the compared steps whose residents' best bid rose with the newcomer, and fell,
+[8] the steps the newcomer was drawn to lead first (negotiated), [9] the contested steps whose bids
+are compared (those the same resident led first with and without the newcomer)."""
 
 
 @njit(cache=True, inline="always")
@@ -64,16 +66,20 @@ def _wq(q, c, xs, b, present):
 
 
 @njit(cache=True, inline="always")
-def _negotiated(q, c, xs, b, rng, present, n_present):
-    """Negotiated W-learning's competition over the present agents: (action, final leader, its W)."""
-    j = K.rand_int(rng, b, n_present)
-    k = -1
+def _nth_present(present, b, j):
+    """The j-th present agent of world b (0-based, in index order)."""
     for i in range(N_AGENTS):
         if present[b, i]:
             if j == 0:
-                k = i
-                break
+                return i
             j -= 1
+    return -1
+
+
+@njit(cache=True, inline="always")
+def _negotiated(q, c, xs, b, k, present):
+    """Negotiated W-learning's competition over the present agents from first leader k: (action,
+    final leader, its W)."""
     w_k = 0.0
     a_k, _ = best_action(q, c, k, xs[b, k])
     while True:
@@ -96,10 +102,10 @@ def _negotiated(q, c, xs, b, rng, present, n_present):
 
 
 @njit(cache=True, inline="always")
-def _choose(method, q, c, xs, b, rng, present, n_present):
+def _choose(method, q, c, xs, b, first, present):
     if method == WQ:
         return _wq(q, c, xs, b, present)
-    return _negotiated(q, c, xs, b, rng, present, n_present)
+    return _negotiated(q, c, xs, b, first, present)
 
 
 @njit(cache=True, inline="always")
@@ -123,10 +129,15 @@ def residents_bid(method, q, c, xs, b, k, w_k, a_k, present, newcomer):
 
 
 @K.hot
-def ecosystem_range(lo, hi, method, steps, arrive, leave, newcomer, window, world, q, rng, xs, present, windows, stats):
+def ecosystem_range(
+    lo, hi, method, steps, arrive, leave, newcomer, window, world, q, rng, cf_rng, xs, present, windows, stats
+):
     """Worlds lo..hi-1 run collection 0 for `steps` steps, agent `newcomer` present for arrive <= t < leave.
 
     windows[b, j] sums the global reward of steps j * window ...; stats[b, :] as N_STATS says.
+    Negotiated's first leader is a uniform one of the present agents, from rng[b]; the same state's
+    competition without the newcomer starts from the same leader, or, where the newcomer was drawn
+    to lead, from a resident drawn from cf_rng[b] (those steps are counted, and their bids left out).
     `present` [B, N_AGENTS] is scratch.
     """
     w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
@@ -138,14 +149,19 @@ def ecosystem_range(lo, hi, method, steps, arrive, leave, newcomer, window, worl
             inside = arrive <= t < leave
             present[b, newcomer] = inside
             n_present = N_AGENTS if inside else N_AGENTS - 1
+            first = -1
+            if method == NEGOTIATED:
+                first = _nth_present(present, b, K.rand_int(rng, b, n_present))
             if inside:
-                # The same state's competition without the newcomer, from the same draw.
-                saved = rng[b]
                 present[b, newcomer] = False
-                a_r, k_r, w_r = _choose(method, q, 0, xs, b, rng, present, N_AGENTS - 1)
-                rng[b] = saved
+                cf_first = first
+                led = method == NEGOTIATED and first == newcomer
+                if led:
+                    cf_first = _nth_present(present, b, K.rand_int(cf_rng, b, N_AGENTS - 1))
+                    stats[b, 8] += 1
+                a_r, k_r, w_r = _choose(method, q, 0, xs, b, cf_first, present)
                 present[b, newcomer] = True
-                action, k, w_k = _choose(method, q, 0, xs, b, rng, present, n_present)
+                action, k, w_k = _choose(method, q, 0, xs, b, first, present)
                 stats[b, 4] += 1
                 if k == newcomer:
                     stats[b, 5] += 1
@@ -154,16 +170,18 @@ def ecosystem_range(lo, hi, method, steps, arrive, leave, newcomer, window, worl
                     stats[b, 0] += 1
                     if k == newcomer:
                         stats[b, 1] += 1
-                    without = residents_bid(method, q, 0, xs, b, k_r, w_r, a_r, present, newcomer)
-                    with_ = residents_bid(method, q, 0, xs, b, k, w_k, action, present, newcomer)
-                    stats[b, 2] += without
-                    stats[b, 3] += with_
-                    if with_ > without:
-                        stats[b, 6] += 1
-                    elif with_ < without:
-                        stats[b, 7] += 1
+                    if not led:  # the same first leader with and without the newcomer
+                        without = residents_bid(method, q, 0, xs, b, k_r, w_r, a_r, present, newcomer)
+                        with_ = residents_bid(method, q, 0, xs, b, k, w_k, action, present, newcomer)
+                        stats[b, 9] += 1
+                        stats[b, 2] += without
+                        stats[b, 3] += with_
+                        if with_ > without:
+                            stats[b, 6] += 1
+                        elif with_ < without:
+                            stats[b, 7] += 1
             else:
-                action, k, w_k = _choose(method, q, 0, xs, b, rng, present, n_present)
+                action, k, w_k = _choose(method, q, 0, xs, b, first, present)
             windows[b, t // window] += K.step_world(
                 b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr
             )
@@ -190,10 +208,11 @@ def run_ecosystem(
         raise WlError(f"newcomer {newcomer}: allowed is an agent 0-{N_AGENTS - 1} ({', '.join(AGENT_NAMES)})")
     arrive = steps // 3 if arrive is None else arrive
     leave = 2 * steps // 3 if leave is None else leave
-    if houses < 1 or steps < 3 or window < 1 or not 0 < arrive < leave < steps:
+    if houses < 1 or steps < 3 or window < 1 or not 0 < arrive < leave < steps or arrive % window or leave % window:
         raise WlError(
             f"houses {houses}, steps {steps}, window {window}, arrive {arrive}, leave {leave}: allowed are at least "
-            "1 house, 3 steps and a window of 1, and 0 < arrive < leave < steps"
+            "1 house, 3 steps and a window of 1, 0 < arrive < leave < steps, and arrive and leave multiples of "
+            "the window"
         )
     q = np.ascontiguousarray(np.asarray(q, dtype=np.float64).reshape(1, -1))
     seq = root(seed)
@@ -209,21 +228,23 @@ def run_ecosystem(
         batch = HouseBatch(world, seeds=house_seeds, threads=threads(houses))
         B = batch.batch
         rng = np.array([child(h, 0).generate_state(1, np.uint64)[0] for h in house_seeds], dtype=np.uint64)
+        cf_rng = np.array([child(h, 1).generate_state(1, np.uint64)[0] for h in house_seeds], dtype=np.uint64)
         xs = np.zeros((B, N_AGENTS), np.int64)
         present = np.zeros((B, N_AGENTS), np.bool_)
         windows = np.zeros((B, n_windows))
         stats = np.zeros((B, N_STATS))
-        args = (mid, steps, lo_t, hi_t, newcomer, window, batch.worlds, q, rng, xs, present, windows, stats)
+        args = (mid, steps, lo_t, hi_t, newcomer, window, batch.worlds, q, rng, cf_rng, xs, present, windows, stats)
         run_kernel(ecosystem_range, batch, args)
         return windows, stats.sum(axis=0)
 
-    # Three runs on the same houses and draws: the schedule, the residents alone throughout
-    # ("never"), and the newcomer there throughout ("always"). Until the arrival the schedule and
-    # "never" are the same steps, so their difference is the arrival's effect alone, free of how a
-    # house's score drifts with its age; after the departure, the schedule against "always" is the
-    # departure's.
+    # Four runs on the same houses and draws: the schedule, the residents alone throughout
+    # ("never"), the newcomer arriving and staying ("stays"), and there throughout ("always"). Until
+    # the arrival the schedule and "never" are the same steps, so their difference is the arrival's
+    # effect alone, free of how a house's score drifts with its age; until the departure the
+    # schedule and "stays" are the same steps, so their difference after it is the departure's.
     sched, s = run(arrive, leave)
     never, _ = run(steps, steps)
+    stays, _ = run(arrive, steps)
     always, s_always = run(0, steps)
     assert np.array_equal(q, before)  # nothing is learnt: the tables are as they were
 
@@ -236,7 +257,7 @@ def run_ecosystem(
     def curve(windows: np.ndarray) -> list[float]:
         return (windows.mean(axis=0) / lengths * 100.0).tolist()
 
-    contested = s[0]
+    contested, compared = s[0], s[9]
     ratio = lambda a, b: float(a / b) if b else float("nan")  # noqa: E731
     return {
         "method": method,
@@ -252,7 +273,7 @@ def run_ecosystem(
         "score_present": per100(sched, arrive, leave),
         "score_after": per100(sched, leave, steps),
         "arrival_effect": per100(sched, arrive, leave) - per100(never, arrive, leave),
-        "departure_effect": per100(sched, leave, steps) - per100(always, leave, steps),
+        "departure_effect": per100(sched, leave, steps) - per100(stays, leave, steps),
         "before_difference": per100(sched, 0, arrive) - per100(never, 0, arrive),
         "curve_schedule": curve(sched),
         "curve_residents": curve(never),
@@ -262,8 +283,10 @@ def run_ecosystem(
         "newcomer_wins_always": ratio(s_always[5], s_always[4]),
         "contested_share": ratio(contested, s[4]),
         "newcomer_wins_contested": ratio(s[1], contested),
-        "residents_bid_without": ratio(s[2], contested),
-        "residents_bid_with": ratio(s[3], contested),
-        "bid_rose_share": ratio(s[6], contested),
-        "bid_fell_share": ratio(s[7], contested),
+        "newcomer_led_first": ratio(s[8], s[4]),
+        "compared_share": ratio(compared, contested),
+        "residents_bid_without": ratio(s[2], compared),
+        "residents_bid_with": ratio(s[3], compared),
+        "bid_rose_share": ratio(s[6], compared),
+        "bid_fell_share": ratio(s[7], compared),
     }

@@ -717,6 +717,7 @@ def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, even
         start_state(b, w, prm)
         w.ws[b, WS_STEP] = step
         events[b, E_BURNT_DOWN] = 1
+        prev_w = NONE_VISIBLE  # the new house has no last wall: neither wall event fires on this step
     # 7. Sense the next state (6, the conditions, read it below).
     sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs)
     # 6. Conditions, and the events that compare this state with the last.
