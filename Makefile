@@ -142,19 +142,20 @@ FURTHER_CELL := results/further/opportunity/cells/noise0.30-noslide-walls3/world
 further-runs: install
 	$(BIN)/wl map --grid recipes/further/opportunity.toml --out results/further/opportunity --steps calibrate
 	$(BIN)/wl runs --world $(FURTHER_CELL) --n 5 --methods hand-coded,wq,w-learning,negotiated \
-		--out results/further/runs --steps run
+		--out results/further/runs --steps run --executor $(EXECUTOR)
 	$(BIN)/python docs/further_table.py
 	$(BIN)/python docs/further_opportunism.py
 
 # Experiment 2 of issue 24 (docs/further.md): the burn-down world (a fire left large for 20 steps
 # burns the house down) calibrated by the plain program, then 5 independent runs of hand-coded, W=Q,
-# W-learning, negotiated and both collective methods; results/tables/further_burn.md.
+# W-learning, negotiated and both collective methods; results/tables/further_burn.md. A search's
+# learning runs on one core: EXECUTOR=ray runs the jobs side by side, one core each.
 BURN_CELL := results/further/burn/cells/noise0.30-noslide-walls3/world.toml
 further-burn: install
 	$(BIN)/wl map --grid recipes/further/burn.toml --out results/further/burn --steps calibrate
 	$(BIN)/wl runs --world $(BURN_CELL) --n 5 \
 		--methods hand-coded,wq,w-learning,negotiated,collective-happiness,collective-unhappiness \
-		--out results/further/burn-runs --steps run
+		--out results/further/burn-runs --steps run --executor $(EXECUTOR)
 	$(BIN)/python docs/further_burn.py
 
 # Experiment 4 of issue 24 (docs/further.md): agents arriving and leaving, nothing re-learnt, for

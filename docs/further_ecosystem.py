@@ -41,7 +41,8 @@ for name in METHODS:
         for n in range(len(AGENT_NAMES)):
             r = run_ecosystem(name, q, plan.world, k, n, HOUSES, STEPS, window=WINDOW)
             keys = ("arrival_effect", "departure_effect", "newcomer_wins", "contested_share", "newcomer_wins_contested",
-                    "residents_bid_without", "residents_bid_with", "bid_rose_share", "bid_fell_share")  # fmt: skip
+                    "residents_bid_without", "residents_bid_with", "bid_rose_share", "bid_fell_share", "newcomer_led_first",
+                    "compared_share")  # fmt: skip
             rows.append({"method": name, "run": k, "newcomer": r["newcomer"], **{key: r[key] for key in keys}})
             response = np.array(r["curve_schedule"]) - np.array(r["curve_residents"])
             for j, v in enumerate(response):
@@ -74,7 +75,8 @@ for (name, newcomer), sub in tidy.groupby(["method", "newcomer"], sort=False):
         {"method": name, "newcomer": newcomer, "runs": len(sub), "arrival effect": arrival,
          "departure effect": departure, "wins contested": wins,
          "residents' bid without": f"{sub.residents_bid_without.mean():.4f}", "bid change [95% CI]": change,
-         "rose / fell": f"{sub.bid_rose_share.mean():.2f} / {sub.bid_fell_share.mean():.2f}", "bids": moved}
+         "rose / fell": f"{sub.bid_rose_share.mean():.2f} / {sub.bid_fell_share.mean():.2f}",
+         "led first": f"{sub.newcomer_led_first.mean():.2f}", "bids": moved}
     )  # fmt: skip
 counted = [(n, m) for n, m, c in verdicts["negotiated"] if c]
 rises = sum(m == "rise" for _n, m in counted)
@@ -94,8 +96,10 @@ text = "\n".join(
         "houses with the residents alone; *departure effect*: after it leaves, against the same houses",
         "with it there throughout. *Wins contested*: the share of the states it contests (its best action",
         "is not the residents' choice) that it wins. *Bid change*: the residents' best bid in those",
-        "states with the newcomer minus without it (W=Q: Q_i(x, a_i); negotiated: W_i against the final",
-        "leader's action). Means over runs with 95% bootstrap intervals. Made by",
+        "states with the newcomer minus without it, both from the same first leader (W=Q: Q_i(x, a_i);",
+        "negotiated: W_i against the final leader's action); *rose / fell*: shares of those states;",
+        "*led first*: the share of its steps the newcomer was drawn to lead first (negotiated; left out",
+        "of the bids). Means over runs with 95% bootstrap intervals. Made by",
         "`.venv/bin/python docs/further_ecosystem.py` (`make ecosystem`).\n",
         to_markdown(pd.DataFrame(show)),
         "",
