@@ -149,13 +149,15 @@ further-runs: install
 # Experiment 2 of issue 24 (docs/further.md): the burn-down world (a fire left large for 20 steps
 # burns the house down) calibrated by the plain program, then 5 independent runs of hand-coded, W=Q,
 # W-learning, negotiated and both collective methods; results/tables/further_burn.md. A search's
-# learning runs on one core: EXECUTOR=ray runs the jobs side by side, one core each.
+# learning runs on one core, so the jobs run side by side as Ray tasks, one core each (6.5 min on
+# 2 cores; BURN_EXECUTOR=local runs them one after another, 10.4 min).
+BURN_EXECUTOR ?= ray
 BURN_CELL := results/further/burn/cells/noise0.30-noslide-walls3/world.toml
 further-burn: install
 	$(BIN)/wl map --grid recipes/further/burn.toml --out results/further/burn --steps calibrate
 	$(BIN)/wl runs --world $(BURN_CELL) --n 5 \
 		--methods hand-coded,wq,w-learning,negotiated,collective-happiness,collective-unhappiness \
-		--out results/further/burn-runs --steps run --executor $(EXECUTOR)
+		--out results/further/burn-runs --steps run --executor $(BURN_EXECUTOR)
 	$(BIN)/python docs/further_burn.py
 
 # Experiment 4 of issue 24 (docs/further.md): agents arriving and leaving, nothing re-learnt, for

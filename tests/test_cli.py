@@ -25,6 +25,7 @@ COMMANDS = [
     "curve",
     "runs",
     "peer",
+    "problem",
 ]
 
 

@@ -77,7 +77,7 @@ LAYERS = [
     ["wlcli.world", "wlcli.agents", "wlcli.selection", "wlcli.results.stats"],
     ["wlcli.learning", "wlcli.settings", "wlcli.recipe"],
     ["wlcli.families", "wlcli.peers"],
-    ["wlcli.experiment", "wlcli.results"],
+    ["wlcli.experiment", "wlcli.results", "wlcli.problems"],
     ["wlcli.cli", "wlcli.__main__"],
 ]
 """Lowest first; a module may import its own layer and the ones below."""
