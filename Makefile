@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -169,6 +169,11 @@ ecosystem: install
 # arbitrated by W-learning and negotiated W-learning, against one Q-learner; results/tables/further_crowd.md.
 crowd: install
 	$(BIN)/python docs/further_crowd.py
+
+# Ant World (issue 25, docs/antworld.md): every method of wlcli.problems on it, 5 learnings each;
+# results/tables/ant_world.{md,csv} (about 2.5 min on one core).
+ant: install
+	$(BIN)/python docs/ant_table.py
 
 # Every experiment of issue 24.
 further: further-runs further-burn crowd ecosystem

@@ -16,6 +16,9 @@ import sys
 ENV_ID = "wl/HouseRobot-v0"
 """The Gymnasium id of the house robot (the single env and its vector entry point)."""
 
+ANT_ENV_ID = "wl/AntWorld-v0"
+"""The Gymnasium id of Ant World (`wlcli.problems.ant`, docs/antworld.md; 500 steps an episode)."""
+
 MAX_EPISODE_STEPS = 1000
 """Truncation of `gymnasium.make(ENV_ID)` and `make_vec`: the world itself never ends (SPEC §2).
 
@@ -31,6 +34,8 @@ def register_envs() -> None:
     """Register `ENV_ID` with Gymnasium (once; later calls do nothing)."""
     import gymnasium as gym
 
+    if ANT_ENV_ID not in gym.registry:
+        gym.register(ANT_ENV_ID, entry_point="wlcli.problems.ant:AntWorldEnv", max_episode_steps=500)
     if ENV_ID in gym.registry:
         return
     gym.register(
