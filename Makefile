@@ -170,10 +170,12 @@ ecosystem: install
 crowd: install
 	$(BIN)/python docs/further_crowd.py
 
-# Ant World (issue 25, docs/antworld.md): every method of wlcli.problems on it, 5 learnings each;
-# results/tables/ant_world.{md,csv} (about 2.5 min on one core).
+# Ant World (issue 25, docs/antworld.md): every method of wlcli.problems on it, 5 learnings each
+# (results/tables/ant_world.{md,csv}, about 2.5 min), then the arbiters' strengths searched at the
+# same seeds (results/tables/ant_world_searched.{md,csv}, about 6 min on 2 cores).
 ant: install
 	$(BIN)/python docs/ant_table.py
+	$(BIN)/python docs/ant_search.py
 
 # Every experiment of issue 24.
 further: further-runs further-burn crowd ecosystem

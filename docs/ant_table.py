@@ -1,9 +1,9 @@
 """Ant World's table (issue 25, docs/antworld.md): every method of `wlcli.problems` on `ANT`, 5 independent
-learnings (learning k at seed k, its 50 held-out episodes of 500 steps at seed 1000 + k, the same for
-every method), the mean return per episode with a 95% bootstrap interval over the learnings, and
+learnings (learning k at seed k, its 50 held-out episodes of 500 steps at seed 1000 + k, each episode
+starting from the same seed for every method), the mean return per episode with a 95% bootstrap interval over the learnings, and
 memory counted as for the house robot (the values a method stores).
 
-Writes results/tables/ant_world.{md,csv}. Run: .venv/bin/python docs/ant_table.py (about 2 min on one core)
+Writes results/tables/ant_world.{md,csv}. Run: .venv/bin/python docs/ant_table.py (about 2.5 min on one core)
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ text = "\n".join(
     [
         "# Ant World (issue 25, docs/antworld.md)\n",
         f"Every method on Ant World, {len(SEEDS)} independent learnings (learning k at seed k), each scored on",
-        f"{EPISODES} held-out episodes of {STEPS} steps (seed 1000 + k, the same episodes for every method). The",
+        f"{EPISODES} held-out episodes of {STEPS} steps (seed 1000 + k; episode e starts alike for every method). The",
         "return per episode: +1 a delivery, -10 a catch. Intervals: bootstrap over the learnings. The plain",
         "program is the problem's calibrating program. Made by `.venv/bin/python docs/ant_table.py` (`make ant`).\n",
         to_markdown(pd.DataFrame(rows)),

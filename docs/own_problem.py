@@ -93,8 +93,8 @@ PROBLEM = Problem(
     observe=lambda obs, env: tuple(int(v) for v in obs),
     agents=(
         # Strengths in the ratio of the env's points (+1 a food, -10 a catch). The paper searches
-        # them with a genetic algorithm; with eat at 1 and flee at 0.5 every W-method is caught
-        # far more often than the plain program.
+        # them with a genetic algorithm; with eat at 1 and flee at 0.5, W-learning and negotiated
+        # are caught far more often than the plain program.
         Agent("eat", senses=(FOOD_DIR, FOOD_NEAR), reward=lambda s: s.env_reward > 0, strength=0.1),
         Agent("flee", senses=(PREDATOR_DIR, PREDATOR_NEAR), reward=lambda s: not s.info.get("caught", False)),
     ),

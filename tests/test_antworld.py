@@ -117,3 +117,19 @@ def test_every_method_runs_on_ant_world_and_the_program_beats_random():
     got = dict(zip(tidy.method, tidy.mean_return, strict=True))
     assert set(got) == set(METHODS) and got["program"] > got["random"]
     assert learn(small, "w-learning", seed=2).w[2].shape == (20,)
+
+
+def test_a_fresh_world_has_distinct_food_and_a_distant_predator_off_the_food():
+    env = AntWorldEnv()
+    for seed in range(400):
+        env.reset(seed=seed)
+        assert len(set(env.food)) == 3 and NEST not in env.food
+        assert env.predator not in env.food and max(map(abs, offset(NEST, env.predator))) >= 4
+
+
+def test_a_delivery_and_a_catch_on_one_step_count_both():
+    env = world(ant=(NEST[0] + 1, NEST[1]), food=[(0, 0), (1, 1), (2, 2)], predator=(NEST[0] - 1, NEST[1]),
+                carrying=True, chase=1.0)  # fmt: skip
+    _, reward, _, _, info = env.step(0)  # onto the nest; the predator steps onto it too
+    assert info["delivered"] and info["caught"] and reward == -9.0
+    assert env.predator != NEST  # it does not wait on the nest

@@ -78,8 +78,8 @@ def test_the_toy_problems_known_best_arbitration(method):
 
 
 def test_w_learning_learns_what_the_loser_loses():
-    # In the corridor the right agent, not obeyed, learns a W near what it loses; the left agent,
-    # obeyed almost always, keeps a W near its start: it wins every cell.
+    # In the corridor the left agent's loss when not obeyed (its goal is worth 20 times the right's)
+    # is the larger in every inner cell, so its W ends above the right agent's there.
     p = corridor(w_steps=6000)
     learnt = learn(p, "w-learning", seed=1)
     assert (learnt.w[0][1:4] > learnt.w[1][1:4]).all()
@@ -144,7 +144,7 @@ def test_the_command_runs_a_problem_file_and_refuses_broken_ones(tmp_path):
     for name, text, message in cases:
         (tmp_path / name).write_text(text)
         r = runner.invoke(app, ["problem", str(tmp_path / name)])
-        assert r.exit_code == 2 and message in r.output and "Traceback" not in r.output
+        assert r.exit_code == 2 and message in r.output and isinstance(r.exception, SystemExit)
     r = runner.invoke(app, ["problem", str(good), "--method", "ppo"])
     assert r.exit_code == 2 and "allowed are" in r.output
     r = runner.invoke(app, ["problem", str(tmp_path / "missing.py")])
@@ -162,3 +162,105 @@ def test_the_documented_example_runs_and_its_program_beats_random():
     assert list(tidy.method) == list(METHODS)
     got = dict(zip(tidy.method, tidy.mean_return, strict=True))
     assert got["program"] > got["random"]
+
+
+def test_one_q_phase_scaled_by_the_strengths_is_the_q_phase_at_those_strengths():
+    # The search's shortcut (wlcli/problems/search.py): exact up to rounding.
+    ones = corridor(agents=tuple(dataclasses.replace(a, strength=1.0) for a in corridor().agents))
+    base = learn(ones, "wq", seed=6).q
+    r = (0.37, 0.8)
+    scaled = corridor(
+        agents=tuple(dataclasses.replace(a, strength=s) for a, s in zip(corridor().agents, r, strict=True))
+    )
+    direct = learn(scaled, "wq", seed=6).q
+    assert all(np.allclose(t * s, d, rtol=1e-12, atol=1e-14) for t, s, d in zip(base, r, direct, strict=True))
+
+
+def test_the_strength_search_is_repeatable_on_the_grid_and_refuses_what_it_cannot_search():
+    from wlcli.problems.search import search_strengths
+
+    p = corridor(q_steps=1500, w_steps=500)
+    kw = {
+        "population": 4,
+        "generations": 2,
+        "search_episodes": 2,
+        "final_episodes": 2,
+        "held_out_episodes": 3,
+        "max_steps": 50,
+    }
+    a = search_strengths(p, "w-learning", seed=2, **kw)
+    b = search_strengths(p, "w-learning", seed=2, **kw)
+    assert a["strengths"] == b["strengths"] and a["held_out"]["returns"] == b["held_out"]["returns"]
+    assert all(0.01 <= v <= 1.0 and round(v, 2) == v for v in a["strengths"].values())
+    assert len(a["history"]) == 8 and len(a["finalists"]) == 3
+    with pytest.raises(ProblemError, match="searched for"):
+        search_strengths(p, "q-table", seed=2, **kw)
+    with pytest.raises(ProblemError, match="start_q"):
+        learn(p, "q-table", seed=1, start_q=learn(p, "wq", seed=1).q)
+
+
+class Ending(Corridor):
+    """The corridor whose left end ends the episode."""
+
+    def step(self, action):
+        obs, reward, _, _, info = super().step(action)
+        return obs, reward, info["end"] == "left", False, info
+
+
+def test_an_ending_does_not_bootstrap_and_the_env_starts_again():
+    p = corridor(make_env=lambda: gym.wrappers.TimeLimit(Ending(), max_episode_steps=50), q_steps=6000)
+    learnt = learn(p, "wq", seed=1)
+    # Q_left(1, left) -> 1, the reward alone; bootstrapping from the restart would add 0.6 V(1).
+    assert abs(learnt.q[0][1, LEFT] - 1.0) < 0.01
+    ev = evaluate(p, learnt, seed=3, episodes=5, max_steps=50)
+    assert all(r == 1.0 for r in ev["returns"])  # each episode walks left and ends on the first reward
+
+
+class _First:
+    """A stand-in generator whose first leader is agent 0."""
+
+    def integers(self, n):
+        return 0
+
+
+def test_negotiated_changes_leader_until_no_one_outbids_and_collective_happiness_may_pick_a_third_action():
+    from wlcli.problems.core import Learnt, choose
+
+    three = corridor(
+        agents=tuple(Agent(n, senses=(0,), reward=lambda s: 0) for n in "ABC"), program=None
+    )  # fmt: skip
+    q = [np.tile(row, (5, 1)) for row in ([1.0, 0.0, 0.0], [0.0, 3.0, 0.0], [2.0, 0.0, 4.0])]
+    # From A (W 0, action 0): B bids 3 - 0, C bids 4 - 2: B leads with 3 and action 1; then C bids
+    # 4 - 0 = 4 > 3 and leads with action 2; A bids 1, B 3 - 0: no one beats 4.
+    action, k = choose(three, Learnt("negotiated", q, [np.zeros(5)] * 3), (2,), _First(), 3)
+    assert (action, k) == (2, 2)
+    q = [np.tile(row, (5, 1)) for row in ([1.0, 0.0, 0.9], [0.0, 1.0, 0.9], [0.0, 0.0, 0.0])]
+    action, _ = choose(three, Learnt("collective-happiness", q, [np.zeros(5)] * 3), (2,), _First(), 3)
+    assert action == 2  # 1.8 summed; neither A nor B would choose it
+
+
+def test_errors_in_the_users_own_code_are_one_line_and_exit_2(tmp_path):
+    runner = CliRunner()
+    head = (
+        "from __future__ import annotations\nimport dataclasses, sys\n"
+        f"sys.path.insert(0, {str(ROOT / 'tests')!r})\nfrom test_problems import corridor, Agent\n"
+        "@dataclasses.dataclass\nclass Helper:\n    x: int = 1\n"
+    )
+    good = tmp_path / "good.py"
+    good.write_text(head + "PROBLEM = corridor()\n")
+    r = runner.invoke(app, ["problem", str(good), "--method", "wq", "--seeds", "1", "--episodes", "2"])
+    assert r.exit_code == 0, r.output  # a file with a dataclass and postponed annotations loads
+    bad = tmp_path / "bad.py"
+    bad.write_text(head + "PROBLEM = corridor(agents=(Agent('a', senses=(0,), reward=lambda s: s.info['nope']),))\n")
+    r = runner.invoke(app, ["problem", str(bad), "--method", "wq", "--seeds", "1", "--episodes", "2"])
+    assert r.exit_code == 2 and "agent a's reward raised KeyError" in r.output
+    r = runner.invoke(app, ["problem", str(good), "--method", "wq", "--out", str(tmp_path)])
+    assert r.exit_code == 2 and "is a folder" in r.output
+    nope = tmp_path / "nope.py"
+    nope.write_text(head + "PROBLEM = corridor(program=None)\n")
+    r = runner.invoke(app, ["problem", str(nope), "--method", "program"])
+    assert r.exit_code == 2 and "needs the problem's fixed program" in r.output
+    with pytest.raises(ProblemError, match="wrong type"):
+        corridor(components=5).check()
+    with pytest.raises(ProblemError, match="whole numbers"):
+        learn(corridor(observe=lambda obs, env: (obs + 0.5,)), "wq", seed=1)

@@ -22,8 +22,8 @@ lookup table from its own reward while the actions are uniform random (the Q pha
 negotiated W-learning and Max Collective Happiness arbitrate from those tables as they stand, and
 W-learning learns its W_i(x_i) in a W phase of its own (the winner obeyed, the others learning what
 they lose). These loops are plain Python over the env's own `step`, the fallback for a world with
-no compiled step: the house robot's own methods run compiled (`wlcli.families`), and its problem
-here (`house_robot_problem`) is for checking one against the other.
+no compiled step; the house robot's own methods run compiled (`wlcli.families`). Ant World
+(`wlcli.problems.ant`) is the second problem behind this interface.
 
 A problem with a missing or inconsistent part raises `ProblemError` (one line naming the part;
 exit 2 at the command line).

@@ -80,8 +80,9 @@ class AntWorldEnv(gym.Env):
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         self.ant, self.carrying, self.food, self.predator = NEST, False, [], NEST
-        self.food = [self._free_cell() for _ in range(N_FOOD)]
-        while chebyshev(offset(self.ant, self.predator)) < PREDATOR_SIGHT:
+        for _ in range(N_FOOD):  # one by one, so that no two pieces share a cell
+            self.food.append(self._free_cell())
+        while chebyshev(offset(self.ant, self.predator)) < PREDATOR_SIGHT or self.predator in self.food:
             self.predator = (int(self.np_random.integers(SIZE)), int(self.np_random.integers(SIZE)))
         return self.observe(), {}
 
@@ -160,3 +161,6 @@ ANT = Problem(
     program=program,
 )
 """Ant World behind the problem interface: its three agents, its program, the house robot's gamma."""
+
+PROBLEM = ANT
+"""As `wl problem wlcli/problems/ant.py --max-steps 500` looks for it."""

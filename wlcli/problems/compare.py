@@ -9,16 +9,19 @@ import numpy as np
 import pandas as pd
 
 from wlcli.errors import WlError
-from wlcli.problems.core import METHODS, Problem, evaluate, learn
+from wlcli.problems.core import METHODS, Problem, ProblemError, evaluate, learn
 
 
 def compare(problem: Problem, methods=METHODS, seeds=(1, 2), episodes: int = 50, max_steps: int = 200) -> pd.DataFrame:
     """One row per (method, learning seed): the mean return over `episodes` held-out episodes
-    (learning at seed k, the episodes at seed 1000 + k, the same for every method)."""
+    (learning at seed k, the episodes at seed 1000 + k: episode e starts from the same seed for
+    every method)."""
     problem.check()
     rows = []
     for method in methods:
         if method == "program" and problem.program is None:
+            if len(methods) == 1:
+                raise ProblemError(f"problem {problem.name}: method program needs the problem's fixed program")
             continue
         for k in seeds:
             start = time.perf_counter()
@@ -27,6 +30,8 @@ def compare(problem: Problem, methods=METHODS, seeds=(1, 2), episodes: int = 50,
             rows.append({"problem": problem.name, "method": method, "seed": k, "mean_return": ev["mean_return"],
                          "lo": ev["ci95"][0], "hi": ev["ci95"][1], "seconds": time.perf_counter() - start,
                          **{f"wins_{name}": v for name, v in ev["win_share"].items()}})  # fmt: skip
+    if not rows:
+        raise ProblemError(f"problem {problem.name}: no method to run")
     return pd.DataFrame(rows)
 
 

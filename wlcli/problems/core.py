@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,6 +19,16 @@ the whole observation on the env's own reward."""
 
 class ProblemError(WlError):
     """A problem with a missing or inconsistent part (one line; exit 2 at the command line)."""
+
+
+def _call(problem_name: str, part: str, fn, *args):
+    """Call a function the user gave; an exception in it becomes one ProblemError naming the part."""
+    try:
+        return fn(*args)
+    except ProblemError:
+        raise
+    except Exception as err:  # the user's code: say which part failed, in one line
+        raise ProblemError(f"problem {problem_name}: {part} raised {type(err).__name__}: {err}") from None
 
 
 @dataclass(frozen=True)
@@ -71,6 +82,12 @@ class Problem:
 
     def check(self) -> None:
         """Raise ProblemError naming the first missing or inconsistent part."""
+        try:
+            self._check()
+        except TypeError as err:
+            raise ProblemError(f"problem {self.name}: a part has the wrong type ({err})") from None
+
+    def _check(self) -> None:
         if not self.name:
             raise ProblemError("problem: a name is needed")
         if not callable(self.make_env):
@@ -86,7 +103,7 @@ class Problem:
         if len(set(names)) != len(names):
             raise ProblemError(f"problem {self.name}: agent names repeat ({', '.join(names)}); each must be its own")
         for a in self.agents:
-            if not a.senses:
+            if not isinstance(a.senses, tuple | list) or not a.senses:
                 raise ProblemError(f"problem {self.name}: agent {a.name} senses nothing; give it 1 or more components")
             bad = [j for j in a.senses if not isinstance(j, (int, np.integer)) or not 0 <= j < len(comps)]
             if bad or len(set(a.senses)) != len(a.senses):
@@ -100,6 +117,13 @@ class Problem:
                 raise ProblemError(f"problem {self.name}: agent {a.name}'s strength {a.strength} is outside (0, 1]")
         if not 0.0 <= self.gamma < 1.0:
             raise ProblemError(f"problem {self.name}: gamma {self.gamma} is outside [0, 1)")
+        if self.program is not None and not callable(self.program):
+            raise ProblemError(f"problem {self.name}: program must be a function (components -> action)")
+        for name in ("alpha", "beta"):
+            if not 0.0 < getattr(self, name) <= 1.0:
+                raise ProblemError(f"problem {self.name}: {name} {getattr(self, name)} is outside (0, 1]")
+        if not isinstance(self.q_steps, int) or not isinstance(self.w_steps, int):
+            raise ProblemError(f"problem {self.name}: q_steps and w_steps must be whole numbers of steps")
         if self.q_steps < 1 or self.w_steps < 0:
             raise ProblemError(
                 f"problem {self.name}: q_steps {self.q_steps} / w_steps {self.w_steps} must be >= 1 / >= 0"
@@ -113,17 +137,28 @@ class _Env:
     """The problem's env with its observations read as checked components."""
 
     def __init__(self, problem: Problem, seed: int) -> None:
-        env = problem.make_env()
+        import gymnasium as gym
+
+        env = _call(problem.name, "make_env", problem.make_env)
         space = getattr(env, "action_space", None)
-        if space is None or not hasattr(space, "n"):
-            raise ProblemError(f"problem {problem.name}: its env's action space must be Discrete (it is {space!r})")
+        if not isinstance(space, gym.spaces.Discrete) or int(space.start) != 0:
+            raise ProblemError(
+                f"problem {problem.name}: its env's action space must be Discrete from 0 (it is {space!r})"
+            )
         self.env, self.problem, self.n_actions = env, problem, int(space.n)
-        obs, _ = env.reset(seed=seed)
+        self.reset(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        obs, _ = _call(self.problem.name, "the env's reset", lambda: self.env.reset(seed=seed))
         self.x = self.read(obs)
 
     def read(self, obs) -> tuple[int, ...]:
         p = self.problem
-        x = tuple(int(v) for v in p.observe(obs, self.env))
+        values = _call(p.name, "observe", p.observe, obs, self.env)
+        try:
+            x = tuple(operator.index(v) for v in values)
+        except TypeError:
+            raise ProblemError(f"problem {p.name}: observe gave {values!r}; allowed are whole numbers") from None
         if len(x) != len(p.components) or any(not 0 <= v < n for v, n in zip(x, p.components, strict=True)):
             raise ProblemError(
                 f"problem {p.name}: observe gave {x!r}; allowed are {len(p.components)} values, each below "
@@ -132,12 +167,11 @@ class _Env:
         return x
 
     def step(self, action: int) -> Step:
-        obs, reward, terminated, truncated, info = self.env.step(action)
+        obs, reward, terminated, truncated, info = _call(self.problem.name, "the env's step", self.env.step, action)
         y = self.read(obs)
         step = Step(self.x, int(action), y, float(reward), bool(terminated), bool(truncated), dict(info))
         if terminated or truncated:
-            obs, _ = self.env.reset()
-            self.x = self.read(obs)
+            self.reset()
         else:
             self.x = y
         return step
@@ -161,8 +195,12 @@ class Learnt:
     steps: int = 0
 
 
-def learn(problem: Problem, method: str, seed: int = 1) -> Learnt:
-    """The Q phase (and W-learning's W phase, or q-table's one table) from `seed`."""
+def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray] | None = None) -> Learnt:
+    """The Q phase (and W-learning's W phase, or q-table's one table) from `seed`.
+
+    With `start_q` (one table per agent, as `Learnt.q`) the Q phase is skipped and learning starts
+    from copies of those tables: W-learning's W phase alone, nothing for the other arbiters (the
+    strength search, `wlcli.problems.search`, scales one Q phase by each candidate's strengths)."""
     problem.check()
     if method not in METHODS:
         raise ProblemError(f"method {method!r}: allowed are {', '.join(METHODS)}")
@@ -176,6 +214,16 @@ def learn(problem: Problem, method: str, seed: int = 1) -> Learnt:
     r = np.array([a.strength for a in agents])
     q = [init.uniform(0.0, problem.q_init, size=(n, A)) * r[i] for i, n in enumerate(sizes)]
     w = [-init.uniform(0.0, problem.w_init, size=n) for n in sizes]
+    q_steps = problem.q_steps
+    if start_q is not None:
+        if (
+            method == "q-table"
+            or len(start_q) != len(agents)
+            or any(t.shape != (n, A) for t, n in zip(start_q, sizes, strict=True))
+        ):
+            raise ProblemError(f"problem {problem.name}: start_q must hold one [states, actions] table per agent")
+        q = [np.array(t, dtype=np.float64, copy=True) for t in start_q]
+        q_steps = 0
     if method == "program" and problem.program is None:
         raise ProblemError(f"problem {problem.name}: method program needs the problem's fixed program (program=)")
     if method in ("random", "program"):
@@ -183,18 +231,18 @@ def learn(problem: Problem, method: str, seed: int = 1) -> Learnt:
     table = np.zeros((int(np.prod(comps)), A)) if method == "q-table" else None
     full = tuple(range(len(comps)))
     g, alpha, beta = problem.gamma, problem.alpha, problem.beta
-    total = problem.q_steps + (problem.w_steps if method == "w-learning" else 0)
+    total = q_steps + (problem.w_steps if method == "w-learning" else 0)
     for t in range(total):
         xs = [_index(a.senses, comps, env.x) for a in agents]
         k = -1
-        if t < problem.q_steps:
+        if t < q_steps:
             action = int(rng.integers(A))
         else:
             k = int(np.argmax([w[i][xs[i]] for i in range(len(agents))]))
             action = int(np.argmax(q[k][xs[k]]))
         s = env.step(action)
         ys = [_index(a.senses, comps, s.y) for a in agents]
-        signals = [float(a.reward(s)) for a in agents]
+        signals = [float(_call(problem.name, f"agent {a.name}'s reward", a.reward, s)) for a in agents]
         cont = 0.0 if s.terminated else g
         if k >= 0:  # W first: it reads Q as it stood when x was seen (as the house robot's loop does)
             for i in range(len(agents)):
@@ -216,10 +264,10 @@ def choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random.
     if m == "random":
         return int(rng.integers(n_actions)), -1
     if m == "program":
-        action = int(problem.program(tuple(x)))
-        if not 0 <= action < n_actions:
+        action = _call(problem.name, "its program", problem.program, tuple(x))
+        if not isinstance(action, int | np.integer) or not 0 <= action < n_actions:
             raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{n_actions - 1}")
-        return action, -1
+        return int(action), -1
     if m == "q-table":
         return int(np.argmax(learnt.table[_index(tuple(range(len(comps))), comps, x)])), -1
     xs = [_index(a.senses, comps, x) for a in agents]
@@ -245,16 +293,19 @@ def choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random.
 
 def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 100, max_steps: int = 200) -> dict:
     """Greedy episodes (nothing learns): the return per episode, its mean and 95% bootstrap interval,
-    and each agent's share of the steps it decided."""
+    and each agent's share of the steps it decided. Episode e starts from its own seed, drawn from
+    `seed`, so every method's episode e starts alike (what follows depends on the actions)."""
     from wlcli.results.stats import interval_estimate
 
     problem.check()
     seq = np.random.SeedSequence(seed)
     env_seq, act_seq = seq.spawn(2)
-    env = _Env(problem, int(env_seq.generate_state(1)[0]))
+    episode_seeds = [int(v) for v in env_seq.generate_state(episodes)]
+    env = _Env(problem, episode_seeds[0])
     rng = np.random.default_rng(act_seq)
     returns, wins, steps = [], np.zeros(len(problem.agents)), 0
-    for _e in range(episodes):
+    for e in range(episodes):
+        env.reset(episode_seeds[e])
         total = 0.0
         for _t in range(max_steps):
             action, k = choose(problem, learnt, env.x, rng, env.n_actions)
@@ -265,9 +316,6 @@ def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 10
             steps += 1
             if s.terminated or s.truncated:
                 break
-        else:  # cut at max_steps: the next episode starts afresh
-            obs, _ = env.env.reset()
-            env.x = env.read(obs)
         returns.append(total)
     x = np.array(returns)
     m, lo, hi = interval_estimate(x, "mean", np.random.default_rng(0), resamples=5000)
