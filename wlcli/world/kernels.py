@@ -708,16 +708,17 @@ def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, even
     # 5. Fire. With `burn_after` > 0 a fire that stays large that many steps in a row burns the
     #    house down [ours, issue 24]: the house starts again from its start state (the event).
     _fire(b, w, prm)
-    if w.ws[b, WS_FIRE_N] >= prm.large_fire:
-        w.ws[b, WS_LARGE_RUN] += 1
-    else:
-        w.ws[b, WS_LARGE_RUN] = 0
-    if prm.burn_after > 0 and w.ws[b, WS_LARGE_RUN] >= prm.burn_after:
-        step = w.ws[b, WS_STEP]
-        start_state(b, w, prm)
-        w.ws[b, WS_STEP] = step
-        events[b, E_BURNT_DOWN] = 1
-        prev_w = NONE_VISIBLE  # the new house has no last wall: neither wall event fires on this step
+    if prm.burn_after > 0:  # the rule's clock, kept only where the rule is on
+        if w.ws[b, WS_FIRE_N] >= prm.large_fire:
+            w.ws[b, WS_LARGE_RUN] += 1
+        else:
+            w.ws[b, WS_LARGE_RUN] = 0
+        if w.ws[b, WS_LARGE_RUN] >= prm.burn_after:
+            step = w.ws[b, WS_STEP]
+            start_state(b, w, prm)
+            w.ws[b, WS_STEP] = step
+            events[b, E_BURNT_DOWN] = 1
+            prev_w = NONE_VISIBLE  # the new house has no last wall: neither wall event fires on this step
     # 7. Sense the next state (6, the conditions, read it below).
     sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs)
     # 6. Conditions, and the events that compare this state with the last.
