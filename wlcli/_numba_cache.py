@@ -26,6 +26,7 @@ COMPILED = (
     "timing.py",
     "experiment/crowd.py",
     "experiment/ecosystem.py",
+    "problems/kernels.py",
 )
 """The package's folders and files that numba compiles, or that the compiled modules import (the
 two experiments of issue 24 that carry loops of their own included)."""

@@ -37,15 +37,24 @@ COMPONENTS = (10, 2, 9, 10, 2)
 
 def offset(a, b) -> tuple[int, int]:
     """The shortest (row, col) offset from cell a to cell b on the torus."""
-    return tuple(int((y - x + SIZE // 2) % SIZE - SIZE // 2) for x, y in zip(a, b, strict=True))
+    return ((b[0] - a[0] + SIZE // 2) % SIZE - SIZE // 2, (b[1] - a[1] + SIZE // 2) % SIZE - SIZE // 2)
 
 
-def direction(d: tuple[int, int]) -> int:
-    """0-7 the compass direction nearest an offset's (45° sectors, N first, rows grow south), 8 on the cell."""
+def _direction(d: tuple[int, int]) -> int:
     if d == (0, 0):
         return 8
     cos = [(d[0] * m[0] + d[1] * m[1]) / (np.hypot(*d) * np.hypot(*m)) for m in MOVES[:8]]
     return int(np.argmax(cos))
+
+
+_HALF = SIZE // 2
+_DIRECTIONS = [[_direction((dr, dc)) for dc in range(-_HALF, _HALF)] for dr in range(-_HALF, _HALF)]
+"""Every torus offset's direction, worked out once (the same arithmetic, looked up per step)."""
+
+
+def direction(d: tuple[int, int]) -> int:
+    """0-7 the compass direction nearest an offset's (45° sectors, N first, rows grow south), 8 on the cell."""
+    return _DIRECTIONS[d[0] + _HALF][d[1] + _HALF]
 
 
 def chebyshev(d) -> int:
@@ -143,6 +152,14 @@ def program(x: tuple[int, ...]) -> int:
     return 0
 
 
+def hierarchy(x: tuple[int, ...]) -> int:
+    """The program's order as a fixed switch over the agents (`agent-hierarchy`): A_predator when the
+    predator is near, else A_home when carrying, else A_food."""
+    if x[PREDATOR_NEAR] and x[PREDATOR_DIR] < 8:
+        return 2
+    return 1 if x[CARRYING] else 0
+
+
 ANT = Problem(
     name="ant",
     make_env=lambda: gym.wrappers.TimeLimit(AntWorldEnv(), max_episode_steps=500),
@@ -158,7 +175,12 @@ ANT = Problem(
     gamma=0.6,
     q_steps=30_000,
     w_steps=10_000,
+    # The learners over the whole observation (3,600 states x 9 actions): 100,000 steps, about 3 a
+    # state-action. At 30,000 (the Q phase's length, tried first) q-table, q, hierarchical and
+    # w-learning-full all scored far below the plain program and most below -30 (docs/antworld.md).
+    full_steps=100_000,
     program=program,
+    hierarchy=hierarchy,
 )
 """Ant World behind the problem interface: its three agents, its program, the house robot's gamma."""
 

@@ -1,4 +1,8 @@
-"""Every method on a problem, across learnings: a table for reading and a tidy frame for programs."""
+"""Every method on a problem, across learnings: a table for reading and a tidy frame for programs.
+
+tidy = compare(ANT, METHODS, seeds=(1, 2, 3, 4, 5), episodes=50, max_steps=500)
+md = table(ANT, tidy)                  # the mean of the learnings with its interval, P(> program), ...
+"""
 
 from __future__ import annotations
 
@@ -9,33 +13,72 @@ import numpy as np
 import pandas as pd
 
 from wlcli.errors import WlError
-from wlcli.problems.core import METHODS, Problem, ProblemError, evaluate, learn
+from wlcli.problems.core import METHODS, Problem, ProblemError, evaluate, learn, memory
+
+NAMES = {
+    "random": "Random actions",
+    "program": "Hand-coded program (the problem's own)",
+    "agent-hierarchy": "The learnt agents obeyed in the program's order (fixed switch)",
+    "q-table": "Q-learning (monolithic, lookup table)",
+    "q": "Q-learning (monolithic, nets)",
+    "hierarchical": "Hierarchical Q-learning (switch in nets)",
+    "wq": "W=Q",
+    "w-learning": "W-learning (subspaces)",
+    "w-learning-full": "W-learning (full space, lookup tables)",
+    "negotiated": "Negotiated W-learning",
+    "collective-happiness": "Max Collective Happiness",
+    "collective-unhappiness": "Min Collective Unhappiness",
+}
+"""Display names, as the house robot's table has them (`wl methods`)."""
 
 
-def compare(problem: Problem, methods=METHODS, seeds=(1, 2), episodes: int = 50, max_steps: int = 200) -> pd.DataFrame:
+def compare(
+    problem: Problem, methods=METHODS, seeds=(1, 2), episodes: int = 50, max_steps: int = 200, report=None
+) -> pd.DataFrame:
     """One row per (method, learning seed): the mean return over `episodes` held-out episodes
     (learning at seed k, the episodes at seed 1000 + k: episode e starts from the same seed for
-    every method)."""
+    every method), the values the method stores, its updates per learning step and negotiated's
+    competition rounds per step. `report(done, total, label)` is told of each finished job."""
     problem.check()
-    rows = []
+    jobs = []
     for method in methods:
-        if method == "program" and problem.program is None:
+        if (method == "program" and problem.program is None) or (
+            method == "agent-hierarchy" and problem.hierarchy is None
+        ):
             if len(methods) == 1:
-                raise ProblemError(f"problem {problem.name}: method program needs the problem's fixed program")
+                part = "program" if method == "program" else "hierarchy"
+                raise ProblemError(f"problem {problem.name}: method {method} needs the problem's fixed {part}")
             continue
-        for k in seeds:
-            start = time.perf_counter()
-            learnt = learn(problem, method, seed=k)
-            ev = evaluate(problem, learnt, seed=1000 + k, episodes=episodes, max_steps=max_steps)
-            rows.append({"problem": problem.name, "method": method, "seed": k, "mean_return": ev["mean_return"],
-                         "lo": ev["ci95"][0], "hi": ev["ci95"][1], "seconds": time.perf_counter() - start,
-                         **{f"wins_{name}": v for name, v in ev["win_share"].items()}})  # fmt: skip
-    if not rows:
+        jobs += [(method, k) for k in seeds]
+    if not jobs:
         raise ProblemError(f"problem {problem.name}: no method to run")
+    rows = []
+    for n, (method, k) in enumerate(jobs):
+        start = time.perf_counter()
+        learnt = learn(problem, method, seed=k)
+        ev = evaluate(problem, learnt, seed=1000 + k, episodes=episodes, max_steps=max_steps)
+        n_actions = _n_actions(problem)
+        rows.append({"problem": problem.name, "method": method, "seed": k, "mean_return": ev["mean_return"],
+                     "lo": ev["ci95"][0], "hi": ev["ci95"][1], "seconds": time.perf_counter() - start,
+                     "memory": memory(problem, method, n_actions),
+                     "learn_steps": learnt.steps, "learn_updates_per_step": learnt.updates / max(1, learnt.steps),
+                     "rounds_per_step": ev["rounds_per_step"],
+                     **{f"wins_{name}": v for name, v in ev["win_share"].items()}})  # fmt: skip
+        if report is not None:
+            report(n + 1, len(jobs), f"{method} seed {k}")
     return pd.DataFrame(rows)
 
 
+def _n_actions(problem: Problem) -> int:
+    env = problem.make_env()
+    try:
+        return int(env.action_space.n)
+    finally:
+        env.close()
+
+
 def markdown(tidy: pd.DataFrame) -> str:
+    """Each learning's return with its interval over episodes (a quick look, `wl problem`)."""
     from wlcli.results.compare import to_markdown
 
     show = []
@@ -51,6 +94,92 @@ def markdown(tidy: pd.DataFrame) -> str:
             any(v > 0 for v in wins.values()) else "-",
         })  # fmt: skip
     return to_markdown(pd.DataFrame(show))
+
+
+def summary(tidy: pd.DataFrame) -> pd.DataFrame:
+    """One row per method across its learnings: the mean return with a 95% bootstrap interval over
+    the learnings, their sd, P(a learning beats the program's at the same seed), memory, updates."""
+    from wlcli.results.stats import interval_estimate, probability_of_improvement
+
+    rng = np.random.default_rng(0)
+    prog = tidy[tidy.method == "program"].sort_values("seed").mean_return.to_numpy()
+    rows = []
+    for method, sub in tidy.groupby("method", sort=False):
+        x = sub.sort_values("seed").mean_return.to_numpy()
+        m, lo, hi = interval_estimate(x, "mean", rng, resamples=20_000)
+        p = plo = phi = np.nan
+        if method != "program" and prog.size:
+            p, plo, phi = probability_of_improvement(x, prog, np.random.default_rng(1))
+        wins = {c[5:]: sub[c].mean() for c in sub.columns if c.startswith("wins_")}
+        rows.append({"method": method, "learnings": len(x), "mean_return": m, "lo": lo, "hi": hi,
+                     "sd": x.std(ddof=1) if len(x) > 1 else np.nan, "p_above_program": p, "p_lo": plo,
+                     "p_hi": phi, "memory": int(sub.memory.iloc[0]),
+                     "learn_updates_per_step": sub.learn_updates_per_step.mean(),
+                     "rounds_per_step": sub.rounds_per_step.mean(),
+                     **{f"wins_{k}": v for k, v in wins.items()}})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def table(summ: pd.DataFrame) -> str:
+    """The summary as Markdown, for reading."""
+    from wlcli.results.compare import to_markdown
+
+    rows = []
+    for r in summ.to_dict("records"):
+        wins = {k[5:]: v for k, v in r.items() if k.startswith("wins_")}
+        rounds = r["rounds_per_step"]
+        rows.append({
+            "method": NAMES.get(r["method"], r["method"]),
+            "learnings": r["learnings"],
+            "mean return per episode [95% CI]": f"{r['mean_return']:.2f} [{r['lo']:.2f}, {r['hi']:.2f}]",
+            "sd across learnings": "-" if np.isnan(r["sd"]) else f"{r['sd']:.2f}",
+            "P(> program)": "-" if np.isnan(r["p_above_program"])
+            else f"{r['p_above_program']:.2f} [{r['p_lo']:.2f}, {r['p_hi']:.2f}]",
+            "memory (values)": f"{r['memory']:,}",
+            "updates per learning step": "-" if r["method"] in ("random", "program")
+            else f"{r['learn_updates_per_step']:.2f}",
+            "competition rounds per step": f"{rounds:.2f}" if rounds > 0 else "-",
+            "share of steps each agent decided": ", ".join(f"{k} {v:.2f}" for k, v in wins.items())
+            if any(v > 0 for v in wins.values()) else "-",
+        })  # fmt: skip
+    return to_markdown(pd.DataFrame(rows))
+
+
+def write_tables(
+    problem: Problem,
+    out_dir,
+    stem: str | None = None,
+    seeds=(1, 2, 3, 4, 5),
+    episodes: int = 50,
+    max_steps: int = 500,
+    command: str = "",
+    report=None,
+) -> tuple[pd.DataFrame, str]:
+    """Every method on `problem`, `len(seeds)` learnings each: writes STEM.csv (tidy, one row per
+    learning) and STEM.md (one row per method) under out_dir, each whole or not at all. Returns
+    (tidy, the Markdown)."""
+    from pathlib import Path
+
+    from wlcli.results.store import write_text_atomic
+
+    stem = stem or f"{problem.name}_world"
+    tidy = compare(problem, METHODS, seeds=seeds, episodes=episodes, max_steps=max_steps, report=report)
+    summ = summary(tidy)
+    text = "\n".join([
+        f"# {problem.name}: every method (wlcli.problems)\n",
+        f"Every method on problem `{problem.name}`, {len(seeds)} independent learnings (learning k at seed k), each",
+        f"scored on {episodes} held-out episodes of at most {max_steps} steps (seed 1000 + k; episode e starts alike",
+        "for every method). The mean return per episode of each learning; intervals: bootstrap over the",
+        "learnings. P(> program): the chance a learning beats the problem's own program at the same seed.",
+        "Memory: values stored (for nets, the state-action space they cover, as the paper counts).",
+        f"Made by `{command}`.\n" if command else "",
+        table(summ),
+    ])  # fmt: skip
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / f"{stem}.csv", tidy.to_csv(index=False))
+    write_text_atomic(out / f"{stem}.md", text + "\n")
+    return tidy, text
 
 
 def main(problem: Problem, argv: list[str] | None = None) -> None:

@@ -11,10 +11,29 @@ import numpy as np
 
 from wlcli.errors import WlError
 
-METHODS = ("random", "program", "q-table", "wq", "w-learning", "negotiated", "collective-happiness")
-"""What `learn` and `evaluate` run: the paper's arbiters over the agents, and three references:
-random actions, the problem's fixed program (where it has one), and one lookup-table Q-learner over
-the whole observation on the env's own reward."""
+METHODS = (
+    "random",
+    "program",
+    "agent-hierarchy",
+    "q-table",
+    "q",
+    "hierarchical",
+    "wq",
+    "w-learning",
+    "w-learning-full",
+    "negotiated",
+    "collective-happiness",
+    "collective-unhappiness",
+)
+"""What `learn` and `evaluate` run, named as the house robot's methods are (`wl methods`): random
+actions; the problem's fixed program and its fixed switch over the learnt agents (`agent-hierarchy`,
+where the problem gives one); the monolithic Q-learner over the whole observation on the env's own
+reward, in a lookup table (`q-table`) and in nets (`q`, the paper's §3); Hierarchical Q-learning (§4,
+its switch in nets over the whole observation); and the arbiters over the agents (§5-§10), W-learning
+also over the whole observation (`w-learning-full`, §7, its W in lookup tables)."""
+
+FULL_SPACE = ("q-table", "q", "hierarchical", "w-learning-full")
+"""The methods that learn over the whole observation (their experience: `Problem.full_steps`)."""
 
 
 class ProblemError(WlError):
@@ -78,7 +97,26 @@ class Problem:
     w_init: float = 0.1
     program: Callable[[tuple[int, ...]], int] | None = None
     """A fixed program (components -> action) that calibrates the problem, if it has one."""
+    hierarchy: Callable[[tuple[int, ...]], int] | None = None
+    """A fixed switch (components -> the index of the agent to obey): `agent-hierarchy`, the learnt
+    agents obeyed in the order of the problem's program (the house robot's issue-21 probe)."""
+    full_steps: int | None = None
+    """Steps of experience of the learners over the whole observation (`FULL_SPACE`): q-table's
+    random actions, q's trials, hierarchical's switch phase, w-learning-full's W phase. None: q_steps."""
+    epsilon: float = 0.1
+    """Exploration while acting (q's trials, hierarchical's switch): a random action (agent) with this chance."""
+    net_hidden: int = 10
+    """q and hierarchical's switch: one net per output, the one-hot components in, this many tanh
+    units, one value out (§3.2)."""
+    net_lr: float = 0.01
+    trial_steps: int = 1000
+    """The nets' full_steps come in trials of this many steps, each replayed backward `sweeps` times (Lin)."""
+    sweeps: int = 10
     extra: dict = field(default_factory=dict)
+
+    @property
+    def full(self) -> int:
+        return self.q_steps if self.full_steps is None else self.full_steps
 
     def check(self) -> None:
         """Raise ProblemError naming the first missing or inconsistent part."""
@@ -119,6 +157,16 @@ class Problem:
             raise ProblemError(f"problem {self.name}: gamma {self.gamma} is outside [0, 1)")
         if self.program is not None and not callable(self.program):
             raise ProblemError(f"problem {self.name}: program must be a function (components -> action)")
+        if self.hierarchy is not None and not callable(self.hierarchy):
+            raise ProblemError(f"problem {self.name}: hierarchy must be a function (components -> agent index)")
+        for name in ("full_steps", "net_hidden", "trial_steps", "sweeps"):
+            v = getattr(self, name)
+            if not (v is None and name == "full_steps") and (not isinstance(v, int) or v < 1):
+                raise ProblemError(f"problem {self.name}: {name} {v!r} must be a whole number, 1 or more")
+        if not 0.0 <= self.epsilon <= 1.0:
+            raise ProblemError(f"problem {self.name}: epsilon {self.epsilon} is outside [0, 1]")
+        if not self.net_lr > 0.0:
+            raise ProblemError(f"problem {self.name}: net_lr {self.net_lr} must be above 0")
         for name in ("alpha", "beta"):
             if not 0.0 < getattr(self, name) <= 1.0:
                 raise ProblemError(f"problem {self.name}: {name} {getattr(self, name)} is outside (0, 1]")
@@ -184,23 +232,79 @@ def _index(senses: tuple[int, ...], components: tuple[int, ...], x: tuple[int, .
     return i
 
 
+class _Nets:
+    """One small net per output (the paper's §3.2 design): the components one-hot in, `hidden` tanh
+    units, one linear value out; plain SGD on the squared error of the output that acted."""
+
+    def __init__(self, components: tuple[int, ...], outputs: int, hidden: int, rng: np.random.Generator) -> None:
+        self.offsets = np.concatenate([[0], np.cumsum(components)[:-1]]).astype(np.int64)
+        inputs = int(sum(components))
+        self.w1 = rng.uniform(-0.1, 0.1, (outputs, hidden, inputs))
+        self.b1 = np.zeros((outputs, hidden))
+        self.w2 = rng.uniform(-0.1, 0.1, (outputs, hidden))
+        self.b2 = np.zeros(outputs)
+
+    @property
+    def weights(self) -> int:
+        return self.w1.size + self.b1.size + self.w2.size + self.b2.size
+
+    def values(self, x) -> np.ndarray:
+        from wlcli.problems import kernels
+
+        return kernels.values(self.w1, self.b1, self.w2, self.b2, self.offsets, np.asarray(x, dtype=np.int64))
+
+    def replay(self, memory: list, sweeps: int, lr: float) -> bool:
+        """Lin's backward replay of one trial's (x, a, reward, y, cont) steps, compiled (`kernels.replay`)."""
+        from wlcli.problems import kernels
+
+        xs = np.array([m[0] for m in memory], dtype=np.int64)
+        ys = np.array([m[3] for m in memory], dtype=np.int64)
+        actions = np.array([m[1] for m in memory], dtype=np.int64)
+        rewards = np.array([m[2] for m in memory], dtype=np.float64)
+        conts = np.array([m[4] for m in memory], dtype=np.float64)
+        args = (xs, actions, rewards, ys, conts, sweeps, lr)
+        return bool(kernels.replay(self.w1, self.b1, self.w2, self.b2, self.offsets, *args))
+
+    def values_python(self, x) -> np.ndarray:
+        """`values` in numpy (the reference the compiled loop is tested against)."""
+        h = np.tanh(self.w1[:, :, self.offsets + np.asarray(x)].sum(axis=2) + self.b1)
+        return (h * self.w2).sum(axis=1) + self.b2
+
+    def update(self, x, a: int, target: float, lr: float) -> None:
+        """One SGD step of output a toward target, in numpy (the reference of `kernels.replay`)."""
+        hot = self.offsets + np.asarray(x)
+        h = np.tanh(self.w1[a][:, hot].sum(axis=1) + self.b1[a])
+        err = float(h @ self.w2[a] + self.b2[a]) - target
+        dh = err * self.w2[a] * (1.0 - h * h)
+        self.w2[a] -= lr * err * h
+        self.b2[a] -= lr * err
+        self.w1[a][:, hot] -= lr * dh[:, None]  # the one-hot inputs are distinct: one write each
+        self.b1[a] -= lr * dh
+
+
 @dataclass
 class Learnt:
-    """The agents' tables (and W-learning's W), for one method."""
+    """The agents' tables (and W, a table or nets, as the method has them), for one method."""
 
     method: str
     q: list[np.ndarray]  # agent i: [states_i, actions]
-    w: list[np.ndarray]  # agent i: [states_i]
-    table: np.ndarray | None = None  # q-table's: [prod(components), actions]
+    w: list[np.ndarray]  # agent i: [states_i] (w-learning-full: [prod(components)])
+    table: np.ndarray | None = None  # q-table's [prod(components), actions]
     steps: int = 0
+    updates: int = 0
+    """Value updates made while learning, counted per agent as the paper counts them (its table of
+    the methods: an agent's Q write is 1, W-learning's loser writes its Q and its W, 2)."""
+    nets: _Nets | None = None
+    """q's nets (an output per action), hierarchical's switch (an output per agent)."""
 
 
 def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray] | None = None) -> Learnt:
-    """The Q phase (and W-learning's W phase, or q-table's one table) from `seed`.
+    """The Q phase, then the method's own learning, from `seed`.
 
     With `start_q` (one table per agent, as `Learnt.q`) the Q phase is skipped and learning starts
-    from copies of those tables: W-learning's W phase alone, nothing for the other arbiters (the
-    strength search, `wlcli.problems.search`, scales one Q phase by each candidate's strengths)."""
+    from copies of those tables: the W or switch phase alone, nothing for the arbiters that read the
+    tables as they stand (the strength search, `wlcli.problems.search`, scales one Q phase by each
+    candidate's strengths)."""
     problem.check()
     if method not in METHODS:
         raise ProblemError(f"method {method!r}: allowed are {', '.join(METHODS)}")
@@ -211,13 +315,14 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
     init = np.random.default_rng(init_seq)
     A, comps, agents = env.n_actions, tuple(problem.components), problem.agents
     sizes = problem.subspace_sizes()
-    r = np.array([a.strength for a in agents])
+    # Hierarchical Q-learning's agents learn at reward 1 (§4); its switch weighs them.
+    r = np.ones(len(agents)) if method == "hierarchical" else np.array([a.strength for a in agents])
     q = [init.uniform(0.0, problem.q_init, size=(n, A)) * r[i] for i, n in enumerate(sizes)]
     w = [-init.uniform(0.0, problem.w_init, size=n) for n in sizes]
     q_steps = problem.q_steps
     if start_q is not None:
         if (
-            method == "q-table"
+            method in ("q-table", "q")
             or len(start_q) != len(agents)
             or any(t.shape != (n, A) for t, n in zip(start_q, sizes, strict=True))
         ):
@@ -226,61 +331,156 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
         q_steps = 0
     if method == "program" and problem.program is None:
         raise ProblemError(f"problem {problem.name}: method program needs the problem's fixed program (program=)")
+    if method == "agent-hierarchy" and problem.hierarchy is None:
+        raise ProblemError(
+            f"problem {problem.name}: method agent-hierarchy needs the problem's fixed switch (hierarchy=)"
+        )
     if method in ("random", "program"):
         return Learnt(method, q, w)
-    table = np.zeros((int(np.prod(comps)), A)) if method == "q-table" else None
+    if method == "q":
+        nets, steps = _learn_nets(problem, env, rng, init, A)
+        return Learnt(method, [], [], None, steps, steps, nets)
+    states = int(np.prod(comps))
     full = tuple(range(len(comps)))
     g, alpha, beta = problem.gamma, problem.alpha, problem.beta
-    total = q_steps + (problem.w_steps if method == "w-learning" else 0)
-    for t in range(total):
+    table = None
+    if method == "q-table":
+        table, q_steps = np.zeros((states, A)), problem.full
+    elif method == "w-learning-full":
+        w = [-init.uniform(0.0, problem.w_init, size=states) for _ in agents]
+    phase = {"w-learning": problem.w_steps, "collective-unhappiness": problem.w_steps,
+             "w-learning-full": problem.full}.get(method, 0)  # fmt: skip
+    on_full = method in ("q-table", "w-learning-full")
+    updates = 0
+    for t in range(q_steps + phase):
         xs = [_index(a.senses, comps, env.x) for a in agents]
+        fx = _index(full, comps, env.x) if on_full else 0
         k = -1
         if t < q_steps:
             action = int(rng.integers(A))
         else:
-            k = int(np.argmax([w[i][xs[i]] for i in range(len(agents))]))
+            if method == "w-learning-full":
+                k = int(np.argmax([w[i][fx] for i in range(len(agents))]))
+            elif method == "collective-unhappiness":
+                k = int(np.argmin([w[i][xs[i]] for i in range(len(agents))]))
+            else:
+                k = int(np.argmax([w[i][xs[i]] for i in range(len(agents))]))
             action = int(np.argmax(q[k][xs[k]]))
         s = env.step(action)
+        cont = 0.0 if s.terminated else g
+        updates += 1
+        if method == "q-table":  # one table on the env's reward; the agents play no part
+            fy = _index(full, comps, s.y)
+            table[fx, action] += alpha * (s.env_reward + cont * table[fy].max() - table[fx, action])
+            continue
         ys = [_index(a.senses, comps, s.y) for a in agents]
         signals = [float(_call(problem.name, f"agent {a.name}'s reward", a.reward, s)) for a in agents]
-        cont = 0.0 if s.terminated else g
         if k >= 0:  # W first: it reads Q as it stood when x was seen (as the house robot's loop does)
-            for i in range(len(agents)):
-                if i != k:
-                    lost = q[i][xs[i]].max() - (r[i] * signals[i] + cont * q[i][ys[i]].max())
-                    w[i][xs[i]] += beta * (lost - w[i][xs[i]])
-        for i in range(len(agents)):
-            target = r[i] * signals[i] + cont * q[i][ys[i]].max()
-            q[i][xs[i], action] += alpha * (target - q[i][xs[i], action])
-        if table is not None:
-            fx, fy = _index(full, comps, s.x), _index(full, comps, s.y)
-            table[fx, action] += alpha * (s.env_reward + cont * table[fy].max() - table[fx, action])
-    return Learnt(method, q, w, table, total)
+            lost = [q[i][xs[i]].max() - (r[i] * signals[i] + cont * q[i][ys[i]].max()) if i != k else 0.0
+                    for i in range(len(agents))]  # fmt: skip
+            if method == "collective-unhappiness":  # the winner's W learns the suffering it caused (§10)
+                w[k][xs[k]] += beta * (sum(lost) - w[k][xs[k]])
+                updates += len(agents) - 1
+            else:
+                for i in range(len(agents)):
+                    if i != k:
+                        j = fx if on_full else xs[i]
+                        w[i][j] += beta * (lost[i] - w[i][j])
+                updates += 1 if len(agents) > 1 else 0
+        _learn_agents(q, r, xs, ys, signals, action, cont, alpha)
+    if method == "hierarchical":  # the switch, in nets over the whole observation (§4), learnt as q's
+        nets, steps = _learn_nets(problem, env, rng, init, len(agents), q=q, r=r)
+        return Learnt(method, q, w, None, q_steps + steps, updates + 2 * steps, nets)
+    return Learnt(method, q, w, table, q_steps + phase, updates)
+
+
+def _learn_agents(q, r, xs, ys, signals, action, cont, alpha) -> None:
+    """Every agent's one-step Q update from its own reward, whoever was obeyed."""
+    for i in range(len(q)):
+        target = r[i] * signals[i] + cont * q[i][ys[i]].max()
+        q[i][xs[i], action] += alpha * (target - q[i][xs[i], action])
+
+
+def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, q=None, r=None) -> tuple[_Nets, int]:
+    """Nets over the whole observation from the env's own reward, as the paper's §3.2 has them learn:
+    full_steps of acting in trials of trial_steps (epsilon-greedy on the nets), each trial
+    remembered and replayed backward `sweeps` times, every target from the nets as they stand (Lin's
+    backward replay). `q`'s nets have an output per action; hierarchical's switch (given the agents'
+    tables `q` and strengths `r`) an output per agent: the obeyed agent's best action is taken, and
+    every agent keeps learning its table from what happens (§4). Returns (nets, steps)."""
+    comps, g, lr, agents = tuple(problem.components), problem.gamma, problem.net_lr, problem.agents
+    nets = _Nets(comps, outputs, problem.net_hidden, init)
+    steps, done = problem.full, 0
+    while done < steps:
+        memory = []
+        for _ in range(min(problem.trial_steps, steps - done)):
+            x = env.x
+            o = int(rng.integers(outputs)) if rng.random() < problem.epsilon else int(np.argmax(nets.values(x)))
+            if q is None:
+                action = o
+            else:
+                xs = [_index(a.senses, comps, x) for a in agents]
+                action = int(np.argmax(q[o][xs[o]]))
+            s = env.step(action)
+            cont = 0.0 if s.terminated else g
+            if q is not None:
+                ys = [_index(a.senses, comps, s.y) for a in agents]
+                signals = [float(_call(problem.name, f"agent {a.name}'s reward", a.reward, s)) for a in agents]
+                _learn_agents(q, r, xs, ys, signals, action, cont, problem.alpha)
+            memory.append((x, o, s.env_reward, s.y, cont))
+        done += len(memory)
+        if not nets.replay(memory, problem.sweeps, lr):
+            raise ProblemError(f"problem {problem.name}: the nets diverged (net_lr {lr}); lower net_lr")
+    return nets, steps
 
 
 def choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random.Generator, n_actions: int):
     """(action, the obeyed agent's index or -1) of the learnt method in components x; nothing learns."""
+    action, k, _rounds = _choose(problem, learnt, x, rng, n_actions)
+    return action, k
+
+
+def _choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random.Generator, n_actions: int):
+    """(action, obeyed agent or -1, the competition's rounds: negotiated's, else 0)."""
     comps, agents, q, m = tuple(problem.components), problem.agents, learnt.q, learnt.method
     if m == "random":
-        return int(rng.integers(n_actions)), -1
+        return int(rng.integers(n_actions)), -1, 0
     if m == "program":
         action = _call(problem.name, "its program", problem.program, tuple(x))
         if not isinstance(action, int | np.integer) or not 0 <= action < n_actions:
             raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{n_actions - 1}")
-        return int(action), -1
+        return int(action), -1, 0
+    full = tuple(range(len(comps)))
     if m == "q-table":
-        return int(np.argmax(learnt.table[_index(tuple(range(len(comps))), comps, x)])), -1
+        return int(np.argmax(learnt.table[_index(full, comps, x)])), -1, 0
+    if m == "q":
+        return int(np.argmax(learnt.nets.values(x))), -1, 0
     xs = [_index(a.senses, comps, x) for a in agents]
     rows = [q[i][xs[i]] for i in range(len(agents))]
+    rounds = 0
     if m == "collective-happiness":
-        return int(np.argmax(np.sum(rows, axis=0))), -1
-    if m == "wq":
+        return int(np.argmax(np.sum(rows, axis=0))), -1, 0
+    if m == "agent-hierarchy":
+        k = _call(problem.name, "its hierarchy", problem.hierarchy, tuple(x))
+        if not isinstance(k, int | np.integer) or not 0 <= k < len(agents):
+            raise ProblemError(
+                f"problem {problem.name}: its hierarchy chose agent {k}; allowed are 0-{len(agents) - 1}"
+            )
+    elif m == "hierarchical":
+        k = int(np.argmax(learnt.nets.values(x)))
+    elif m == "wq":
         k = int(np.argmax([row.max() for row in rows]))
     elif m == "w-learning":
         k = int(np.argmax([learnt.w[i][xs[i]] for i in range(len(agents))]))
+    elif m == "w-learning-full":
+        fx = _index(full, comps, x)
+        k = int(np.argmax([learnt.w[i][fx] for i in range(len(agents))]))
+    elif m == "collective-unhappiness":
+        k = int(np.argmin([learnt.w[i][xs[i]] for i in range(len(agents))]))
     else:  # negotiated: the instant competition of §8, from a random leader
         k, w_k = int(rng.integers(len(agents))), 0.0
         while True:
+            rounds += 1
             a_k = int(np.argmax(rows[k]))
             bids = [rows[i].max() - rows[i][a_k] if i != k else -np.inf for i in range(len(agents))]
             top = int(np.argmax(bids))
@@ -288,7 +488,20 @@ def choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random.
                 k, w_k = top, bids[top]
             else:
                 break
-    return int(np.argmax(rows[k])), k
+    return int(np.argmax(rows[k])), int(k), rounds
+
+
+def memory(problem: Problem, method: str, n_actions: int) -> int:
+    """The values a method stores, counted as for the house robot (`wl methods`): the agents' Q tables,
+    their W, and for a switch or a monolithic learner the state-action space it covers (the paper's
+    measure for nets; q's and the switch's weights are fewer)."""
+    sizes = problem.subspace_sizes()
+    q, wsub, states = int(sizes.sum()) * n_actions, int(sizes.sum()), int(np.prod(problem.components))
+    n = len(problem.agents)
+    return {"random": 0, "program": 0, "agent-hierarchy": q, "q-table": states * n_actions,
+            "q": states * n_actions, "hierarchical": q + states * n, "wq": q, "w-learning": q + wsub,
+            "w-learning-full": q + states * n, "negotiated": q, "collective-happiness": q,
+            "collective-unhappiness": q + wsub}[method]  # fmt: skip
 
 
 def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 100, max_steps: int = 200) -> dict:
@@ -303,12 +516,13 @@ def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 10
     episode_seeds = [int(v) for v in env_seq.generate_state(episodes)]
     env = _Env(problem, episode_seeds[0])
     rng = np.random.default_rng(act_seq)
-    returns, wins, steps = [], np.zeros(len(problem.agents)), 0
+    returns, wins, steps, rounds = [], np.zeros(len(problem.agents)), 0, 0
     for e in range(episodes):
         env.reset(episode_seeds[e])
         total = 0.0
         for _t in range(max_steps):
-            action, k = choose(problem, learnt, env.x, rng, env.n_actions)
+            action, k, n = _choose(problem, learnt, env.x, rng, env.n_actions)
+            rounds += n
             if k >= 0:
                 wins[k] += 1
             s = env.step(action)
@@ -326,4 +540,6 @@ def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 10
         "ci95": [lo, hi],
         "returns": returns,
         "win_share": {a.name: float(wins[i] / max(1, steps)) for i, a in enumerate(problem.agents)},
+        "rounds_per_step": rounds / max(1, steps),
+        "steps": steps,
     }
