@@ -112,7 +112,7 @@ def test_every_method_runs_on_ant_world_and_the_program_beats_random():
     from wlcli.problems import METHODS
     from wlcli.problems.compare import compare
 
-    small = dataclasses.replace(ANT, q_steps=2000, w_steps=500)
+    small = dataclasses.replace(ANT, q_steps=2000, w_steps=500, full_steps=2000)
     tidy = compare(small, METHODS, seeds=(1,), episodes=2, max_steps=200)
     got = dict(zip(tidy.method, tidy.mean_return, strict=True))
     assert set(got) == set(METHODS) and got["program"] > got["random"]

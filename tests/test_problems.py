@@ -55,11 +55,12 @@ def corridor(**over) -> Problem:
         q_steps=4000,
         w_steps=2000,
         program=lambda x: LEFT,
+        hierarchy=lambda x: 0,
     )
     return dataclasses.replace(base, **over)
 
 
-@pytest.mark.parametrize("method", ["wq", "w-learning", "negotiated", "collective-happiness", "q-table"])
+@pytest.mark.parametrize("method", [m for m in METHODS if m not in ("random", "program")])
 def test_the_toy_problems_known_best_arbitration(method):
     # The left agent's goal is worth 20 times the right's and is as near: every arbiter should obey
     # it in cells 1-3, so each method walks left there, as the program does. (In cell 4 the left
@@ -73,7 +74,7 @@ def test_the_toy_problems_known_best_arbitration(method):
     best = evaluate(p, learn(p, "program", seed=3), seed=9, episodes=20)
     assert all(a >= b - 1e-9 for a, b in zip(ev["returns"], best["returns"], strict=True))
     assert ev["mean_return"] > 40 and ev["mean_return"] - best["mean_return"] < 0.2
-    if method in ("wq", "w-learning", "negotiated"):
+    if method in ("wq", "w-learning", "negotiated", "w-learning-full", "collective-unhappiness", "hierarchical"):
         assert ev["win_share"]["left"] > 0.9
 
 
@@ -159,7 +160,7 @@ def test_the_documented_example_runs_and_its_program_beats_random():
         sys.path.pop(0)
     small = dataclasses.replace(PROBLEM, q_steps=3000, w_steps=1000)
     tidy = compare(small, METHODS, seeds=(1,), episodes=3, max_steps=100)
-    assert list(tidy.method) == list(METHODS)
+    assert list(tidy.method) == [m for m in METHODS if m != "agent-hierarchy"]  # it gives no fixed switch
     got = dict(zip(tidy.method, tidy.mean_return, strict=True))
     assert got["program"] > got["random"]
 
@@ -264,3 +265,117 @@ def test_errors_in_the_users_own_code_are_one_line_and_exit_2(tmp_path):
         corridor(components=5).check()
     with pytest.raises(ProblemError, match="whole numbers"):
         learn(corridor(observe=lambda obs, env: (obs + 0.5,)), "wq", seed=1)
+
+
+def test_the_compiled_backward_replay_is_the_python_one():
+    # q's nets replay a trial in a compiled loop (wlcli/problems/kernels.py); the numpy reference,
+    # step by step, must land on the same weights (to rounding: both in float64).
+    from wlcli.problems.core import _Nets
+
+    comps, T = (4, 3, 5), 60
+    g = np.random.default_rng(7)
+    memory = [
+        (tuple(int(g.integers(n)) for n in comps), int(g.integers(6)), float(g.normal()),
+         tuple(int(g.integers(n)) for n in comps), float(g.choice([0.0, 0.6])))
+        for _ in range(T)
+    ]  # fmt: skip
+    compiled, python = _Nets(comps, 6, 7, np.random.default_rng(1)), _Nets(comps, 6, 7, np.random.default_rng(1))
+    assert compiled.replay(memory, 3, 0.05)
+    for _ in range(3):
+        for x, a, reward, y, cont in reversed(memory):
+            target = reward + (cont * float(python.values_python(y).max()) if cont else 0.0)
+            python.update(x, a, target, 0.05)
+    for name in ("w1", "b1", "w2", "b2"):
+        np.testing.assert_allclose(getattr(compiled, name), getattr(python, name), rtol=0, atol=1e-12)
+    assert not np.allclose(compiled.w2, _Nets(comps, 6, 7, np.random.default_rng(1)).w2)  # it learnt
+    x = memory[0][0]
+    np.testing.assert_allclose(compiled.values(x), compiled.values_python(x), rtol=0, atol=1e-12)
+
+
+def test_hierarchicals_agents_learn_at_reward_1_and_the_fixed_switch_is_obeyed():
+    # Hierarchical Q-learning's agents learn their tables at strength 1 (§4), whatever the problem's
+    # strengths; agent-hierarchy obeys the problem's fixed switch on every step.
+    weak = corridor(agents=tuple(dataclasses.replace(a, strength=0.3) for a in corridor().agents))
+    ones = corridor(agents=tuple(dataclasses.replace(a, strength=1.0) for a in corridor().agents))
+    a, b = learn(weak, "hierarchical", seed=2), learn(ones, "hierarchical", seed=2)
+    assert all(np.array_equal(x, y) for x, y in zip(a.q, b.q, strict=True))
+    assert a.steps == weak.q_steps + weak.full and a.updates == weak.q_steps + 2 * weak.full
+    right = corridor(hierarchy=lambda x: 1)
+    ev = evaluate(right, learn(right, "agent-hierarchy", seed=2), seed=3, episodes=5)
+    assert ev["win_share"] == {"left": 0.0, "right": 1.0}
+    with pytest.raises(ProblemError, match="hierarchy"):
+        learn(corridor(hierarchy=None), "agent-hierarchy", seed=1)
+    bad = corridor(hierarchy=lambda x: 5)
+    with pytest.raises(ProblemError, match="chose agent 5"):
+        evaluate(bad, learn(bad, "agent-hierarchy", seed=1), seed=1, episodes=1)
+
+
+def test_collective_unhappiness_obeys_the_agent_whose_rule_hurts_the_others_least():
+    # §10: W_k(x) learns the summed loss of the others when k is obeyed; the lowest wins. Obeying
+    # the right agent costs the left (worth 20 times more) dearly, so W_right ends above W_left
+    # in the inner cells and the left agent is obeyed.
+    from wlcli.problems.core import Learnt, choose
+
+    p = corridor(w_steps=6000)
+    learnt = learn(p, "collective-unhappiness", seed=1)
+    assert (learnt.w[1][1:4] > learnt.w[0][1:4]).all()
+    assert learnt.updates == p.q_steps + p.w_steps * 2  # the winner's Q write and the other's loss
+    q = [np.array([[0.0, 1.0, 0.0]] * 5), np.array([[1.0, 0.0, 0.0]] * 5)]
+    hand = Learnt("collective-unhappiness", q, [np.full(5, 3.0), np.full(5, -1.0)])
+    assert choose(p, hand, (2,), np.random.default_rng(0), 3) == (LEFT, 1)  # the lowest W, agent 1's action
+
+
+def test_memory_is_counted_as_for_the_house_robot():
+    from wlcli.problems.ant import ANT
+    from wlcli.problems.core import memory
+
+    q = (20 + 18 + 20) * 9  # the three agents' Q tables
+    assert memory(ANT, "wq", 9) == q == 522
+    assert memory(ANT, "w-learning", 9) == q + 58 == memory(ANT, "collective-unhappiness", 9)
+    assert memory(ANT, "q-table", 9) == memory(ANT, "q", 9) == 3600 * 9
+    assert memory(ANT, "w-learning-full", 9) == memory(ANT, "hierarchical", 9) == q + 3 * 3600
+    assert {m: memory(ANT, m, 9) for m in ("random", "program")} == {"random": 0, "program": 0}
+
+
+def test_the_commands_take_a_problem(tmp_path):
+    # wl evaluate / evolve / watch / compare --problem FILE run the problem's methods; a house robot
+    # option beside --problem, an unknown problem or a method the problem has not are exit 2.
+    import json
+
+    runner = CliRunner()
+    good = tmp_path / "corr.py"
+    good.write_text(
+        f"import sys\nsys.path.insert(0, {str(ROOT / 'tests')!r})\n"
+        "from test_problems import corridor\nPROBLEM = corridor()\n"
+    )
+    r = runner.invoke(app, ["evaluate", "--problem", str(good), "--method", "negotiated", "--seed", "3",
+                            "--episodes", "4", "--json", "--out", str(tmp_path / "ev")])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.output)
+    again = evaluate(corridor(), learn(corridor(), "negotiated", seed=3), seed=1003, episodes=4)
+    assert out["mean_return"] == again["mean_return"] and out["rounds_per_step"] >= 1.0
+    assert json.loads((tmp_path / "ev" / "result.json").read_text())["returns"] == again["returns"]
+    r = runner.invoke(app, ["evolve", "--problem", str(good), "--method", "wq", "--population", "4",
+                            "--generations", "1", "--out", str(tmp_path / "evo")])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "pick:" in r.output and (tmp_path / "evo" / "history.csv").read_text().count("\n") == 5
+    r = runner.invoke(app, ["watch", "--problem", str(good), "--method", "hand-coded", "--steps", "3", "--fps", "0"])
+    assert r.exit_code == 0, r.output
+    assert "obeyed -" in r.output and "3 steps" in r.output
+    r = runner.invoke(app, ["compare", "--problem", str(good), "--out", str(tmp_path / "tables")])
+    assert r.exit_code == 0, r.output
+    import pandas as pd
+
+    tidy = pd.read_csv(tmp_path / "tables" / "corridor_world.csv")
+    assert list(tidy.method.unique()) == list(METHODS) and (tidy.groupby("method").size() == 5).all()
+    assert "Min Collective Unhappiness" in (tmp_path / "tables" / "corridor_world.md").read_text()
+    for args, message in [
+        (["evaluate", "--problem", str(good), "--method", "wq", "--world", "spec-1"], "--world: a house robot option"),
+        (["evaluate", "--problem", "chess", "--method", "wq"], "--problem chess: allowed are house, ant"),
+        (["evaluate", "--problem", str(good), "--method", "ppo"], "--method ppo: on problem corridor allowed"),
+        (["evolve", "--problem", str(good), "--method", "q"], "allowed are wq, w-learning"),
+        (["evaluate", "--problem", str(good)], "--method is needed"),
+        (["evaluate", "--method", "wq", "--episodes", "3"], "--episodes: an option of --problem"),
+    ]:
+        r = runner.invoke(app, args)
+        assert r.exit_code == 2 and message in r.output, (args, r.output)

@@ -38,6 +38,7 @@ def compare(
     workers: int = typer.Option(0, "--workers", min=0, help="--rerun's searches: worker processes or Ray tasks."),
     executor: str = typer.Option("local", "--executor", help="--rerun's searches: local or ray."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
+    problem: str = options.PROBLEM,
 ) -> None:
     """Build the paper's comparison tables (memory, updates, scores beside the paper's) with pandas.
 
@@ -46,6 +47,18 @@ def compare(
     writes the sensitivity table: every method's score per world and which of the paper's
     orderings hold there.
     """
+    if problem not in (None, "house"):  # every method learnt and scored here: OUT/<problem>_world.{md,csv}
+        from wlcli.cli.problem import compare_problem, refuse_house_options
+        from wlcli.problems.registry import resolve
+
+        found = resolve(problem)
+        refuse_house_options(
+            problem, runs=runs, figures=figures, rerun=rerun, workers=workers, ray_address=ray_address,
+            world=None if world == "default" else world, scale=None if scale == "paper" else scale,
+            executor=None if executor == "local" else executor, seed=None if seed == 1 else seed,
+        )  # fmt: skip
+        compare_problem(found, out, problem)
+        return
     from wlcli.recipe import load_world
     from wlcli.results import compare as core
 

@@ -32,8 +32,25 @@ def evaluate(
     defaults: bool = options.DEFAULTS,
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
     out_dir: Path = typer.Option(None, "--out", help="Also save the result record here (for `wl compare`)."),
+    problem: str = options.PROBLEM,
+    episodes: int = typer.Option(None, "--episodes", help="With --problem: held-out episodes (default 50)."),
 ) -> None:
-    """Score per 100 steps with a 95% bootstrap interval, memory, updates, win shares."""
+    """Score per 100 steps with a 95% bootstrap interval, memory, updates, win shares.
+
+    With --problem ant (or a problem file): the mean return per held-out episode with its interval."""
+    if problem not in (None, "house"):
+        from wlcli.cli.problem import evaluate_problem, refuse_house_options
+        from wlcli.problems.registry import resolve
+
+        found = resolve(problem)
+        refuse_house_options(
+            problem, run=run, weights=weights, recipe=recipe, houses=houses, seeds=seeds, set=sets, world=world,
+            device=device, defaults=defaults, scale=None if scale == "paper" else scale,
+        )  # fmt: skip
+        evaluate_problem(found, method, seed, episodes, steps, json_out, out_dir)
+        return
+    if episodes is not None:
+        raise WlError("--episodes: an option of --problem; the house robot's protocol takes --steps and --houses")
     import numpy as np
 
     from wlcli.config import WorldConfig

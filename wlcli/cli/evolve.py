@@ -51,8 +51,25 @@ def evolve(
     finalists: int = typer.Option(
         None, "--finalists", help="Best-ranked genotypes re-scored at the end to pick one (0: the best single draw)."
     ),
+    problem: str = options.PROBLEM,
 ) -> None:
-    """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses."""
+    """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses.
+
+    With --problem ant (or a problem file): the agents' strengths searched in small
+    (wlcli/problems/search.py; population 12, 8 generations unless given), the pick held out."""
+    if problem not in (None, "house"):
+        from wlcli.cli.problem import evolve_problem, refuse_house_options
+        from wlcli.problems.registry import resolve
+
+        found = resolve(problem)
+        refuse_house_options(
+            problem, recipe=recipe, set=sets, world=world, defaults=defaults, resume=resume, workers=workers,
+            ray_address=ray_address, share_q=share_q, fitness_repeats=fitness_repeats, rescore=rescore,
+            rank=rank, finalists=finalists, scale=None if scale == "paper" else scale,
+            executor=None if executor == "local" else executor,
+        )  # fmt: skip
+        evolve_problem(found, method, seed, population, generations, out)
+        return
     from wlcli.experiment import evolve as core
     from wlcli.experiment import pipeline
     from wlcli.experiment.plan import resolve

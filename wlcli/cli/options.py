@@ -15,6 +15,12 @@ def check_seed(value: int | None) -> int | None:
 
 
 METHOD = typer.Option(None, "--method", "-m", help="Selection method (see `wl methods`).")
+PROBLEM = typer.Option(
+    None,
+    "--problem",
+    help="house (the house robot, the default), ant (Ant World, docs/antworld.md), or a .py file that defines "
+    "PROBLEM (docs/own_problem.md).",
+)
 WEIGHTS = typer.Option(
     None,
     "--weights",

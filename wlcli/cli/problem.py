@@ -46,3 +46,193 @@ def problem(
         out.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(out, tidy.to_csv(index=False))
         console.print(f"[dim]{out}[/]")
+
+
+# -- `--problem` on wl evaluate / evolve / watch / compare ------------------------------------------
+
+
+def refuse_house_options(problem_name: str, **given) -> None:
+    """A house-robot option given with --problem is one line and exit 2 (it would be ignored)."""
+    from wlcli.problems import ProblemError
+
+    for flag, value in given.items():
+        if value not in (None, False, [], ()):
+            raise ProblemError(
+                f"--{flag.replace('_', '-')}: a house robot option; with --problem {problem_name} it has no meaning"
+            )
+
+
+def _check_method(method: str | None, allowed: tuple[str, ...], problem) -> str:
+    from wlcli.problems import ProblemError
+
+    if not method:
+        raise ProblemError(f"--method is needed with --problem {problem.name}; allowed are {', '.join(allowed)}")
+    if method == "hand-coded" and "program" in allowed:  # the house robot's name for its own program
+        method = "program"
+    if method not in allowed:
+        raise ProblemError(f"--method {method}: on problem {problem.name} allowed are {', '.join(allowed)}")
+    return method
+
+
+def _save(out: Path, record: dict, extra: dict[str, str] | None = None, quiet: bool = False) -> None:
+    import json
+
+    from wlcli.results.store import write_text_atomic
+
+    if out.exists() and not out.is_dir():
+        from wlcli.problems import ProblemError
+
+        raise ProblemError(f"--out {out}: is a file; give a folder for the record")
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / "result.json", json.dumps(record, indent=2, default=float) + "\n")
+    for name, text in (extra or {}).items():
+        write_text_atomic(out / name, text)
+    if not quiet:
+        console.print(f"[dim]{out}/result.json[/]")
+
+
+def evaluate_problem(problem, method, seed: int, episodes: int | None, steps: int | None, json_out: bool, out) -> None:
+    """`wl evaluate --problem P --method M`: learn at `seed`, score on held-out episodes (seed 1000 + seed)."""
+    import json
+    import time
+
+    from rich.table import Table
+
+    from wlcli.problems import METHODS, ProblemError, evaluate, learn
+    from wlcli.problems.compare import NAMES, _n_actions
+    from wlcli.problems.core import memory
+
+    method = _check_method(method, METHODS, problem)
+    episodes = 50 if episodes is None else episodes
+    steps = problem.episode_steps if steps is None else steps
+    if episodes < 1 or steps < 1:
+        raise ProblemError(f"--episodes {episodes} / --steps {steps}: allowed are 1 or more")
+    start = time.perf_counter()
+    with console.status(f"{problem.name}: learning {method} (seed {seed})"):
+        learnt = learn(problem, method, seed=seed)
+    with console.status(f"{problem.name}: scoring {method} on {episodes} episodes"):
+        ev = evaluate(problem, learnt, seed=1000 + seed, episodes=episodes, max_steps=steps)
+    record = {
+        "problem": problem.name, "method": method, "seed": seed, "episodes": episodes, "max_steps": steps,
+        "held_out_seed": 1000 + seed, "mean_return": ev["mean_return"], "ci95": ev["ci95"],
+        "returns": ev["returns"], "win_share": ev["win_share"], "rounds_per_step": ev["rounds_per_step"],
+        "memory": memory(problem, method, _n_actions(problem)), "learn_steps": learnt.steps,
+        "learn_updates_per_step": learnt.updates / max(1, learnt.steps), "wall_s": time.perf_counter() - start,
+    }  # fmt: skip
+    if out is not None:
+        _save(out, record, quiet=json_out)
+    if json_out:
+        typer.echo(json.dumps(record, default=float))
+        return
+    t = Table(title=f"{NAMES.get(method, method)} on {problem.name} (learning seed {seed})")
+    for col in ("mean return per episode [95% CI]", "episodes", "memory", "updates per learning step"):
+        t.add_column(col, justify="right")
+    lo, hi = ev["ci95"]
+    t.add_row(f"{ev['mean_return']:.2f} [{lo:.2f}, {hi:.2f}]", str(episodes), f"{record['memory']:,}",
+              f"{record['learn_updates_per_step']:.2f}")  # fmt: skip
+    console.print(t)
+    if any(v > 0 for v in ev["win_share"].values()):
+        console.print(
+            "share of steps each agent decided: " + ", ".join(f"{k} {v:.2f}" for k, v in ev["win_share"].items())
+        )
+    if ev["rounds_per_step"] > 0:
+        console.print(f"competition rounds per step: {ev['rounds_per_step']:.2f}")
+    console.print(f"[dim]{record['wall_s']:.1f} s[/]")
+
+
+def evolve_problem(problem, method, seed: int, population: int | None, generations: int | None, out) -> None:
+    """`wl evolve --problem P --method M`: the strengths searched (`wlcli.problems.search`), the pick held out."""
+    import io
+    import time
+
+    import pandas as pd
+
+    from wlcli.problems.search import SEARCHED, search_strengths
+
+    method = _check_method(method, SEARCHED, problem)
+    start = time.perf_counter()
+    with console.status(f"{problem.name}: searching {method}'s strengths (seed {seed})"):
+        found = search_strengths(
+            problem, method, seed=seed, population=12 if population is None else population,
+            generations=8 if generations is None else generations, max_steps=problem.episode_steps,
+        )  # fmt: skip
+    history = pd.DataFrame(found["history"])
+    best = history.groupby("generation").score.max()
+    for g, v in best.items():
+        console.print(f"generation {g}: best search score {v:.2f}")
+    held = found["held_out"]
+    lo, hi = held["ci95"]
+    console.print(
+        "pick: " + ", ".join(f"{k} {v:.2f}" for k, v in found["strengths"].items())
+        + f"; held out ({held['episodes']} episodes, seed {1000 + seed}): "
+        + f"{held['mean_return']:.2f} [{lo:.2f}, {hi:.2f}]"
+    )  # fmt: skip
+    console.print(f"[dim]{time.perf_counter() - start:.1f} s[/]")
+    if out is not None:
+        record = {k: v for k, v in found.items() if k != "history"}
+        record["problem"] = problem.name
+        buf = io.StringIO()
+        history.to_csv(buf, index=False)
+        _save(out, record, {"history.csv": buf.getvalue()})
+
+
+def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
+    """`wl watch --problem P --method M`: the learnt method acting in one episode, frame by frame."""
+    import time
+
+    import numpy as np
+    from rich.live import Live
+    from rich.text import Text
+
+    from wlcli.problems import METHODS, learn
+    from wlcli.problems.core import _choose, _Env
+
+    method = _check_method(method, METHODS, problem)
+    with console.status(f"{problem.name}: learning {method} (seed {seed})"):
+        learnt = learn(problem, method, seed=seed)
+    env = _Env(problem, 1000 + seed)
+    rng = np.random.default_rng(np.random.SeedSequence(1000 + seed).spawn(2)[1])
+    names = [a.name for a in problem.agents]
+    total = 0.0
+    with Live(console=console, auto_refresh=False, transient=False) as live:
+        for t in range(steps):
+            x = env.x
+            action, k, rounds = _choose(problem, learnt, x, rng, env.n_actions)
+            s = env.step(action)
+            total += s.env_reward
+            try:
+                frame = env.env.render()  # a text frame where the env draws one (Ant World's ansi)
+            except NotImplementedError:
+                frame = None
+            lines = [f"{problem.name}: {method}, step {t + 1}"]
+            if isinstance(frame, str):
+                lines.append(frame)
+            lines.append(f"state {x}  obeyed {names[k] if k >= 0 else '-'}  action {action}  -> {s.y}")
+            lines.append(
+                f"reward {s.env_reward:+.1f}  return so far {total:+.1f}" + (f"  rounds {rounds}" if rounds else "")
+            )
+            if problem.name == "ant":
+                lines.append("A ant, X predator, N nest, o food")
+            lines.append("")
+            live.update(Text("\n".join(lines)), refresh=True)
+            if fps > 0:
+                time.sleep(1.0 / fps)
+    console.print(f"[dim]{problem.name}, {method}: {steps} steps, return {total:+.1f}, seed {seed}[/]")
+
+
+def compare_problem(problem, out: Path, name: str) -> None:
+    """`wl compare --problem P`: every method, 5 learnings each, written as OUT/<stem>.{md,csv}."""
+    from wlcli.cli.progress import job_progress
+    from wlcli.problems.compare import write_tables
+
+    stem = "ant_world" if name == "ant" else f"{problem.name}_world"
+    with job_progress() as progress:
+        task = progress.add_task(f"{problem.name}: every method", total=None, info="")
+
+        def report(done, total, label):
+            progress.update(task, total=total, completed=done, info=label)
+
+        _tidy, text = write_tables(problem, out, stem, max_steps=problem.episode_steps,
+                                   command=f"wl compare --problem {name}", report=report)  # fmt: skip
+    console.print(text, markup=False, highlight=False, soft_wrap=True)
+    console.print(f"[dim]{out}/{stem}.md, {out}/{stem}.csv[/]")

@@ -55,8 +55,24 @@ def watch(
     world_opt: str = options.WORLD,
     fps: float = typer.Option(8.0, "--fps", help="Frames per second (0: as fast as it runs)."),
     steps: int = typer.Option(400, "--steps", min=1, help="Steps to show."),
+    problem: str = options.PROBLEM,
 ) -> None:
-    """Animate a collection in one house: the map, then step, state, winning agent, action, next state."""
+    """Animate a collection in one house: the map, then step, state, winning agent, action, next state.
+
+    With --problem ant (or a problem file): the learnt method acting in one held-out episode."""
+    if problem not in (None, "house"):
+        from wlcli.cli.problem import refuse_house_options, watch_problem
+        from wlcli.problems.registry import resolve
+
+        found = resolve(problem)
+        refuse_house_options(
+            problem, run=run, weights=weights, recipe=recipe, set=sets, world=world_opt,
+            scale=None if scale == "paper" else scale,
+        )  # fmt: skip
+        if fps < 0:
+            raise WlError(f"--fps {fps}: allowed is 0 or more")
+        watch_problem(found, method, seed, steps, fps)
+        return
     import numpy as np
 
     from wlcli.config import WorldConfig

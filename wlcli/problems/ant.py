@@ -173,6 +173,7 @@ ANT = Problem(
         Agent("A_predator", senses=(PREDATOR_DIR, PREDATOR_NEAR), reward=lambda s: not s.info["caught"]),
     ),
     gamma=0.6,
+    episode_steps=500,
     q_steps=30_000,
     w_steps=10_000,
     # The learners over the whole observation (3,600 states x 9 actions): 100,000 steps, about 3 a

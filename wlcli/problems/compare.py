@@ -151,7 +151,7 @@ def write_tables(
     stem: str | None = None,
     seeds=(1, 2, 3, 4, 5),
     episodes: int = 50,
-    max_steps: int = 500,
+    max_steps: int | None = None,
     command: str = "",
     report=None,
 ) -> tuple[pd.DataFrame, str]:
@@ -163,6 +163,7 @@ def write_tables(
     from wlcli.results.store import write_text_atomic
 
     stem = stem or f"{problem.name}_world"
+    max_steps = problem.episode_steps if max_steps is None else max_steps
     tidy = compare(problem, METHODS, seeds=seeds, episodes=episodes, max_steps=max_steps, report=report)
     summ = summary(tidy)
     text = "\n".join([

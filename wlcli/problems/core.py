@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import inspect
 import operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -87,6 +89,8 @@ class Problem:
     """observation, env -> the components' values (each 0 <= v < components[j])."""
     agents: tuple[Agent, ...]
     gamma: float = 0.6
+    episode_steps: int = 200
+    """Steps at most in a held-out episode, where a command is given none (`--steps`)."""
     q_steps: int = 50_000
     """The Q phase: steps of uniform random actions in which every agent learns its table."""
     w_steps: int = 20_000
@@ -95,8 +99,9 @@ class Problem:
     beta: float = 0.1
     q_init: float = 0.1
     w_init: float = 0.1
-    program: Callable[[tuple[int, ...]], int] | None = None
-    """A fixed program (components -> action) that calibrates the problem, if it has one."""
+    program: Callable[..., int] | None = None
+    """A fixed program that calibrates the problem, if it has one: components -> action, or
+    (components, rng) -> action for one that draws at random (the evaluation's numpy Generator)."""
     hierarchy: Callable[[tuple[int, ...]], int] | None = None
     """A fixed switch (components -> the index of the agent to obey): `agent-hierarchy`, the learnt
     agents obeyed in the order of the problem's program (the house robot's issue-21 probe)."""
@@ -153,6 +158,8 @@ class Problem:
                 raise ProblemError(f"problem {self.name}: agent {a.name}'s reward must be a function of a Step")
             if not 0.0 < a.strength <= 1.0:
                 raise ProblemError(f"problem {self.name}: agent {a.name}'s strength {a.strength} is outside (0, 1]")
+        if not isinstance(self.episode_steps, int) or self.episode_steps < 1:
+            raise ProblemError(f"problem {self.name}: episode_steps {self.episode_steps!r} must be 1 or more")
         if not 0.0 <= self.gamma < 1.0:
             raise ProblemError(f"problem {self.name}: gamma {self.gamma} is outside [0, 1)")
         if self.program is not None and not callable(self.program):
@@ -223,6 +230,15 @@ class _Env:
         else:
             self.x = y
         return step
+
+
+@functools.lru_cache(maxsize=64)
+def _takes_rng(program) -> bool:
+    """A program is components -> action, or (components, rng) -> action where it draws at random."""
+    try:
+        return len(inspect.signature(program).parameters) >= 2
+    except (TypeError, ValueError):
+        return False
 
 
 def _index(senses: tuple[int, ...], components: tuple[int, ...], x: tuple[int, ...]) -> int:
@@ -446,7 +462,8 @@ def _choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random
     if m == "random":
         return int(rng.integers(n_actions)), -1, 0
     if m == "program":
-        action = _call(problem.name, "its program", problem.program, tuple(x))
+        args = (tuple(x), rng) if _takes_rng(problem.program) else (tuple(x),)
+        action = _call(problem.name, "its program", problem.program, *args)
         if not isinstance(action, int | np.integer) or not 0 <= action < n_actions:
             raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{n_actions - 1}")
         return int(action), -1, 0

@@ -1,0 +1,109 @@
+"""The house robot behind the problem interface (issue 25; wlcli/problems/house.py): on one trajectory of
+the Gymnasium env, its agents' subspaces and rewards are the compiled engine's, the interface's
+Python Q update is the compiled one, and its program is the compiled hand-coded program."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from wlcli.agents.collection import N_AGENTS, N_STATES, Q_OFFSET, Q_SIZE, agent_signal, agent_state, q_update
+from wlcli.problems import learn
+from wlcli.problems.core import _index, _learn_agents
+from wlcli.problems.house import hand_coded, house_problem
+from wlcli.world.engine import EVENT_NAMES, N_ACTIONS
+
+STEPS = 3000
+
+
+@pytest.fixture(scope="module")
+def trajectory():
+    """(x, action, y, events) of STEPS uniform random actions in a seeded house."""
+    env = gym.make("wl/HouseRobot-v0")
+    obs, _ = env.reset(seed=11)
+    g = np.random.default_rng(4)
+    steps = []
+    for _ in range(STEPS):
+        a = int(g.integers(N_ACTIONS))
+        y, _r, _term, trunc, info = env.step(a)
+        steps.append((tuple(int(v) for v in obs), a, tuple(int(v) for v in y), info))
+        obs = y
+        if trunc:
+            obs, _ = env.reset()
+    return steps
+
+
+def test_the_agents_sense_and_are_rewarded_as_the_compiled_agents_are(trajectory):
+    from wlcli.problems.core import Step
+
+    p = house_problem()
+    comps = p.components
+    seen = np.zeros(N_AGENTS)
+    for x, a, y, info in trajectory:
+        obs = np.array([x], dtype=np.int64)
+        events = np.array([[info[name] for name in EVENT_NAMES]], dtype=np.int64)
+        s = Step(x, a, y, 0.0, False, False, info)
+        for i, agent in enumerate(p.agents):
+            assert _index(agent.senses, comps, x) == agent_state(i, obs, 0)
+            signal = float(agent.reward(s))
+            assert signal == agent_signal(i, events, 0)
+            seen[i] += signal
+    assert (p.subspace_sizes() == N_STATES).all()
+    assert seen[[0, 3, 6]].min() > 0  # rewarded on this walk (the others may not be)
+
+
+def test_the_python_q_update_is_the_compiled_one(trajectory):
+    p = house_problem()
+    comps, r, alpha, gamma = p.components, np.array([a.strength for a in p.agents]), 0.1, 0.6
+    g = np.random.default_rng(2)
+    tables = [g.uniform(0, 0.1, (n, N_ACTIONS)) for n in N_STATES]
+    flat = np.concatenate([t.ravel() for t in tables])[None, :].copy()
+    assert flat.shape == (1, Q_SIZE)
+    from wlcli.problems.core import Step
+
+    for x, a, y, info in trajectory:
+        s = Step(x, a, y, 0.0, False, False, info)
+        xs = [_index(agent.senses, comps, x) for agent in p.agents]
+        ys = [_index(agent.senses, comps, y) for agent in p.agents]
+        signals = [float(agent.reward(s)) for agent in p.agents]
+        _learn_agents(tables, r, xs, ys, signals, a, gamma, alpha)
+        for i in range(N_AGENTS):
+            q_update(flat, 0, i, xs[i], a, r[i] * signals[i], ys[i], alpha, gamma)
+    for i in range(N_AGENTS):
+        compiled = flat[0, Q_OFFSET[i] : Q_OFFSET[i] + N_STATES[i] * N_ACTIONS].reshape(-1, N_ACTIONS)
+        np.testing.assert_allclose(tables[i], compiled, rtol=0, atol=1e-12)
+    assert not np.allclose(tables[7], g.uniform(0, 0.1, (20, N_ACTIONS)))
+
+
+def test_the_program_is_the_compiled_hand_coded_program(trajectory):
+    from wlcli.selection import hand_coded as compiled
+
+    class NoDraw:
+        def integers(self, n):
+            raise AssertionError("a draw where the compiled program makes none")
+
+    def draws(x):  # where the program moves at random (SPEC §8): else its move is fixed by x
+        d, i, p, _w, h, c, f, _wf = x
+        if f != 9:
+            return False
+        if h != 9:
+            return c == 1 and h == 8
+        return p >= 8 if i == 1 else d >= 8
+
+    checked = 0
+    for x, _a, _y, _info in trajectory:
+        want, _goal = compiled.choose(np.array([x], dtype=np.int64), 0, np.zeros(1, dtype=np.uint64))
+        if not draws(x):
+            assert hand_coded(x, NoDraw()) == want, x
+            checked += 1
+    assert checked > STEPS // 2
+
+
+def test_the_house_problem_learns_through_the_interface():
+    import dataclasses
+
+    p = dataclasses.replace(house_problem(), q_steps=600, w_steps=200)
+    a, b = learn(p, "w-learning", seed=1), learn(p, "w-learning", seed=1)
+    assert all(np.array_equal(x, y) for x, y in zip(a.q + a.w, b.q + b.w, strict=True))
+    assert a.steps == 800 and len(a.w) == N_AGENTS

@@ -1,0 +1,94 @@
+"""The house robot behind the problem interface (issue 25): the paper's world, agents and program as a
+`Problem` over `wl/HouseRobot-v0`, learnt by the interface's Python loops.
+
+    wl problem wlcli/problems/house.py --method w-learning --seeds 1 --max-steps 1000
+    from wlcli.problems.house import house_problem; learn(house_problem(), "negotiated", seed=1)
+
+This is the same problem the compiled engine runs (`wlcli.world`, `wlcli.families`): the
+components are the state x of SPEC §3, each agent senses the subspace and is rewarded for the
+event SPEC §5 gives it, read from the env's `info` (tests/test_problems.py checks both against the
+compiled `agent_state` and `agent_signal` on one trajectory, and the Python Q update against the
+compiled one). The commands' `--problem house` (the default) keeps the compiled path: the paper's
+tables come from it, about a thousand times faster, and are unchanged by this interface. What differs
+here is the arithmetic's order and the random streams (numpy's Generator, not the engine's), so a
+learning here is another learning of the same problem, not the same bits.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from wlcli.agents.collection import AGENT_NAMES, SENSES
+from wlcli.problems.core import Agent, Problem
+from wlcli.world.engine import STATE_NVEC
+
+COMPONENT_NAMES = ("d", "i", "p", "w", "h", "c", "f", "w_f")
+"""The state x of SPEC §3, in the env's observation order."""
+
+CONDITIONS = {
+    "A_d": lambda s: s.info["picked_up_dirt"] > 0,
+    "A_p": lambda s: s.info["arrived_at_plug"] > 0,
+    "A_c": lambda s: s.info["lost_sight_of_wall"] > 0,
+    "A_w": lambda s: s.info["wall_same_direction"] > 0,
+    "A_u": lambda s: s.info["made_id"] > 0,
+    "A_s": lambda s: s.info["stranger_visible"] > 0,
+    "A_m": lambda s: s.info["family_here"] == 0,
+    "A_f": lambda s: s.info["put_out_fire"] > 0,
+}
+"""Each agent's reward condition (SPEC §5): its reward is r_i when it holds, else 0."""
+
+HERE, NONE = 8, 9
+D, I, P, W, H, C, F, WF = range(8)
+
+
+def hand_coded(x: tuple[int, ...], rng: np.random.Generator) -> int:
+    """The paper's strict hierarchy (§3.2, SPEC §8), as `wlcli.selection.hand_coded` has it: fire, then
+    humans (away from family), then the plug with a full bag, then dirt; else a uniform move."""
+    if x[F] != NONE:
+        return 8 if x[F] == HERE else x[F]
+    if x[H] != NONE:
+        if x[C] == 1:
+            return int(rng.integers(8)) if x[H] == HERE else (x[H] + 4) % 8
+        return 8 if x[H] == HERE else x[H]
+    if x[I] == 1:
+        return x[P] if x[P] < 8 else int(rng.integers(8))
+    if x[D] < 8:
+        return x[D]
+    return int(rng.integers(8))
+
+
+def house_problem(strengths=None, world=None) -> Problem:
+    """The house robot as a Problem: `strengths` r_1..r_8 (default: W-learning's as this project knows
+    it, `wl evaluate --method w-learning`'s collection), its tuned rates and phase lengths, and the
+    world of `WorldConfig` `world` (default: the calibrated default world)."""
+    from wlcli.experiment.plan import resolve
+
+    plan = resolve("w-learning", None, None, 0, "paper")
+    r = plan.weights if strengths is None else np.asarray(strengths, dtype=float)
+    index = {name: j for j, name in enumerate(COMPONENT_NAMES)}
+    agents = tuple(
+        Agent(name, senses=tuple(index[c] for c in senses), reward=CONDITIONS[name], strength=float(r[i]))
+        for i, (name, senses) in enumerate(zip(AGENT_NAMES, SENSES, strict=True))
+    )
+    lc = plan.learn
+    return Problem(
+        name="house",
+        make_env=lambda: gym.make("wl/HouseRobot-v0", config=world),
+        components=tuple(int(n) for n in STATE_NVEC),
+        observe=lambda obs, env: tuple(int(v) for v in obs),
+        agents=agents,
+        gamma=lc.gamma,
+        episode_steps=1000,
+        q_steps=lc.q_steps,
+        w_steps=lc.w_steps,
+        alpha=lc.alpha,
+        beta=lc.beta,
+        q_init=lc.q_init,
+        w_init=lc.w_init,
+        program=hand_coded,
+    )
+
+
+PROBLEM = house_problem()
+"""As `wl problem wlcli/problems/house.py` looks for it."""
