@@ -133,3 +133,14 @@ def test_a_delivery_and_a_catch_on_one_step_count_both():
     _, reward, _, _, info = env.step(0)  # onto the nest; the predator steps onto it too
     assert info["delivered"] and info["caught"] and reward == -9.0
     assert env.predator != NEST  # it does not wait on the nest
+
+
+def test_the_looked_up_directions_are_the_arithmetic():
+    # direction() reads a table built once by _direction's arithmetic, for every torus offset.
+    from wlcli.problems.ant import _direction
+
+    half = SIZE // 2
+    for dr in range(-half, half):
+        for dc in range(-half, half):
+            assert direction((dr, dc)) == _direction((dr, dc))
+    assert _direction((0, 0)) == 8 and _direction((-3, 1)) == 0 and _direction((2, -2)) == 5

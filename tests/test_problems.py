@@ -379,3 +379,19 @@ def test_the_commands_take_a_problem(tmp_path):
     ]:
         r = runner.invoke(app, args)
         assert r.exit_code == 2 and message in r.output, (args, r.output)
+
+
+def test_jobs_spread_over_processes_give_the_rows_run_in_order(tmp_path):
+    good = tmp_path / "corr.py"
+    good.write_text(
+        f"import sys\nsys.path.insert(0, {str(ROOT / 'tests')!r})\n"
+        "from test_problems import corridor\nPROBLEM = corridor()\n"
+    )
+    methods, cols = ("wq", "q", "collective-unhappiness"), ["method", "seed", "mean_return", "lo", "hi", "memory"]
+    here = compare(corridor(), methods, seeds=(1, 2), episodes=3, max_steps=30)
+    spread = compare(corridor(), methods, seeds=(1, 2), episodes=3, max_steps=30, workers=2, spec=str(good))
+    assert here[cols].equals(spread[cols])
+    with pytest.raises(ProblemError, match="made in code"):
+        compare(corridor(), methods, seeds=(1,), workers=2)
+    with pytest.raises(ProblemError, match="--executor 'dask'"):
+        compare(corridor(), methods, seeds=(1,), executor="dask")

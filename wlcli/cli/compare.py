@@ -35,8 +35,10 @@ def compare(
     rerun: bool = typer.Option(False, "--rerun", help="First run every method that has no record under --runs."),
     scale: str = typer.Option("paper", "--scale", help="Sizes for --rerun: paper, or quick (a pass in minutes)."),
     seed: int = typer.Option(1, "--seed", callback=options.check_seed, help="Root seed of the runs --rerun makes."),
-    workers: int = typer.Option(0, "--workers", min=0, help="--rerun's searches: worker processes or Ray tasks."),
-    executor: str = typer.Option("local", "--executor", help="--rerun's searches: local or ray."),
+    workers: int = typer.Option(
+        0, "--workers", min=0, help="--rerun's searches (or --problem's jobs): worker processes or Ray tasks."
+    ),
+    executor: str = typer.Option("local", "--executor", help="--rerun's searches (or --problem's jobs): local or ray."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
     problem: str = options.PROBLEM,
 ) -> None:
@@ -53,11 +55,10 @@ def compare(
 
         found = resolve(problem)
         refuse_house_options(
-            problem, runs=runs, figures=figures, rerun=rerun, workers=workers, ray_address=ray_address,
-            world=None if world == "default" else world, scale=None if scale == "paper" else scale,
-            executor=None if executor == "local" else executor, seed=None if seed == 1 else seed,
+            problem, runs=runs, figures=figures, rerun=rerun, world=None if world == "default" else world,
+            scale=None if scale == "paper" else scale, seed=None if seed == 1 else seed,
         )  # fmt: skip
-        compare_problem(found, out, problem)
+        compare_problem(found, out, problem, executor=executor, workers=workers, ray_address=ray_address)
         return
     from wlcli.recipe import load_world
     from wlcli.results import compare as core

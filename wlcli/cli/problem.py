@@ -220,7 +220,7 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
     console.print(f"[dim]{problem.name}, {method}: {steps} steps, return {total:+.1f}, seed {seed}[/]")
 
 
-def compare_problem(problem, out: Path, name: str) -> None:
+def compare_problem(problem, out: Path, name: str, executor: str = "local", workers: int = 0, ray_address=None) -> None:
     """`wl compare --problem P`: every method, 5 learnings each, written as OUT/<stem>.{md,csv}."""
     from wlcli.cli.progress import job_progress
     from wlcli.problems.compare import write_tables
@@ -233,6 +233,7 @@ def compare_problem(problem, out: Path, name: str) -> None:
             progress.update(task, total=total, completed=done, info=label)
 
         _tidy, text = write_tables(problem, out, stem, max_steps=problem.episode_steps,
-                                   command=f"wl compare --problem {name}", report=report)  # fmt: skip
+                                   command=f"wl compare --problem {name}", report=report, executor=executor,
+                                   workers=workers, spec=name, ray_address=ray_address)  # fmt: skip
     console.print(text, markup=False, highlight=False, soft_wrap=True)
     console.print(f"[dim]{out}/{stem}.md, {out}/{stem}.csv[/]")

@@ -33,13 +33,31 @@ NAMES = {
 
 
 def compare(
-    problem: Problem, methods=METHODS, seeds=(1, 2), episodes: int = 50, max_steps: int = 200, report=None
+    problem: Problem,
+    methods=METHODS,
+    seeds=(1, 2),
+    episodes: int = 50,
+    max_steps: int = 200,
+    report=None,
+    executor: str = "local",
+    workers: int = 0,
+    spec: str | None = None,
+    ray_address: str | None = None,
 ) -> pd.DataFrame:
     """One row per (method, learning seed): the mean return over `episodes` held-out episodes
     (learning at seed k, the episodes at seed 1000 + k: episode e starts from the same seed for
     every method), the values the method stores, its updates per learning step and negotiated's
-    competition rounds per step. `report(done, total, label)` is told of each finished job."""
+    competition rounds per step. `report(done, total, label)` is told of each finished job.
+
+    Each (method, seed) is a job of its own. executor local: in this process, or in `workers`
+    processes when workers > 1; ray: one Ray task each (`ray_address` / RAY_ADDRESS, else a local
+    Ray). Spreading them needs `spec`, the problem as `--problem` names it (`ant`, a file), so that
+    a worker can build it; the rows are the same, in the same order, however the jobs ran."""
+    from wlcli.experiment.jobs import EXECUTORS
+
     problem.check()
+    if executor not in EXECUTORS:
+        raise ProblemError(f"--executor {executor!r}: allowed are {', '.join(EXECUTORS)}")
     jobs = []
     for method in methods:
         if (method == "program" and problem.program is None) or (
@@ -52,21 +70,59 @@ def compare(
         jobs += [(method, k) for k in seeds]
     if not jobs:
         raise ProblemError(f"problem {problem.name}: no method to run")
+    spread = executor == "ray" or workers > 1
+    if spread and spec is None:
+        raise ProblemError(
+            f"problem {problem.name}: made in code, it runs in this process only; name it as --problem does "
+            "(ant, or a file) to spread its jobs"
+        )
+    args = [(spec, m, k, episodes, max_steps) for m, k in jobs]
     rows = []
-    for n, (method, k) in enumerate(jobs):
-        start = time.perf_counter()
-        learnt = learn(problem, method, seed=k)
-        ev = evaluate(problem, learnt, seed=1000 + k, episodes=episodes, max_steps=max_steps)
-        n_actions = _n_actions(problem)
-        rows.append({"problem": problem.name, "method": method, "seed": k, "mean_return": ev["mean_return"],
-                     "lo": ev["ci95"][0], "hi": ev["ci95"][1], "seconds": time.perf_counter() - start,
-                     "memory": memory(problem, method, n_actions),
-                     "learn_steps": learnt.steps, "learn_updates_per_step": learnt.updates / max(1, learnt.steps),
-                     "rounds_per_step": ev["rounds_per_step"],
-                     **{f"wins_{name}": v for name, v in ev["win_share"].items()}})  # fmt: skip
-        if report is not None:
-            report(n + 1, len(jobs), f"{method} seed {k}")
+    if not spread:
+        for n, (method, k) in enumerate(jobs):
+            rows.append(_row(problem, method, k, episodes, max_steps))
+            if report is not None:
+                report(n + 1, len(jobs), f"{method} seed {k}")
+    elif executor == "local":
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            for n, row in enumerate(pool.map(_job, *zip(*args, strict=True))):
+                rows.append(row)
+                if report is not None:
+                    report(n + 1, len(jobs), f"{row['method']} seed {row['seed']}")
+    else:
+        from wlcli.experiment.cluster import connect
+
+        ray = connect(ray_address)
+        remote = ray.remote(num_cpus=1)(_job)
+        refs = [remote.remote(*a) for a in args]
+        for n, ref in enumerate(refs):
+            rows.append(ray.get(ref))
+            if report is not None:
+                report(n + 1, len(jobs), f"{rows[-1]['method']} seed {rows[-1]['seed']}")
     return pd.DataFrame(rows)
+
+
+def _row(problem: Problem, method: str, k: int, episodes: int, max_steps: int) -> dict:
+    """One job: `method` learnt at seed k, scored on the episodes of seed 1000 + k."""
+    start = time.perf_counter()
+    learnt = learn(problem, method, seed=k)
+    ev = evaluate(problem, learnt, seed=1000 + k, episodes=episodes, max_steps=max_steps)
+    return {"problem": problem.name, "method": method, "seed": k, "mean_return": ev["mean_return"],
+            "lo": ev["ci95"][0], "hi": ev["ci95"][1], "seconds": time.perf_counter() - start,
+            "memory": memory(problem, method, _n_actions(problem)),
+            "learn_steps": learnt.steps, "learn_updates_per_step": learnt.updates / max(1, learnt.steps),
+            "rounds_per_step": ev["rounds_per_step"],
+            **{f"wins_{name}": v for name, v in ev["win_share"].items()}}  # fmt: skip
+
+
+def _job(spec: str, method: str, k: int, episodes: int, max_steps: int) -> dict:
+    """A job in a worker: the problem built from its `--problem` name, then `_row`."""
+    from wlcli.problems.registry import resolve
+
+    return _row(resolve(spec), method, k, episodes, max_steps)
 
 
 def _n_actions(problem: Problem) -> int:
@@ -154,17 +210,18 @@ def write_tables(
     max_steps: int | None = None,
     command: str = "",
     report=None,
+    **spread,
 ) -> tuple[pd.DataFrame, str]:
     """Every method on `problem`, `len(seeds)` learnings each: writes STEM.csv (tidy, one row per
     learning) and STEM.md (one row per method) under out_dir, each whole or not at all. Returns
-    (tidy, the Markdown)."""
+    (tidy, the Markdown). `spread`: compare's executor, workers, spec and ray_address."""
     from pathlib import Path
 
     from wlcli.results.store import write_text_atomic
 
     stem = stem or f"{problem.name}_world"
     max_steps = problem.episode_steps if max_steps is None else max_steps
-    tidy = compare(problem, METHODS, seeds=seeds, episodes=episodes, max_steps=max_steps, report=report)
+    tidy = compare(problem, METHODS, seeds=seeds, episodes=episodes, max_steps=max_steps, report=report, **spread)
     summ = summary(tidy)
     text = "\n".join([
         f"# {problem.name}: every method (wlcli.problems)\n",
