@@ -58,6 +58,7 @@ def test_the_python_q_update_is_the_compiled_one(trajectory):
     comps, r, alpha, gamma = p.components, np.array([a.strength for a in p.agents]), 0.1, 0.6
     g = np.random.default_rng(2)
     tables = [g.uniform(0, 0.1, (n, N_ACTIONS)) for n in N_STATES]
+    start = [t.copy() for t in tables]
     flat = np.concatenate([t.ravel() for t in tables])[None, :].copy()
     assert flat.shape == (1, Q_SIZE)
     from wlcli.problems.core import Step
@@ -73,10 +74,10 @@ def test_the_python_q_update_is_the_compiled_one(trajectory):
     for i in range(N_AGENTS):
         compiled = flat[0, Q_OFFSET[i] : Q_OFFSET[i] + N_STATES[i] * N_ACTIONS].reshape(-1, N_ACTIONS)
         np.testing.assert_allclose(tables[i], compiled, rtol=0, atol=1e-12)
-    assert not np.allclose(tables[7], g.uniform(0, 0.1, (20, N_ACTIONS)))
+    assert all(not np.array_equal(t, t0) for t, t0 in zip(tables, start, strict=True))  # every agent learnt
 
 
-def test_the_program_is_the_compiled_hand_coded_program(trajectory):
+def test_the_program_and_the_fixed_switch_are_the_compiled_ones(trajectory):
     from wlcli.selection import hand_coded as compiled
 
     class NoDraw:
@@ -91,13 +92,28 @@ def test_the_program_is_the_compiled_hand_coded_program(trajectory):
             return c == 1 and h == 8
         return p >= 8 if i == 1 else d >= 8
 
+    from wlcli.problems.house import agent_order
+    from wlcli.selection import agent_hierarchy
+
     checked = 0
     for x, _a, _y, _info in trajectory:
+        assert agent_order(x) == agent_hierarchy.winner(np.array([x], dtype=np.int64), 0)
         want, _goal = compiled.choose(np.array([x], dtype=np.int64), 0, np.zeros(1, dtype=np.uint64))
         if not draws(x):
             assert hand_coded(x, NoDraw()) == want, x
             checked += 1
     assert checked > STEPS // 2
+
+
+def test_the_house_problem_counts_memory_as_the_compiled_methods_do():
+    # SPEC §6: the agents' 1,440 Q values, their 160 W; Hierarchical Q-learning's switch among 5
+    # agents, 990 + 5 x 1,200,000; the full space 1,200,000 x 9.
+    from wlcli.problems.core import memory
+
+    p = house_problem()
+    assert memory(p, "wq", 9) == 1440 and memory(p, "w-learning", 9) == 1600
+    assert memory(p, "hierarchical", 9) == 6_000_990 and memory(p, "q", 9) == 10_800_000
+    assert p.switch == (0, 1, 5, 6, 7)
 
 
 def test_the_house_problem_learns_through_the_interface():

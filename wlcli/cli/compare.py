@@ -55,7 +55,8 @@ def compare(
 
         found = resolve(problem)
         refuse_house_options(
-            problem, runs=runs, figures=figures, rerun=rerun, world=None if world == "default" else world,
+            problem, runs=runs, figures=figures, no_figures=no_figures, rerun=rerun,
+            world=None if world == "default" else world,
             scale=None if scale == "paper" else scale, seed=None if seed == 1 else seed,
         )  # fmt: skip
         compare_problem(found, out, problem, executor=executor, workers=workers, ray_address=ray_address)

@@ -17,12 +17,13 @@ def problem(
     seeds: str = typer.Option("1-2", "--seeds", help="Learning seeds, as 1-3 or 1,4."),
     episodes: int = typer.Option(50, "--episodes", help="Held-out episodes per learning."),
     max_steps: int = typer.Option(
-        200, "--max-steps", help="Steps at most in a held-out episode (Ant World's are 500)."
+        None, "--max-steps", help="Steps at most in a held-out episode (default: the problem's episode_steps)."
     ),
     out: Path = typer.Option(None, "--out", help="Also write the tidy CSV here."),
 ) -> None:
-    """Learn and score the paper's arbiters (W=Q, W-learning, negotiated, collective happiness), a
-    lookup-table Q-learner, the problem's own program and random actions on a problem you define."""
+    """Learn and score every method of the house robot's table (`wl methods`) on a problem you define:
+    the paper's arbiters, Q-learning in a table and in nets, Hierarchical Q-learning, the problem's own
+    program and random actions (docs/own_problem.md)."""
     from wlcli.cli.curve import parse_seeds
     from wlcli.problems import METHODS, ProblemError
     from wlcli.problems.compare import compare, markdown
@@ -35,6 +36,7 @@ def problem(
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
         raise ProblemError(f"--method {unknown[0]}: allowed are {', '.join(METHODS)}")
+    max_steps = found.episode_steps if max_steps is None else max_steps
     if episodes < 1 or max_steps < 1:
         raise ProblemError(f"--episodes {episodes} / --max-steps {max_steps}: allowed are 1 or more")
     with console.status(f"{found.name}: {len(methods)} methods"):
@@ -177,21 +179,24 @@ def evolve_problem(problem, method, seed: int, population: int | None, generatio
 
 
 def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
-    """`wl watch --problem P --method M`: the learnt method acting in one episode, frame by frame."""
+    """`wl watch --problem P --method M`: the learnt method acting in the first held-out episode that
+    `wl evaluate --problem P --seed S` scores (the same start and action stream), frame by frame,
+    until the episode ends or `steps` have been shown."""
     import time
 
     import numpy as np
     from rich.live import Live
     from rich.text import Text
 
-    from wlcli.problems import METHODS, learn
+    from wlcli.problems import METHODS, ProblemError, learn
     from wlcli.problems.core import _choose, _Env
 
     method = _check_method(method, METHODS, problem)
     with console.status(f"{problem.name}: learning {method} (seed {seed})"):
         learnt = learn(problem, method, seed=seed)
-    env = _Env(problem, 1000 + seed)
-    rng = np.random.default_rng(np.random.SeedSequence(1000 + seed).spawn(2)[1])
+    env_seq, act_seq = np.random.SeedSequence(1000 + seed).spawn(2)  # as `evaluate` draws its episodes
+    env = _Env(problem, int(env_seq.generate_state(1)[0]))
+    rng = np.random.default_rng(act_seq)
     names = [a.name for a in problem.agents]
     total = 0.0
     with Live(console=console, auto_refresh=False, transient=False) as live:
@@ -201,9 +206,12 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
             s = env.step(action)
             total += s.env_reward
             try:
-                frame = env.env.render()  # a text frame where the env draws one (Ant World's ansi)
+                frame = env.env.render()  # a text frame where the env draws one (Ant World's)
             except NotImplementedError:
                 frame = None
+            except Exception as err:  # the user's env: one line, exit 2
+                why = f"{type(err).__name__}: {err}"
+                raise ProblemError(f"problem {problem.name}: the env's render raised {why}") from None
             lines = [f"{problem.name}: {method}, step {t + 1}"]
             if isinstance(frame, str):
                 lines.append(frame)
@@ -215,9 +223,11 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
                 lines.append("A ant, X predator, N nest, o food")
             lines.append("")
             live.update(Text("\n".join(lines)), refresh=True)
+            if s.terminated or s.truncated:
+                break
             if fps > 0:
                 time.sleep(1.0 / fps)
-    console.print(f"[dim]{problem.name}, {method}: {steps} steps, return {total:+.1f}, seed {seed}[/]")
+    console.print(f"[dim]{problem.name}, {method}: {t + 1} steps, return {total:+.1f}, seed {seed}[/]")
 
 
 def compare_problem(problem, out: Path, name: str, executor: str = "local", workers: int = 0, ray_address=None) -> None:

@@ -17,13 +17,17 @@ arbitrated by the paper's methods (issue 25; docs/own_problem.md).
 A problem is: an env; how its observation splits into discrete components (`components`, the
 number of values of each, and `observe`); its agents, each sensing some of the components (its
 subspace) and rewarded by a function of the step's outcome (a `Step`), with a strength r in (0, 1];
-and a discount. The methods are the paper's (§5, §6, §8, §9): every agent learns Q_i(x_i, a) in a
-lookup table from its own reward while the actions are uniform random (the Q phase), then W=Q,
-negotiated W-learning and Max Collective Happiness arbitrate from those tables as they stand, and
-W-learning learns its W_i(x_i) in a W phase of its own (the winner obeyed, the others learning what
-they lose). These loops are plain Python over the env's own `step`, the fallback for a world with
-no compiled step; the house robot's own methods run compiled (`wlcli.families`). Ant World
-(`wlcli.problems.ant`) is the second problem behind this interface.
+and a discount. Every method of the house robot's table runs on it (`METHODS`, named as `wl
+methods` names them): every agent learns Q_i(x_i, a) in a lookup table from its own reward while the
+actions are uniform random (the Q phase); W=Q, negotiated W-learning and Max Collective Happiness
+arbitrate from those tables as they stand; W-learning (on subspaces or the whole observation) and Min
+Collective Unhappiness learn their W in a phase of their own; Hierarchical Q-learning learns a switch
+among the agents in nets; Q-learning learns one table, or nets, over the whole observation. These
+loops are plain Python over the env's own `step` (the nets' backward replay compiled,
+`wlcli.problems.kernels`), the fallback for a world with no compiled step; the house robot's own
+methods run compiled (`wlcli.families`). Ant World (`wlcli.problems.ant`) and the house robot
+(`wlcli.problems.house`) are problems behind this interface; `--problem` on the commands picks one
+(`wlcli.problems.registry`).
 
 A problem with a missing or inconsistent part raises `ProblemError` (one line naming the part;
 exit 2 at the command line).

@@ -76,6 +76,8 @@ def compare(
             f"problem {problem.name}: made in code, it runs in this process only; name it as --problem does "
             "(ant, or a file) to spread its jobs"
         )
+    if spread:
+        spec = _same_problem(problem, spec)
     args = [(spec, m, k, episodes, max_steps) for m, k in jobs]
     rows = []
     if not spread:
@@ -87,21 +89,31 @@ def compare(
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        try:
             for n, row in enumerate(pool.map(_job, *zip(*args, strict=True))):
                 rows.append(row)
                 if report is not None:
                     report(n + 1, len(jobs), f"{row['method']} seed {row['seed']}")
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)  # one job's error ends the rest
+            raise
+        pool.shutdown()
     else:
         from wlcli.experiment.cluster import connect
 
         ray = connect(ray_address)
         remote = ray.remote(num_cpus=1)(_job)
         refs = [remote.remote(*a) for a in args]
-        for n, ref in enumerate(refs):
-            rows.append(ray.get(ref))
-            if report is not None:
-                report(n + 1, len(jobs), f"{rows[-1]['method']} seed {rows[-1]['seed']}")
+        try:
+            for n, ref in enumerate(refs):
+                rows.append(ray.get(ref))
+                if report is not None:
+                    report(n + 1, len(jobs), f"{rows[-1]['method']} seed {rows[-1]['seed']}")
+        except BaseException:
+            for ref in refs:
+                ray.cancel(ref)
+            raise
     return pd.DataFrame(rows)
 
 
@@ -116,6 +128,31 @@ def _row(problem: Problem, method: str, k: int, episodes: int, max_steps: int) -
             "learn_steps": learnt.steps, "learn_updates_per_step": learnt.updates / max(1, learnt.steps),
             "rounds_per_step": ev["rounds_per_step"],
             **{f"wins_{name}": v for name, v in ev["win_share"].items()}}  # fmt: skip
+
+
+def _same_problem(problem: Problem, spec: str) -> str:
+    """The spec a worker builds the problem from (a file's absolute path), refused unless that problem
+    is `problem` in every setting a worker cannot be handed (a problem changed in code stays here)."""
+    from pathlib import Path
+
+    from wlcli.problems.registry import resolve
+
+    if spec.endswith(".py"):
+        spec = str(Path(spec).resolve())
+    built = resolve(spec)
+    if built is None:
+        raise ProblemError(f"--problem {spec}: the house robot's commands run its compiled path, not problem jobs")
+
+    def settings(p: Problem) -> tuple:
+        plain = {k: v for k, v in vars(p).items() if not callable(v) and k not in ("agents", "extra")}
+        return (tuple(sorted(plain.items())), tuple((a.name, tuple(a.senses), a.strength) for a in p.agents))
+
+    if settings(built) != settings(problem):
+        raise ProblemError(
+            f"problem {problem.name}: differs from what --problem {spec} builds (a setting changed in code); "
+            "its jobs can run in this process only"
+        )
+    return spec
 
 
 def _job(spec: str, method: str, k: int, episodes: int, max_steps: int) -> dict:
@@ -154,15 +191,15 @@ def markdown(tidy: pd.DataFrame) -> str:
 
 def summary(tidy: pd.DataFrame) -> pd.DataFrame:
     """One row per method across its learnings: the mean return with a 95% bootstrap interval over
-    the learnings, their sd, P(a learning beats the program's at the same seed), memory, updates."""
+    the learnings, their sd, P(a learning of it beats a learning of the program: every pair of
+    learnings compared, a Mann-Whitney probability with its bootstrap interval), memory, updates."""
     from wlcli.results.stats import interval_estimate, probability_of_improvement
 
-    rng = np.random.default_rng(0)
     prog = tidy[tidy.method == "program"].sort_values("seed").mean_return.to_numpy()
     rows = []
     for method, sub in tidy.groupby("method", sort=False):
         x = sub.sort_values("seed").mean_return.to_numpy()
-        m, lo, hi = interval_estimate(x, "mean", rng, resamples=20_000)
+        m, lo, hi = interval_estimate(x, "mean", np.random.default_rng(0), resamples=20_000)  # each method alike
         p = plo = phi = np.nan
         if method != "program" and prog.size:
             p, plo, phi = probability_of_improvement(x, prog, np.random.default_rng(1))
@@ -228,7 +265,8 @@ def write_tables(
         f"Every method on problem `{problem.name}`, {len(seeds)} independent learnings (learning k at seed k), each",
         f"scored on {episodes} held-out episodes of at most {max_steps} steps (seed 1000 + k; episode e starts alike",
         "for every method). The mean return per episode of each learning; intervals: bootstrap over the",
-        "learnings. P(> program): the chance a learning beats the problem's own program at the same seed.",
+        "learnings. P(> program): the chance that a learning of the method beats a learning of the problem's",
+        "own program (every pair compared).",
         "Memory: values stored (for nets, the state-action space they cover, as the paper counts).",
         f"Made by `{command}`.\n" if command else "",
         table(summ),
@@ -243,7 +281,7 @@ def write_tables(
 def main(problem: Problem, argv: list[str] | None = None) -> None:
     """Run every method on the problem and print the table; a bad problem is one line and exit 2."""
     try:
-        tidy = compare(problem)
+        tidy = compare(problem, max_steps=problem.episode_steps)
     except WlError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import inspect
 import operator
 from collections.abc import Callable, Sequence
@@ -105,6 +104,9 @@ class Problem:
     hierarchy: Callable[[tuple[int, ...]], int] | None = None
     """A fixed switch (components -> the index of the agent to obey): `agent-hierarchy`, the learnt
     agents obeyed in the order of the problem's program (the house robot's issue-21 probe)."""
+    switch_agents: tuple[int, ...] | None = None
+    """Hierarchical Q-learning's switch chooses among these agents (indices into `agents`; None: all).
+    The house robot's switch chooses among 5 of its 8 (§4)."""
     full_steps: int | None = None
     """Steps of experience of the learners over the whole observation (`FULL_SPACE`): q-table's
     random actions, q's trials, hierarchical's switch phase, w-learning-full's W phase. None: q_steps."""
@@ -122,6 +124,11 @@ class Problem:
     @property
     def full(self) -> int:
         return self.q_steps if self.full_steps is None else self.full_steps
+
+    @property
+    def switch(self) -> tuple[int, ...]:
+        """The agents Hierarchical Q-learning's switch chooses among."""
+        return tuple(range(len(self.agents))) if self.switch_agents is None else tuple(self.switch_agents)
 
     def check(self) -> None:
         """Raise ProblemError naming the first missing or inconsistent part."""
@@ -166,6 +173,17 @@ class Problem:
             raise ProblemError(f"problem {self.name}: program must be a function (components -> action)")
         if self.hierarchy is not None and not callable(self.hierarchy):
             raise ProblemError(f"problem {self.name}: hierarchy must be a function (components -> agent index)")
+        if self.switch_agents is not None:
+            sw = tuple(self.switch_agents)
+            if (
+                not sw
+                or len(set(sw)) != len(sw)
+                or any(not isinstance(j, (int, np.integer)) or not 0 <= j < len(self.agents) for j in sw)
+            ):
+                raise ProblemError(
+                    f"problem {self.name}: switch_agents {sw!r}; allowed are distinct agent indices "
+                    f"0-{len(self.agents) - 1}"
+                )
         for name in ("full_steps", "net_hidden", "trial_steps", "sweeps"):
             v = getattr(self, name)
             if not (v is None and name == "full_steps") and (not isinstance(v, int) or v < 1):
@@ -232,13 +250,15 @@ class _Env:
         return step
 
 
-@functools.lru_cache(maxsize=64)
 def _takes_rng(program) -> bool:
-    """A program is components -> action, or (components, rng) -> action where it draws at random."""
+    """A program is components -> action, or (components, rng) -> action where it draws at random:
+    two required positional parameters."""
     try:
-        return len(inspect.signature(program).parameters) >= 2
+        params = inspect.signature(program).parameters.values()
     except (TypeError, ValueError):
         return False
+    kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return sum(1 for p in params if p.kind in kinds and p.default is inspect.Parameter.empty) >= 2
 
 
 def _index(senses: tuple[int, ...], components: tuple[int, ...], x: tuple[int, ...]) -> int:
@@ -311,7 +331,9 @@ class Learnt:
     """Value updates made while learning, counted per agent as the paper counts them (its table of
     the methods: an agent's Q write is 1, W-learning's loser writes its Q and its W, 2)."""
     nets: _Nets | None = None
-    """q's nets (an output per action), hierarchical's switch (an output per agent)."""
+    """q's nets (an output per action), hierarchical's switch (an output per agent it chooses among)."""
+    program_rng: bool = False
+    """`program`: whether the problem's program takes the evaluation's rng (`_takes_rng`)."""
 
 
 def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray] | None = None) -> Learnt:
@@ -352,7 +374,7 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
             f"problem {problem.name}: method agent-hierarchy needs the problem's fixed switch (hierarchy=)"
         )
     if method in ("random", "program"):
-        return Learnt(method, q, w)
+        return Learnt(method, q, w, program_rng=method == "program" and _takes_rng(problem.program))
     if method == "q":
         nets, steps = _learn_nets(problem, env, rng, init, A)
         return Learnt(method, [], [], None, steps, steps, nets)
@@ -368,6 +390,7 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
              "w-learning-full": problem.full}.get(method, 0)  # fmt: skip
     on_full = method in ("q-table", "w-learning-full")
     updates = 0
+    remembered = []  # w-learning-full's steps, replayed once its phase is over
     for t in range(q_steps + phase):
         xs = [_index(a.senses, comps, env.x) for a in agents]
         fx = _index(full, comps, env.x) if on_full else 0
@@ -375,8 +398,8 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
         if t < q_steps:
             action = int(rng.integers(A))
         else:
-            if method == "w-learning-full":
-                k = int(np.argmax([w[i][fx] for i in range(len(agents))]))
+            if method == "w-learning-full":  # uniform random winners, as the paper's §7 collects
+                k = int(rng.integers(len(agents)))
             elif method == "collective-unhappiness":
                 k = int(np.argmin([w[i][xs[i]] for i in range(len(agents))]))
             else:
@@ -391,7 +414,10 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
             continue
         ys = [_index(a.senses, comps, s.y) for a in agents]
         signals = [float(_call(problem.name, f"agent {a.name}'s reward", a.reward, s)) for a in agents]
-        if k >= 0:  # W first: it reads Q as it stood when x was seen (as the house robot's loop does)
+        if k >= 0 and method == "w-learning-full":
+            remembered.append((fx, k, xs, ys, signals, cont))
+            updates += 1 if len(agents) > 1 else 0  # a loser writes its W, in the replays below
+        elif k >= 0:  # W first: it reads Q as it stood when x was seen (as the house robot's loop does)
             lost = [q[i][xs[i]].max() - (r[i] * signals[i] + cont * q[i][ys[i]].max()) if i != k else 0.0
                     for i in range(len(agents))]  # fmt: skip
             if method == "collective-unhappiness":  # the winner's W learns the suffering it caused (§10)
@@ -400,12 +426,17 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
             else:
                 for i in range(len(agents)):
                     if i != k:
-                        j = fx if on_full else xs[i]
-                        w[i][j] += beta * (lost[i] - w[i][j])
+                        w[i][xs[i]] += beta * (lost[i] - w[i][xs[i]])
                 updates += 1 if len(agents) > 1 else 0
         _learn_agents(q, r, xs, ys, signals, action, cont, alpha)
+    for _ in range(problem.sweeps if remembered else 0):  # w-learning-full: backward over what it saw
+        for fx, k, xs, ys, signals, cont in reversed(remembered):  # with the tables as they ended
+            for i in range(len(agents)):
+                if i != k:
+                    lost = q[i][xs[i]].max() - (r[i] * signals[i] + cont * q[i][ys[i]].max())
+                    w[i][fx] += beta * (lost - w[i][fx])
     if method == "hierarchical":  # the switch, in nets over the whole observation (§4), learnt as q's
-        nets, steps = _learn_nets(problem, env, rng, init, len(agents), q=q, r=r)
+        nets, steps = _learn_nets(problem, env, rng, init, len(problem.switch), q=q, r=r)
         return Learnt(method, q, w, None, q_steps + steps, updates + 2 * steps, nets)
     return Learnt(method, q, w, table, q_steps + phase, updates)
 
@@ -436,7 +467,8 @@ def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, q=None, r=
                 action = o
             else:
                 xs = [_index(a.senses, comps, x) for a in agents]
-                action = int(np.argmax(q[o][xs[o]]))
+                k = problem.switch[o]
+                action = int(np.argmax(q[k][xs[k]]))
             s = env.step(action)
             cont = 0.0 if s.terminated else g
             if q is not None:
@@ -462,7 +494,7 @@ def _choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random
     if m == "random":
         return int(rng.integers(n_actions)), -1, 0
     if m == "program":
-        args = (tuple(x), rng) if _takes_rng(problem.program) else (tuple(x),)
+        args = (tuple(x), rng) if learnt.program_rng else (tuple(x),)
         action = _call(problem.name, "its program", problem.program, *args)
         if not isinstance(action, int | np.integer) or not 0 <= action < n_actions:
             raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{n_actions - 1}")
@@ -484,7 +516,7 @@ def _choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random
                 f"problem {problem.name}: its hierarchy chose agent {k}; allowed are 0-{len(agents) - 1}"
             )
     elif m == "hierarchical":
-        k = int(np.argmax(learnt.nets.values(x)))
+        k = problem.switch[int(np.argmax(learnt.nets.values(x)))]
     elif m == "wq":
         k = int(np.argmax([row.max() for row in rows]))
     elif m == "w-learning":
@@ -514,9 +546,10 @@ def memory(problem: Problem, method: str, n_actions: int) -> int:
     measure for nets; q's and the switch's weights are fewer)."""
     sizes = problem.subspace_sizes()
     q, wsub, states = int(sizes.sum()) * n_actions, int(sizes.sum()), int(np.prod(problem.components))
-    n = len(problem.agents)
+    n, sw = len(problem.agents), problem.switch
+    switch = int(sizes[list(sw)].sum()) * n_actions + states * len(sw)  # the switch's agents, and its Q(x, i)
     return {"random": 0, "program": 0, "agent-hierarchy": q, "q-table": states * n_actions,
-            "q": states * n_actions, "hierarchical": q + states * n, "wq": q, "w-learning": q + wsub,
+            "q": states * n_actions, "hierarchical": switch, "wq": q, "w-learning": q + wsub,
             "w-learning-full": q + states * n, "negotiated": q, "collective-happiness": q,
             "collective-unhappiness": q + wsub}[method]  # fmt: skip
 

@@ -58,13 +58,32 @@ def hand_coded(x: tuple[int, ...], rng: np.random.Generator) -> int:
     return int(rng.integers(8))
 
 
+def agent_order(x: tuple[int, ...]) -> int:
+    """The plain hierarchy's order as a fixed switch (`agent-hierarchy`, as `wlcli.selection.agent_hierarchy`):
+    fire sensed: A_f; else a human visible: A_m if identified family, else A_s; else the bag full: A_p;
+    else A_d."""
+    if x[F] != NONE:
+        return 7
+    if x[H] != NONE:
+        return 6 if x[C] == 1 else 5
+    return 1 if x[I] == 1 else 0
+
+
 def house_problem(strengths=None, world=None) -> Problem:
     """The house robot as a Problem: `strengths` r_1..r_8 (default: W-learning's as this project knows
-    it, `wl evaluate --method w-learning`'s collection), its tuned rates and phase lengths, and the
-    world of `WorldConfig` `world` (default: the calibrated default world)."""
+    it, `wl evaluate --method w-learning`'s collection) and the world of `WorldConfig` `world` (default:
+    the calibrated default world).
+
+    Its learning is the project's tuned one where the interface has the same knob: the Q and W phases,
+    rates and starting values of W-learning's recipe (recipes/found/w-learning.toml), the nets of q's
+    (recipes/found/q.toml: hidden units, learning rate, exploration, 1,400-step trials, replays), and
+    hierarchical's switch among the five agents of §4. The interface gives its full-space learners one
+    budget, q's 100 trials x 1,400 steps, where the compiled house robot gives q-table 20 million random
+    steps and w-learning-full 30,000 steps replayed 20 times: those two are not the house robot's here."""
+    from wlcli.agents.collection import HIERARCHICAL_AGENTS
     from wlcli.experiment.plan import resolve
 
-    plan = resolve("w-learning", None, None, 0, "paper")
+    plan, nets = resolve("w-learning", None, None, 0, "paper"), resolve("q", None, None, 0, "paper").learn
     r = plan.weights if strengths is None else np.asarray(strengths, dtype=float)
     index = {name: j for j, name in enumerate(COMPONENT_NAMES)}
     agents = tuple(
@@ -87,6 +106,14 @@ def house_problem(strengths=None, world=None) -> Problem:
         q_init=lc.q_init,
         w_init=lc.w_init,
         program=hand_coded,
+        hierarchy=agent_order,
+        switch_agents=tuple(HIERARCHICAL_AGENTS),
+        full_steps=nets.trials * nets.trial_steps,
+        epsilon=nets.epsilon,
+        net_hidden=nets.hidden,
+        net_lr=nets.net_lr,
+        trial_steps=nets.trial_steps,
+        sweeps=nets.sweeps,
     )
 
 
