@@ -107,4 +107,4 @@ PROBLEM = Problem(
 if __name__ == "__main__":
     from wlcli.problems.compare import main
 
-    main(PROBLEM)
+    main(PROBLEM, spec=__file__, workers=2)  # --all: every method (about 2.5 min)

@@ -382,6 +382,8 @@ def test_the_commands_take_a_problem(tmp_path):
 
 
 def test_jobs_spread_over_processes_give_the_rows_run_in_order(tmp_path):
+    import pandas as pd
+
     good = tmp_path / "corr.py"
     good.write_text(
         f"import sys\nsys.path.insert(0, {str(ROOT / 'tests')!r})\n"
@@ -391,6 +393,11 @@ def test_jobs_spread_over_processes_give_the_rows_run_in_order(tmp_path):
     here = compare(corridor(), methods, seeds=(1, 2), episodes=3, max_steps=30)
     spread = compare(corridor(), methods, seeds=(1, 2), episodes=3, max_steps=30, workers=2, spec=str(good))
     assert here[cols].equals(spread[cols])
+    # W=Q and negotiated share one Q phase per seed in a job: the same rows as each learnt alone
+    both = compare(corridor(), ("wq", "negotiated"), seeds=(1, 2), episodes=3, max_steps=30)
+    alone = pd.concat([compare(corridor(), (m,), seeds=(k,), episodes=3, max_steps=30)
+                       for m in ("wq", "negotiated") for k in (1, 2)], ignore_index=True)  # fmt: skip
+    assert both[cols].equals(alone[cols]) and list(both.method) == ["wq", "wq", "negotiated", "negotiated"]
     with pytest.raises(ProblemError, match="made in code"):
         compare(corridor(), methods, seeds=(1,), workers=2)
     with pytest.raises(ProblemError, match="--executor 'dask'"):

@@ -58,7 +58,7 @@ def compare(
     problem.check()
     if executor not in EXECUTORS:
         raise ProblemError(f"--executor {executor!r}: allowed are {', '.join(EXECUTORS)}")
-    jobs = []
+    runs = []
     for method in methods:
         if (method == "program" and problem.program is None) or (
             method == "agent-hierarchy" and problem.hierarchy is None
@@ -67,8 +67,8 @@ def compare(
                 part = "program" if method == "program" else "hierarchy"
                 raise ProblemError(f"problem {problem.name}: method {method} needs the problem's fixed {part}")
             continue
-        jobs += [(method, k) for k in seeds]
-    if not jobs:
+        runs += [(method, k) for k in seeds]
+    if not runs:
         raise ProblemError(f"problem {problem.name}: no method to run")
     spread = executor == "ray" or workers > 1
     if spread and spec is None:
@@ -78,23 +78,36 @@ def compare(
         )
     if spread:
         spec = _same_problem(problem, spec)
-    args = [(spec, m, k, episodes, max_steps) for m, k in jobs]
-    rows = []
+    # A job: one (method, seed), or at one seed every method that reads the Q phase's tables as they
+    # stand (AS_THEY_STAND), which then shares that one Q phase.
+    jobs, grouped = [], {}
+    for method, k in runs:
+        if method in AS_THEY_STAND:
+            if k not in grouped:
+                grouped[k] = len(jobs)
+                jobs.append(((), k))
+            jobs[grouped[k]] = (jobs[grouped[k]][0] + (method,), k)
+        else:
+            jobs.append(((method,), k))
+    args = [(spec, ms, k, episodes, max_steps) for ms, k in jobs]
+    done = []
+
+    def finished(n, out):
+        done.extend(out)
+        if report is not None:
+            report(len(done), len(runs), ", ".join(f"{r['method']} seed {r['seed']}" for r in out))
+
     if not spread:
-        for n, (method, k) in enumerate(jobs):
-            rows.append(_row(problem, method, k, episodes, max_steps))
-            if report is not None:
-                report(n + 1, len(jobs), f"{method} seed {k}")
+        for n, (ms, k) in enumerate(jobs):
+            finished(n, _rows(problem, ms, k, episodes, max_steps))
     elif executor == "local":
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
         pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
         try:
-            for n, row in enumerate(pool.map(_job, *zip(*args, strict=True))):
-                rows.append(row)
-                if report is not None:
-                    report(n + 1, len(jobs), f"{row['method']} seed {row['seed']}")
+            for n, out in enumerate(pool.map(_job, *zip(*args, strict=True))):
+                finished(n, out)
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)  # one job's error ends the rest
             raise
@@ -107,27 +120,41 @@ def compare(
         refs = [remote.remote(*a) for a in args]
         try:
             for n, ref in enumerate(refs):
-                rows.append(ray.get(ref))
-                if report is not None:
-                    report(n + 1, len(jobs), f"{rows[-1]['method']} seed {rows[-1]['seed']}")
+                finished(n, ray.get(ref))
         except BaseException:
             for ref in refs:
                 ray.cancel(ref)
             raise
+    order = {run: i for i, run in enumerate(runs)}
+    rows = sorted(done, key=lambda r: order[(r["method"], r["seed"])])  # method by method, as asked
     return pd.DataFrame(rows)
 
 
-def _row(problem: Problem, method: str, k: int, episodes: int, max_steps: int) -> dict:
-    """One job: `method` learnt at seed k, scored on the episodes of seed 1000 + k."""
-    start = time.perf_counter()
-    learnt = learn(problem, method, seed=k)
-    ev = evaluate(problem, learnt, seed=1000 + k, episodes=episodes, max_steps=max_steps)
-    return {"problem": problem.name, "method": method, "seed": k, "mean_return": ev["mean_return"],
-            "lo": ev["ci95"][0], "hi": ev["ci95"][1], "seconds": time.perf_counter() - start,
-            "memory": memory(problem, method, _n_actions(problem)),
-            "learn_steps": learnt.steps, "learn_updates_per_step": learnt.updates / max(1, learnt.steps),
-            "rounds_per_step": ev["rounds_per_step"],
-            **{f"wins_{name}": v for name, v in ev["win_share"].items()}}  # fmt: skip
+AS_THEY_STAND = ("agent-hierarchy", "wq", "negotiated", "collective-happiness")
+"""The methods whose learning is the Q phase alone: at one seed their tables are the same, bit for bit."""
+
+
+def _rows(problem: Problem, methods: tuple[str, ...], k: int, episodes: int, max_steps: int) -> list[dict]:
+    """One job: each of `methods` learnt at seed k (one Q phase for them all when there are several:
+    they are in AS_THEY_STAND) and scored on the episodes of seed 1000 + k."""
+    import dataclasses
+
+    out, base = [], None
+    for method in methods:
+        start = time.perf_counter()
+        if len(methods) > 1:
+            base = base or learn(problem, method, seed=k)
+            learnt = dataclasses.replace(base, method=method)
+        else:
+            learnt = learn(problem, method, seed=k)
+        ev = evaluate(problem, learnt, seed=1000 + k, episodes=episodes, max_steps=max_steps)
+        out.append({"problem": problem.name, "method": method, "seed": k, "mean_return": ev["mean_return"],
+                    "lo": ev["ci95"][0], "hi": ev["ci95"][1], "seconds": time.perf_counter() - start,
+                    "memory": memory(problem, method, _n_actions(problem)),
+                    "learn_steps": learnt.steps, "learn_updates_per_step": learnt.updates / max(1, learnt.steps),
+                    "rounds_per_step": ev["rounds_per_step"],
+                    **{f"wins_{name}": v for name, v in ev["win_share"].items()}})  # fmt: skip
+    return out
 
 
 def _same_problem(problem: Problem, spec: str) -> str:
@@ -155,11 +182,11 @@ def _same_problem(problem: Problem, spec: str) -> str:
     return spec
 
 
-def _job(spec: str, method: str, k: int, episodes: int, max_steps: int) -> dict:
-    """A job in a worker: the problem built from its `--problem` name, then `_row`."""
+def _job(spec: str, methods: tuple[str, ...], k: int, episodes: int, max_steps: int) -> list[dict]:
+    """A job in a worker: the problem built from its `--problem` name, then `_rows`."""
     from wlcli.problems.registry import resolve
 
-    return _row(resolve(spec), method, k, episodes, max_steps)
+    return _rows(resolve(spec), methods, k, episodes, max_steps)
 
 
 def _n_actions(problem: Problem) -> int:
@@ -278,10 +305,32 @@ def write_tables(
     return tidy, text
 
 
-def main(problem: Problem, argv: list[str] | None = None) -> None:
-    """Run every method on the problem and print the table; a bad problem is one line and exit 2."""
+QUICK = (
+    "random",
+    "program",
+    "q-table",
+    "wq",
+    "w-learning",
+    "negotiated",
+    "collective-happiness",
+    "collective-unhappiness",
+)
+"""The methods `main` runs unless given `--all`: the references and the arbiters over subspaces, which
+learn from the Q phase alone or a short W phase (the full-space learners take most of the time)."""
+
+
+def main(problem: Problem, argv: list[str] | None = None, spec: str | None = None, workers: int = 1) -> None:
+    """Run the `QUICK` methods on the problem (every method with `--all`) at learning seeds 1 and 2 and
+    print the table; a bad problem is one line and exit 2. `spec` and `workers`: as `compare`'s (the
+    problem's file, to spread its jobs over processes)."""
+    argv = sys.argv[1:] if argv is None else argv
+    unknown = [a for a in argv if a != "--all"]
+    if unknown:
+        print(f"error: {unknown[0]}: allowed is --all (every method, not only {', '.join(QUICK)})", file=sys.stderr)
+        raise SystemExit(2)
     try:
-        tidy = compare(problem, max_steps=problem.episode_steps)
+        methods = METHODS if "--all" in argv else QUICK
+        tidy = compare(problem, methods, max_steps=problem.episode_steps, spec=spec, workers=workers)
     except WlError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
