@@ -402,3 +402,15 @@ def test_jobs_spread_over_processes_give_the_rows_run_in_order(tmp_path):
         compare(corridor(), methods, seeds=(1,), workers=2)
     with pytest.raises(ProblemError, match="--executor 'dask'"):
         compare(corridor(), methods, seeds=(1,), executor="dask")
+
+
+def test_the_problem_benchmark_times_the_env_and_both_loops():
+    from wlcli.problems.bench import bench_problem
+
+    out = bench_problem(corridor(), steps=300, repeats=2)
+    assert out["problem"] == "corridor" and out["steps"] == 300 and out["repeats"] == 2
+    rates = [out[k] for k in ("env_steps_per_s", "q_phase_steps_per_s", "held_out_steps_per_s")]
+    assert all(np.isfinite(v) and v > 0 for v in rates)
+    assert out["q_phase_over_env"] == pytest.approx(out["q_phase_steps_per_s"] / out["env_steps_per_s"])
+    r = CliRunner().invoke(app, ["bench", "--problem", "chess"])
+    assert r.exit_code == 2 and "--problem chess" in r.output

@@ -34,9 +34,19 @@ def bench(
         "or recipe file, by stage.",
     ),
     population: int = typer.Option(60, min=2, help="With --generation: collections in the generation (paper: 60)."),
+    problem: str = typer.Option(
+        None,
+        "--problem",
+        help="Instead, time the problem interface's Python loops on this problem (ant, house, or a problem "
+        "file): its env's step, the Q phase and held-out greedy steps (wlcli/problems/bench.py).",
+    ),
 ) -> None:
     """World-steps per second with random actions, full sensing and rewards, at several batch sizes."""
     from wlcli.experiment import bench as core
+
+    if problem is not None:
+        _problem(core, problem, repeats, json_out)
+        return
 
     if profile is not None:
         summary = core.read_profile(profile)
@@ -148,3 +158,25 @@ def _generation(core, name: str, population: int, json_out: bool) -> None:
     stages = {**row.stages, "other": max(0.0, row.seconds - sum(row.stages.values()))}
     title = f"One paper-scale generation of {row.method}: {row.population} collections, {row.seconds:.1f} s"
     _stage_table(title, [(k, v, v / row.seconds) for k, v in sorted(stages.items(), key=lambda kv: -kv[1])])
+
+
+def _problem(core, name: str, repeats: int, json_out: bool) -> None:
+    from wlcli.problems.bench import bench_problem
+    from wlcli.problems.house import house_problem
+    from wlcli.problems.registry import resolve
+
+    found = house_problem() if name == "house" else resolve(name)  # house: its Python problem
+    with console.status(f"timing {found.name}'s Python loops ({repeats} repeats)"):
+        out = bench_problem(found, repeats=repeats)
+    out["machine"] = core.machine()
+    if json_out:
+        typer.echo(json.dumps(out))
+        return
+    table = Table(title=f"{found.name}: the problem interface's Python loops, steps per second (median of {repeats})")
+    for col in ("env's own step", "Q phase", "held-out greedy", "Q phase / env", "held out / env"):
+        table.add_column(col, justify="right")
+    table.add_row(f"{out['env_steps_per_s']:,.0f}", f"{out['q_phase_steps_per_s']:,.0f}",
+                  f"{out['held_out_steps_per_s']:,.0f}", f"{out['q_phase_over_env']:.2f}",
+                  f"{out['held_out_over_env']:.2f}")  # fmt: skip
+    console.print(table)
+    console.print(f"[dim]{out['machine']}[/]")
