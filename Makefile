@@ -172,7 +172,7 @@ crowd: install
 
 # Ant World (issue 25, docs/antworld.md): every method of wlcli.problems on it, 5 learnings each
 # (results/tables/ant_world.{md,csv}, about 3 min on 2 processes), then the arbiters' strengths searched at the
-# same seeds (results/tables/ant_world_searched.{md,csv}, about 6 min on 2 cores).
+# same seeds (results/tables/ant_world_searched.{md,csv}, about 4.6 min on 2 cores).
 ant: install
 	$(BIN)/python docs/ant_table.py
 	$(BIN)/python docs/ant_search.py

@@ -4,7 +4,7 @@ W-learning and Max Collective Happiness, `wlcli.problems.search.search_strengths
 set strengths of results/tables/ant_world.csv and the plain program.
 
 Writes results/tables/ant_world_searched.{md,csv}. Run: .venv/bin/python docs/ant_search.py
-(two processes; about 6 min on 2 cores)
+(two processes; about 4.6 min on 2 cores)
 """
 
 from __future__ import annotations
