@@ -414,3 +414,19 @@ def test_the_problem_benchmark_times_the_env_and_both_loops():
     assert out["q_phase_over_env"] == pytest.approx(out["q_phase_steps_per_s"] / out["env_steps_per_s"])
     r = CliRunner().invoke(app, ["bench", "--problem", "chess"])
     assert r.exit_code == 2 and "--problem chess" in r.output
+
+
+def test_wl_methods_lists_a_problems_methods_and_what_each_needs(tmp_path):
+    good = tmp_path / "corr.py"
+    good.write_text(
+        f"import sys\nsys.path.insert(0, {str(ROOT / 'tests')!r})\n"
+        "from test_problems import corridor\nPROBLEM = corridor(hierarchy=None)\n"
+    )
+    r = CliRunner().invoke(app, ["methods", "--problem", str(good)], env={"COLUMNS": "200"})
+    assert r.exit_code == 0, r.output
+    assert all(m in r.output for m in METHODS)
+    line = next(x for x in r.output.splitlines() if "agent-hierarchy" in x)
+    assert "no: the problem gives no hierarchy" in line  # corridor(hierarchy=None) lacks the fixed switch
+    assert "Min Collective Unhappiness" in r.output and "left (senses (0,), r 1)" in r.output
+    r = CliRunner().invoke(app, ["methods", "--problem", str(good), "--world", "open"])
+    assert r.exit_code == 2 and "--world: a house robot option" in r.output
