@@ -139,7 +139,7 @@ def _rows(problem: Problem, methods: tuple[str, ...], k: int, episodes: int, max
     they are in AS_THEY_STAND) and scored on the episodes of seed 1000 + k."""
     import dataclasses
 
-    out, base = [], None
+    out, base, n_actions = [], None, _n_actions(problem)
     for method in methods:
         start = time.perf_counter()
         if len(methods) > 1:
@@ -150,7 +150,7 @@ def _rows(problem: Problem, methods: tuple[str, ...], k: int, episodes: int, max
         ev = evaluate(problem, learnt, seed=1000 + k, episodes=episodes, max_steps=max_steps)
         out.append({"problem": problem.name, "method": method, "seed": k, "mean_return": ev["mean_return"],
                     "lo": ev["ci95"][0], "hi": ev["ci95"][1], "seconds": time.perf_counter() - start,
-                    "memory": memory(problem, method, _n_actions(problem)),
+                    "memory": memory(problem, method, n_actions),
                     "learn_steps": learnt.steps, "learn_updates_per_step": learnt.updates / max(1, learnt.steps),
                     "rounds_per_step": ev["rounds_per_step"],
                     **{f"wins_{name}": v for name, v in ev["win_share"].items()}})  # fmt: skip
