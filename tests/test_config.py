@@ -57,8 +57,8 @@ def test_probability_bounds_are_allowed(name, value):
 
 # --- the grid against its doors and walls ------------------------------------------------------
 def test_grid_below_5():
-    raises(["world.height", "at least 5"], height=4, wall_length_max=2)
-    raises(["world.width", "at least 5"], width=3, wall_length_max=1)
+    raises(["world.height", "5 to 1024"], height=4, wall_length_max=2)
+    raises(["world.width", "5 to 1024"], width=3, wall_length_max=1)
 
 
 def test_more_doors_than_the_ring_holds():

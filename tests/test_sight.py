@@ -64,3 +64,25 @@ def test_a_sight_path_holds_exactly_the_cells_between():
     assert on(off_index[3 - 1, 3 + 1]) == set()  # a neighbour: nothing between
     assert on(off_index[3 + 1, 3 + 2]) == {off_index[3, 4]}  # the corner tie keeps the animat's row (docs/engine.md)
     assert on(0) == set()
+
+
+def test_row_of_divides_exactly_for_every_allowed_width():
+    """The step's row arithmetic (a multiply and a shift) is floor division for every width the
+    config allows and every cell of the largest grid: all cells for a few widths, both ends of the
+    range and a random sample for the rest."""
+    rng = np.random.default_rng(0)
+    for width in range(5, 1025):
+        top = 1024 * width  # cells of a 1024-row grid
+        if width in (5, 16, 17, 1000, 1023, 1024):
+            cells = np.arange(top, dtype=np.int64)
+        else:
+            cells = np.concatenate([np.arange(4 * width), np.arange(top - 4 * width, top), rng.integers(0, top, 2000)])
+        got = (cells * K.row_magic(width)) >> K.ROW_SHIFT
+        assert np.array_equal(got, cells // width), width
+
+
+def test_a_grid_wider_than_the_row_arithmetic_is_refused():
+    from wlcli.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="width"):
+        WorldConfig(width=1025).validate()

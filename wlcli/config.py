@@ -102,8 +102,8 @@ class WorldConfig:
         for name in ("p_enter", "p_family", "p_path", "p_dirt", "p_ignite", "p_grow", "action_noise"):
             value = getattr(self, name)
             _check(0.0 <= value <= 1.0, name, value, "a probability in [0, 1]")
-        _check(self.height >= 5, "height", self.height, "at least 5")
-        _check(self.width >= 5, "width", self.width, "at least 5")
+        _check(5 <= self.height <= 1024, "height", self.height, "5 to 1024")
+        _check(5 <= self.width <= 1024, "width", self.width, "5 to 1024 (the step's row arithmetic)")
         ring_cells = 2 * (self.height - 2) + 2 * (self.width - 2)
         _check(self.doors_min >= 2, "doors_min", self.doors_min, "at least 2 (a human leaves by another door)")
         _check(

@@ -40,7 +40,7 @@ Params = namedtuple(
     "Params",
     "height width doors_min doors_max internal_walls wall_length_min wall_length_max initial_dirt "
     "bag_capacity p_enter p_family p_path p_dirt p_ignite p_grow large_fire vision_radius "
-    "smoke_radius id_distance house_attempts action_noise wall_slide burn_after code_radius",
+    "smoke_radius id_distance house_attempts action_noise wall_slide burn_after code_radius row_magic",
 )
 """The scalars of a WorldConfig, as the kernels read them."""
 
@@ -153,6 +153,7 @@ def make_params(config: WorldConfig) -> Params:
     """Kernel parameters from a config."""
     values = {f.name: getattr(config, f.name) for f in fields(config) if f.name in Params._fields}
     values["code_radius"] = max(config.vision_radius, config.smoke_radius)
+    values["row_magic"] = K.row_magic(config.width)
     for name in ("p_enter", "p_family", "p_path", "p_dirt", "p_ignite", "p_grow", "action_noise"):
         values[name] = float(values[name])
     values["wall_slide"] = bool(values["wall_slide"])  # one compiled signature whatever the user typed

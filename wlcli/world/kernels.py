@@ -104,6 +104,30 @@ def rand_int(rng, b, n):
 
 
 # --- geometry ---------------------------------------------------------------------------
+ROW_SHIFT = 40
+"""`row_of` divides by the width as a multiply and a shift: exact for cells and widths below 2**20."""
+
+
+def row_magic(width: int) -> int:
+    """ceil(2**ROW_SHIFT / width): the multiplier of `row_of` (Params.row_magic)."""
+    return -(-(1 << ROW_SHIFT) // width)
+
+
+@njit(cache=True, inline="always")
+def row_of(cell, prm):
+    """cell // width for 0 <= cell < 2**20, without a division (a step divided ~30 times, a third
+    of its time). With m = ceil(2**40 / width), cell * m / 2**40 exceeds cell / width by less than
+    cell / 2**40 < 1 / width, so its floor is the quotient's."""
+    return (cell * prm.row_magic) >> ROW_SHIFT
+
+
+@njit(cache=True, inline="always")
+def row_col(cell, prm):
+    """(cell // width, cell % width) by `row_of`."""
+    r = row_of(cell, prm)
+    return r, cell - r * prm.width
+
+
 def direction_code(dr: int, dc: int) -> int:
     """Compass sector 0-7 of the offset (45° sectors centred on N, NE, ..., NW), 8 for (0, 0)."""
     if dr == 0 and dc == 0:
@@ -436,11 +460,12 @@ def start_state(b, w, prm):
 @njit(cache=True, inline="always")
 def _human_visible(w, b, prm, off_index, animat, pos):
     """Whether a human at `pos` is visible from the animat's cell (radius and sight line)."""
-    width = prm.width
     if pos == animat:
         return True
-    dr = pos // width - animat // width
-    dc = pos % width - animat % width
+    pr, pc = row_col(pos, prm)
+    ar, ac = row_col(animat, prm)
+    dr = pr - ar
+    dc = pc - ac
     radius = prm.vision_radius
     if abs(dr) > radius or abs(dc) > radius:
         return False
@@ -459,8 +484,7 @@ def _move_humans(b, w, prm, events):
             continue
         pos = w.hum[b, s, H_POS]
         target = w.hum[b, s, H_TARGET]
-        r = pos // width
-        c = pos % width
+        r, c = row_col(pos, prm)
         nxt = pos
         if rand_float(w.rng, b) < prm.p_path:
             best = w.door_dist[b, target, pos]
@@ -549,8 +573,9 @@ def _fire(b, w, prm):
     if n_fire > 0 and rand_float(w.rng, b) < prm.p_grow:
         src = w.fire_list[b, rand_int(w.rng, b, n_fire)]
         a = rand_int(w.rng, b, 8)
-        rr = src // width + DR[a]
-        cc = src % width + DC[a]
+        sr, sc = row_col(src, prm)
+        rr = sr + DR[a]
+        cc = sc + DC[a]
         if 0 <= rr < height and 0 <= cc < width:
             dst = rr * width + cc
             if not (w.cells[b, dst] & (WALL | FIRE)):
@@ -564,8 +589,7 @@ def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
     """Step 7 of SPEC §2: write world b's state x = (d, i, p, w, h, c, f, w_f) into obs[b]."""
     width = prm.width
     animat = w.ws[b, WS_ANIMAT]
-    ar = animat // width
-    ac = animat % width
+    ar, ac = row_col(animat, prm)
     code_r = prm.code_radius
     # d: nearest visible dirt, scanning offsets nearest first.
     d = NONE_VISIBLE
@@ -588,8 +612,9 @@ def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
         pos = w.hum[b, s, H_POS]
         if not _human_visible(w, b, prm, off_index, animat, pos):
             continue
-        dr = pos // width - ar
-        dc = pos % width - ac
+        pr, pc = row_col(pos, prm)
+        dr = pr - ar
+        dc = pc - ac
         d2 = dr * dr + dc * dc
         if d2 < best_d2 or (d2 == best_d2 and pos < best_cell):
             best_d2 = d2
@@ -604,8 +629,9 @@ def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
     f = NONE_VISIBLE
     for j in range(w.ws[b, WS_FIRE_N]):
         cell = w.fire_list[b, j]
-        dr = cell // width - ar
-        dc = cell % width - ac
+        fr, fc = row_col(cell, prm)
+        dr = fr - ar
+        dc = fc - ac
         if abs(dr) > prm.smoke_radius or abs(dc) > prm.smoke_radius:
             continue
         d2 = dr * dr + dc * dc
@@ -616,7 +642,8 @@ def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
     obs[b, S_F] = f
     wf = 0
     if f != NONE_VISIBLE and best_cell != animat:
-        if not clear_line(w.cells, b, width, ar, ac, best_cell // width, best_cell % width):
+        br, bc = row_col(best_cell, prm)
+        if not clear_line(w.cells, b, width, ar, ac, br, bc):
             wf = 1
     obs[b, S_WF] = wf
 
@@ -647,8 +674,7 @@ def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, even
     start = w.ws[b, WS_ANIMAT]
     animat = start
     if action < STAY:
-        r0 = start // width
-        c0 = start % width
+        r0, c0 = row_col(start, prm)
         rr = r0 + DR[action]
         cc = c0 + DC[action]
         if _free(w.cells, b, height, width, rr, cc):
@@ -672,6 +698,7 @@ def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, even
         events[b, E_STAYED] = 1
     w.ws[b, WS_ANIMAT] = animat
     w.ws[b, WS_LAST_ACTION] = chosen
+    ar, ac = row_col(animat, prm)  # where it stands for the rest of the step (4 and 6)
     # 2. Its effects: dirt, fire, plug.
     flags = w.cells[b, animat]
     if (flags & DIRT) and w.ws[b, WS_BAG] < prm.bag_capacity:
@@ -701,7 +728,8 @@ def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, even
     for s in range(w.hum.shape[1]):
         if w.hum[b, s, H_PRESENT] and not w.hum[b, s, H_IDENT]:
             pos = w.hum[b, s, H_POS]
-            near = max(abs(pos // width - animat // width), abs(pos % width - animat % width)) <= prm.id_distance
+            pr, pc = row_col(pos, prm)
+            near = max(abs(pr - ar), abs(pc - ac)) <= prm.id_distance
             if near and _human_visible(w, b, prm, off_index, animat, pos):
                 w.hum[b, s, H_IDENT] = 1
                 events[b, E_MADE_ID] += 1
@@ -728,7 +756,8 @@ def step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, even
         pos = w.hum[b, s, H_POS]
         if not w.hum[b, s, H_FAMILY] and not _human_visible(w, b, prm, off_index, animat, pos):
             events[b, E_STRANGER_UNSEEN] = 1
-        here = max(abs(pos // width - animat // width), abs(pos % width - animat % width)) <= 1
+        pr, pc = row_col(pos, prm)
+        here = max(abs(pr - ar), abs(pc - ac)) <= 1
         if here and w.hum[b, s, H_FAMILY] and w.hum[b, s, H_IDENT]:
             events[b, E_FAMILY_HERE] = 1
     if obs[b, S_C] == 2:
