@@ -156,3 +156,61 @@ def test_the_opportunism_probe_runs_small():
         opportunism_probe(resolve("random", None, None, 2, "quick"), houses=1, steps=20)["goal_switches_per_100"]
         is None
     )
+
+
+def test_the_q_phase_probe_changes_one_setting_and_its_recipe_row_is_a_separate_evaluation():
+    import pandas as pd
+
+    from wlcli.errors import WlError
+    from wlcli.experiment.pipeline import score_plan
+    from wlcli.experiment.plan import resolve
+    from wlcli.experiment.probes import Q_PHASE_VARIANTS, q_phase_probe, q_phase_summary
+
+    sets = ["evaluate.steps=600", "evaluate.houses=3", "evaluate.repeats=2", "learn.q_steps=4000"]
+    record = q_phase_probe(["agent-hierarchy", "wq"], [2], "quick", sets)
+    s = pd.DataFrame(record["scores"]).set_index(["method", "variant"])
+    assert len(s) == 2 * len(Q_PHASE_VARIANTS)
+    for method in ("agent-hierarchy", "wq"):
+        base = resolve(method, None, None, 2, "quick", sets=sets)
+        recipe = s.loc[(method, "the recipe's")]
+        # the recipe's row is `wl evaluate`'s score of the same plan
+        assert recipe.score == pytest.approx(score_plan(base)["score_per_100"], abs=1e-12)
+        assert (recipe.q_steps, recipe.alpha, recipe.q_init) == (4000, base.learn.alpha, base.learn.q_init)
+        # each variant changes the one setting it names, from the recipe's
+        assert s.loc[(method, "a quarter as long"), ["q_steps", "alpha"]].tolist() == [1000, base.learn.alpha]
+        assert s.loc[(method, "5 x as long"), "q_steps"] == 20000
+        assert s.loc[(method, "rate / 4"), "alpha"] == pytest.approx(base.learn.alpha / 4)
+        assert s.loc[(method, "rate x 4"), ["q_steps", "alpha"]].tolist() == [4000, min(1.0, 4 * base.learn.alpha)]
+        assert s.loc[(method, "no starting noise"), ["q_steps", "q_init"]].tolist() == [4000, 0.0]
+    # a different Q phase learns different tables: not every variant scores alike
+    assert s.score.nunique() > 2
+    agents = pd.DataFrame(record["agents"])
+    assert len(agents) == 2 * len(Q_PHASE_VARIANTS) * 7  # 5 agents, 7 cases
+    rows = q_phase_summary(record)
+    for r in rows:
+        own = s.loc[(r["method"], r["variant"]), "score"]
+        assert r["diff"] == pytest.approx(own - s.loc[(r["method"], "the recipe's"), "score"])
+        assert r["fire_wall_states"] == 8
+    assert [r["variant"] for r in rows[: len(Q_PHASE_VARIANTS)]] == [v for v, _ in Q_PHASE_VARIANTS]
+    with pytest.raises(WlError, match="no agents' tables"):
+        q_phase_probe(["hand-coded"], [2], "quick", sets)
+
+
+def test_wl_probe_q_phase_writes_its_tables_and_refuses_unknown_methods(tmp_path):
+    import pandas as pd
+    from typer.testing import CliRunner
+
+    from wlcli.cli import app
+
+    runner = CliRunner()
+    base = ["probe", "q-phase", "--scale", "quick", "--seeds", "3", "--set", "evaluate.steps=300"]
+    base += ["--set", "evaluate.houses=2", "--set", "evaluate.repeats=2", "--set", "learn.q_steps=2000"]
+    result = runner.invoke(app, [*base, "--methods", "wq", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    scores = pd.read_csv(tmp_path / "q_phase_scores.csv")
+    assert set(scores.method) == {"wq"} and set(scores.seed) == {3} and len(scores) == 6
+    md = (tmp_path / "q_phase.md").read_text()
+    assert md.count("\n| wq |") == 6 and "2 repetitions of 300 steps over 2 houses" in md
+    for bad, says in (("nope", "unknown nope"), ("hand-coded", "no agents' tables")):
+        out = runner.invoke(app, [*base, "--methods", bad])
+        assert out.exit_code == 2 and says in out.output and "Traceback" not in out.output

@@ -136,6 +136,85 @@ def switch(
     _save(out, "switch", {"seed": seed, "config": plan.to_dict(), **record})
 
 
+@probe_app.command("q-phase")
+def q_phase(
+    methods: str = typer.Option(
+        "agent-hierarchy,wq,w-learning,negotiated,collective-happiness",
+        "--methods",
+        help="Methods built on the agents, comma-separated, each with its own recipe and found strengths.",
+    ),
+    seeds: str = typer.Option("1,2,3", "--seeds", help="Learning seeds, e.g. 1,2,3 or 1-5."),
+    scale: str = options.SCALE,
+    sets: list[str] = options.SET,
+    world: str = options.WORLD,
+    out: Path = typer.Option(None, "--out", help="Also write the tables here (FOLDER/q_phase*.{csv,md,json})."),
+) -> None:
+    """What the Q phase (length, rate, starting noise) does to the agents and every method on them."""
+    import pandas as pd
+
+    from wlcli.cli.curve import parse_seeds
+    from wlcli.cli.progress import job_progress
+    from wlcli.errors import WlError
+    from wlcli.experiment.probes import Q_PHASE_VARIANTS, q_phase_probe, q_phase_summary
+    from wlcli.results.store import write_text_atomic
+    from wlcli.selection.registry import METHODS
+
+    names = [m.strip() for m in methods.split(",") if m.strip()]
+    unknown = [m for m in names if m not in METHODS]
+    if not names or unknown:
+        raise WlError(f"--methods {methods!r}: unknown {', '.join(unknown) or 'none given'}; see `wl methods`")
+    seed_list = parse_seeds(seeds)
+    with job_progress() as progress:
+        task = progress.add_task("q-phase probe", total=len(names) * len(seed_list) * len(Q_PHASE_VARIANTS), info="")
+        record = q_phase_probe(names, seed_list, scale, sets, world, tick=lambda: progress.advance(task))
+    rows = q_phase_summary(record)
+    md = q_phase_markdown(rows, seed_list, world or "default", record["protocol"])
+    table = Table(title=f"the Q phase's settings (seeds {seeds}, each from the method's recipe)")
+    for col in ("method", "Q phase", "mean score", "minus the recipe's", "higher in", "A_f straight through a wall"):
+        table.add_column(col, justify="right")
+    for r in rows:
+        table.add_row(
+            r["method"],
+            r["variant"],
+            f"{r['mean']:.2f}",
+            f"{r['diff']:+.2f}",
+            f"{r['higher']} of {r['seeds']}",
+            f"{r['fire_wall_straight']} of {r['fire_wall_states']}",
+        )
+    console.print(table)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(out / "q_phase_scores.csv", pd.DataFrame(record["scores"]).to_csv(index=False))
+        write_text_atomic(out / "q_phase_agents.csv", pd.DataFrame(record["agents"]).to_csv(index=False))
+        write_text_atomic(out / "q_phase.md", md)
+        write_text_atomic(
+            out / "q_phase.json",
+            json.dumps({"world": world or "default", "scale": scale, "sets": sets, **record}, indent=2),
+        )
+        console.print(f"[dim]{out}/q_phase.md, q_phase_scores.csv, q_phase_agents.csv, q_phase.json[/]")
+
+
+def q_phase_markdown(rows: list[dict], seeds: list[int], world: str, protocol: dict) -> str:
+    """The q-phase probe's summary as a Markdown table."""
+    lines = [
+        f"# The Q phase's settings, world {world}, seeds {', '.join(map(str, seeds))}",
+        "",
+        "Each method learnt with its own recipe, one Q-phase setting changed, and scored on "
+        f"{protocol['repeats']} repetitions of {protocol['steps']} steps over {protocol['houses']} houses;",
+        "a variant meets the same houses as the recipe's Q phase at the same seed, so the difference is",
+        "paired. Made by `wl probe q-phase` (docs/neural.md).",
+        "",
+        "| method | Q phase | mean score | minus the recipe's | higher in | A_f straight toward smoke through a wall |",
+        "| --- | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['method']} | {r['variant']} | {r['mean']:.2f} | {r['diff']:+.2f} | {r['higher']} of {r['seeds']} "
+            f"| {r['fire_wall_straight']} of {r['fire_wall_states']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 @probe_app.command("opportunism")
 def opportunism(
     method: str = options.METHOD,

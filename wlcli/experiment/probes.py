@@ -251,6 +251,95 @@ def switch_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: float
     return out
 
 
+Q_PHASE_VARIANTS: tuple[tuple[str, object], ...] = (
+    ("the recipe's", lambda L: {}),
+    ("a quarter as long", lambda L: {"q_steps": max(1000, L.q_steps // 4)}),
+    ("5 x as long", lambda L: {"q_steps": L.q_steps * 5}),
+    ("rate / 4", lambda L: {"alpha": L.alpha / 4}),
+    ("rate x 4", lambda L: {"alpha": min(1.0, L.alpha * 4)}),
+    ("no starting noise", lambda L: {"q_init": 0.0}),
+)
+"""The Q phase's settings the q-phase probe varies, each from the method's own recipe (issue 21):
+its length, its learning rate, the noise the tables start with. Its actions stay uniform random:
+that is the Q phase as every agent-based method learns it."""
+
+Q_PHASE_METHODS = ("agent-hierarchy", "wq", "w-learning", "negotiated", "collective-happiness")
+"""The methods built on the agents' Q tables that the probe scores by default (each with its own
+recipe and the strengths its committed search found)."""
+
+
+def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, world: str | None = None, tick=None) -> dict:
+    """What the Q phase does to the agents and to every method built on them (issue 21).
+
+    For each method, seed and variant of `Q_PHASE_VARIANTS`: the method's collection is learnt with
+    that Q phase and scored by the plan's protocol (a variant meets the same houses and draws as the
+    recipe's at the same seed, so the differences are paired), and its agents' greedy actions are
+    compared with the straight moves (`compare_agents`). Returns {"scores": [...], "agents": [...]},
+    one row per (method, variant, seed), and per case of the agents' comparison.
+    """
+    from wlcli.experiment.pipeline import score_plan
+    from wlcli.experiment.plan import resolve
+
+    scores, agents = [], []
+    for name in methods:
+        for seed in seeds:
+            base = resolve(name, None, None, seed, scale, sets=list(sets or []), world=world)
+            if not base.method.uses_q:
+                raise WlError(f"--methods {name}: it has no agents' tables; give methods built on the agents")
+            for variant, change in Q_PHASE_VARIANTS:
+                plan = replace(base, learn=replace(base.learn, **change(base.learn)))
+                learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
+                s = score_plan(plan, learnt)
+                L = plan.learn
+                key = {"method": name, "variant": variant, "seed": seed}
+                scores.append(
+                    {**key, "q_steps": L.q_steps, "alpha": L.alpha, "q_init": L.q_init, "score": s["score_per_100"]}
+                    | {"ci_low": s["ci95"][0], "ci_high": s["ci95"][1], "stuck_rate": s["stuck_rate"]}
+                )
+                for r in compare_agents(learnt.q[0]):
+                    agents.append(
+                        {**key, "agent": r.agent, "case": r.case, "states": r.states}
+                        | {"straight": r.straight, "within_45": r.within_45}
+                    )
+                if tick is not None:
+                    tick()
+    protocol = {"repeats": plan.protocol.repeats, "houses": plan.protocol.houses, "steps": plan.protocol.steps}
+    return {"methods": list(methods), "seeds": list(seeds), "protocol": protocol, "scores": scores, "agents": agents}
+
+
+def q_phase_summary(record: dict) -> list[dict]:
+    """Per method and variant: the mean score over seeds, its paired difference from the recipe's Q
+    phase (mean, and in how many seeds the variant scored higher), and A_f's straight moves toward
+    smoke through a wall (of 8 states, summed over seeds)."""
+    import pandas as pd
+
+    s = pd.DataFrame(record["scores"])
+    a = pd.DataFrame(record["agents"])
+    recipe = s[s.variant == Q_PHASE_VARIANTS[0][0]].set_index(["method", "seed"]).score
+    s["diff"] = s.score - recipe.reindex(pd.MultiIndex.from_frame(s[["method", "seed"]])).to_numpy()
+    wall = a[(a.agent == "A_f") & (a.case == "through a wall")]
+    out = []
+    order = [v for v, _ in Q_PHASE_VARIANTS]
+    for (method, variant), g in s.groupby(["method", "variant"], sort=False):
+        w = wall[(wall.method == method) & (wall.variant == variant)]
+        out.append(
+            {
+                "method": method,
+                "variant": variant,
+                "seeds": int(len(g)),
+                "mean": float(g.score.mean()),
+                "diff": float(g["diff"].mean()),
+                "higher": int((g["diff"] > 0).sum()),
+                "fire_wall_straight": int(w.straight.sum()),
+                "fire_wall_states": int(w.states.sum()),
+                "stuck_rate": float(g.stuck_rate.mean()),
+            }
+        )
+    methods = list(dict.fromkeys(s.method))
+    out.sort(key=lambda r: (methods.index(r["method"]), order.index(r["variant"])))
+    return out
+
+
 OPPORTUNISM_MARGIN = 0.1
 """[ours] An action serves an agent when its Q there is within this share of the agent's range of
 Q over the actions (max - min in its state) of its best (issue 24)."""
