@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -100,7 +100,8 @@ map: install
 
 # The probes of the nets (issue 21, docs/neural.md): the procedure's variants as learning curves of
 # q and hierarchical, from their recipes as they stood before the replay was tuned
-# (recipes/probes/*-issue13.toml), the agents' greedy moves, the switch four ways, and the nets' capacity.
+# (recipes/probes/*-issue13.toml), the agents' greedy moves, the switch four ways, the nets' capacity,
+# and what the Q phase's settings do to the agents and to the methods built on them (`probe-q-phase` alone).
 PROBE_DIR := results/probes
 probes: install
 	for v in "paper:" "sweeps-5:--set learn.sweeps=5" "sweeps-1:--set learn.sweeps=1" "frozen:--set learn.frozen_targets=true" \
@@ -115,7 +116,11 @@ probes: install
 	for k in 1 2 3 4 5; do $(BIN)/wl probe switch --seed $$k --set evaluate.repeats=20 --out $(PROBE_DIR)/switch/seed-$$k || exit 1; done
 	for h in 10 20 80; do $(BIN)/wl probe capacity --seed 1 --set learn.hidden=$$h --set evaluate.repeats=20 \
 		--out $(PROBE_DIR)/capacity-hidden$$h || exit 1; done
+	$(MAKE) probe-q-phase
 	$(BIN)/python docs/probe_table.py
+
+probe-q-phase: install
+	$(BIN)/wl probe q-phase --seeds 1-3 --set evaluate.repeats=20 --out $(PROBE_DIR)/q-phase
 
 # The peer row (issue 21, docs/neural.md): Stable-Baselines3's DQN at its defaults, trained on
 # wl/HouseRobot-v0 with q's experience (140,000 interactions) and gamma 0.6, scored on the houses

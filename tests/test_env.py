@@ -79,8 +79,17 @@ def test_register_envs_twice_is_quiet(no_warnings):
 def test_invalid_action_is_refused():
     env = HouseRobotEnv()
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="0..8"):
-        env.step(9)
+    for bad in (9, -1, 3.0, "3", np.int64(9)):
+        with pytest.raises(ValueError, match="0..8"):
+            env.step(bad)
+    # Python ints take a fast check, numpy integers gym's own; both step alike
+    a, b = HouseRobotEnv(), HouseRobotEnv()
+    a.reset(seed=3), b.reset(seed=3)
+    for t in range(50):
+        oa, ra, *_, ia = a.step(t % 9)
+        ob, rb, *_, ib = b.step(np.int64(t % 9))
+        assert (oa == ob).all() and ra == rb and ia == ib
+        assert all(type(v) is int for v in ia.values())
 
 
 # --- the vector env -----------------------------------------------------------------------

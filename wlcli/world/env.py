@@ -50,8 +50,8 @@ def _check_render_mode(render_mode: str | None) -> str | None:
 
 
 def _event_dict(events: np.ndarray) -> dict[str, int]:
-    """events [N_EVENTS] -> {event name: int}."""
-    return {name: int(v) for name, v in zip(EVENT_NAMES, events, strict=True)}
+    """events [N_EVENTS] -> {event name: int} (tolist gives Python ints in one call: a fifth of a step)."""
+    return dict(zip(EVENT_NAMES, events.tolist(), strict=True))
 
 
 class HouseRobotEnv(gym.Env[np.ndarray, np.int64]):
@@ -171,7 +171,7 @@ class HouseRobotEnv(gym.Env[np.ndarray, np.int64]):
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, int]]:
         """One time step: (obs [8] int64, global reward, False, False, {event name: int})."""
-        if not self.action_space.contains(action):
+        if not (0 <= action < N_ACTIONS if type(action) is int else self.action_space.contains(action)):
             raise ValueError(f"action {action!r} is not in the action space: allowed is an integer in 0..8")
         before = self.batch.obs[0].copy()
         out = self.batch.step(np.array([action], dtype=np.int64))
