@@ -77,7 +77,8 @@ def test_a_recipe_of_either_set_loads_and_its_run_names_it(tmp_path, recipe_set)
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     config = json.loads((out / "result.json").read_text())["config"]
-    assert config["recipe"].endswith(f"recipes/{recipe_set}/wq.toml")
+    # named relative to the checkout, so that a record reads the same from any clone
+    assert config["recipe"] == f"recipes/{recipe_set}/wq.toml"
     if recipe_set == "paper":  # the paper's collection and LearnConfig's (the paper's) sizes, nothing tuned
         assert config["weights_from"].startswith("recipes/paper/wq.toml [weights]")
         assert config["learn"]["alpha"] == LearnConfig().alpha

@@ -45,7 +45,7 @@ class Plan:
             "weights": [float(x) for x in self.weights],
             "seed": self.seed,
             "scale": self.scale,
-            "recipe": self.recipe.path if self.recipe else None,
+            "recipe": known.short(self.recipe.path) if self.recipe else None,  # relative inside the checkout
             "sets": list(self.sets or []),
             "world_name": self.world_name,
             "tune": dict(self.tune or {}),
