@@ -411,6 +411,30 @@ def test_world_of_a_batch_equals_the_world_alone(seed):
         assert_same_runs([(o[b : b + 1], r[b : b + 1], e[b : b + 1]) for o, r, e in batch], alone)
 
 
+def test_worlds_of_one_seed_get_their_house_copied_and_run_as_if_drawn_alone():
+    """reset draws a house once for all the worlds whose streams start alike and copies it: each
+    such world, and a partial reset of some after they have run, is the world drawn on its own."""
+    kids = np.random.SeedSequence(17).spawn(3)
+    seeds = [kids[0], kids[1], kids[0], kids[2], kids[1], kids[0]]
+    actions = np.random.default_rng(5).integers(0, 9, size=(120, len(seeds)))
+    batch = HouseBatch(BUSY_CFG, seeds=seeds)
+    first = run(batch, actions)
+    batch.reset(worlds=[5, 2, 3])  # two copies of one house, after different runs, and another
+    again = run(batch, actions)
+    for b, seed in enumerate(seeds):
+        alone = HouseBatch(BUSY_CFG, seeds=[seed])
+        assert_same_runs(
+            [(o[b : b + 1], r[b : b + 1], e[b : b + 1]) for o, r, e in first], run(alone, actions[:, b : b + 1])
+        )
+        if b in (5, 2, 3):
+            alone.reset()
+        assert_same_runs(
+            [(o[b : b + 1], r[b : b + 1], e[b : b + 1]) for o, r, e in again], run(alone, actions[:, b : b + 1])
+        )
+    # the copies really are copies of one draw: the same house in worlds 0, 2 and 5
+    assert batch.snapshot(2).walls.tobytes() == batch.snapshot(5).walls.tobytes()
+
+
 def test_threads_do_not_change_the_run():
     actions = np.random.default_rng(3).integers(0, 9, size=(300, 8))
     one = HouseBatch(BUSY_CFG, batch=8, seed=9, threads=1)

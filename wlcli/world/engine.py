@@ -295,9 +295,22 @@ class HouseBatch:
                 self.seeds[b] = seeds[j]
         for b in idx:
             self.arrays.rng[b] = self.seeds[b].generate_state(1, np.uint64)[0]
+        # A house is drawn from its world's stream alone, so worlds whose streams start alike get the
+        # same house: each is drawn once and copied to the others (a search's evaluation gives every
+        # collection the same houses, 60 copies of each).
+        _, first, inverse = np.unique(self.arrays.rng[idx], return_index=True, return_inverse=True)
+        source = idx[first[inverse.ravel()]]
+        draw = idx[np.sort(first)]
         with stage("houses: drawing and checking new houses"):
-            shares = world_ranges(len(idx), self.house_threads)
-            failed = run_split(K.reset_range, shares, (idx, *self.kernel_args, self.obs))
+            shares = world_ranges(len(draw), self.house_threads)
+            failed = run_split(K.reset_range, shares, (draw, *self.kernel_args, self.obs))
+            copies = source != idx
+            if failed < 0 and copies.any():
+                to, frm = idx[copies], source[copies]
+                for name, array in self.arrays._asdict().items():
+                    if name != "sight_paths":  # the one table shared by every world
+                        array[to] = array[frm]
+                self.obs[to] = self.obs[frm]
         if failed >= 0:
             raise ConfigError(
                 f"world {failed}: no connected house found in {self.config.house_attempts} layouts; "
