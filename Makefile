@@ -120,7 +120,7 @@ probes: install
 	$(BIN)/python docs/probe_table.py
 
 probe-q-phase: install
-	$(BIN)/wl probe q-phase --seeds 1-3 --set evaluate.repeats=20 --out $(PROBE_DIR)/q-phase
+	$(BIN)/wl probe q-phase --seeds 1-10 --set evaluate.repeats=20 --out $(PROBE_DIR)/q-phase
 
 # The peer row (issue 21, docs/neural.md): Stable-Baselines3's DQN at its defaults, trained on
 # wl/HouseRobot-v0 with q's experience (140,000 interactions) and gamma 0.6, scored on the houses

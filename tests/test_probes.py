@@ -191,6 +191,7 @@ def test_the_q_phase_probe_changes_one_setting_and_its_recipe_row_is_a_separate_
         own = s.loc[(r["method"], r["variant"]), "score"]
         assert r["diff"] == pytest.approx(own - s.loc[(r["method"], "the recipe's"), "score"])
         assert r["fire_wall_states"] == 8
+        assert r["diff_low"] <= r["diff"] <= r["diff_high"]  # one seed: the interval is the point
     assert [r["variant"] for r in rows[: len(Q_PHASE_VARIANTS)]] == [v for v, _ in Q_PHASE_VARIANTS]
     with pytest.raises(WlError, match="no agents' tables"):
         q_phase_probe(["hand-coded"], [2], "quick", sets)

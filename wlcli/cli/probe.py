@@ -177,7 +177,7 @@ def q_phase(
             r["method"],
             r["variant"],
             f"{r['mean']:.2f}",
-            f"{r['diff']:+.2f}",
+            f"{r['diff']:+.2f} [{r['diff_low']:+.2f}, {r['diff_high']:+.2f}]",
             f"{r['higher']} of {r['seeds']}",
             f"{r['fire_wall_straight']} of {r['fire_wall_states']}",
         )
@@ -204,12 +204,14 @@ def q_phase_markdown(rows: list[dict], seeds: list[int], world: str, protocol: d
         "a variant meets the same houses as the recipe's Q phase at the same seed, so the difference is",
         "paired. Made by `wl probe q-phase` (docs/neural.md).",
         "",
-        "| method | Q phase | mean score | minus the recipe's | higher in | A_f straight toward smoke through a wall |",
+        "| method | Q phase | mean score | minus the recipe's [95% CI over seeds] | higher in "
+        "| A_f straight toward smoke through a wall |",
         "| --- | --- | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
         lines.append(
-            f"| {r['method']} | {r['variant']} | {r['mean']:.2f} | {r['diff']:+.2f} | {r['higher']} of {r['seeds']} "
+            f"| {r['method']} | {r['variant']} | {r['mean']:.2f} "
+            f"| {r['diff']:+.2f} [{r['diff_low']:+.2f}, {r['diff_high']:+.2f}] | {r['higher']} of {r['seeds']} "
             f"| {r['fire_wall_straight']} of {r['fire_wall_states']} |"
         )
     return "\n".join(lines) + "\n"

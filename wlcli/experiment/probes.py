@@ -309,19 +309,23 @@ def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, world: str | 
 
 def q_phase_summary(record: dict) -> list[dict]:
     """Per method and variant: the mean score over seeds, its paired difference from the recipe's Q
-    phase (mean, and in how many seeds the variant scored higher), and A_f's straight moves toward
-    smoke through a wall (of 8 states, summed over seeds)."""
+    phase (mean, a 95% bootstrap interval over the seeds, and in how many seeds the variant scored
+    higher), and A_f's straight moves toward smoke through a wall (of 8 states, summed over seeds)."""
     import pandas as pd
+
+    from wlcli.results.stats import bootstrap_ci
 
     s = pd.DataFrame(record["scores"])
     a = pd.DataFrame(record["agents"])
     recipe = s[s.variant == Q_PHASE_VARIANTS[0][0]].set_index(["method", "seed"]).score
     s["diff"] = s.score - recipe.reindex(pd.MultiIndex.from_frame(s[["method", "seed"]])).to_numpy()
     wall = a[(a.agent == "A_f") & (a.case == "through a wall")]
+    streams = np.random.SeedSequence(0).spawn(len(s.groupby(["method", "variant"])))
     out = []
     order = [v for v, _ in Q_PHASE_VARIANTS]
-    for (method, variant), g in s.groupby(["method", "variant"], sort=False):
+    for j, ((method, variant), g) in enumerate(s.groupby(["method", "variant"], sort=False)):
         w = wall[(wall.method == method) & (wall.variant == variant)]
+        low, high = bootstrap_ci(g["diff"].to_numpy(), np.random.default_rng(streams[j]))
         out.append(
             {
                 "method": method,
@@ -329,6 +333,8 @@ def q_phase_summary(record: dict) -> list[dict]:
                 "seeds": int(len(g)),
                 "mean": float(g.score.mean()),
                 "diff": float(g["diff"].mean()),
+                "diff_low": low,
+                "diff_high": high,
                 "higher": int((g["diff"] > 0).sum()),
                 "fire_wall_straight": int(w.straight.sum()),
                 "fire_wall_states": int(w.states.sum()),
