@@ -79,8 +79,8 @@ def test_register_envs_twice_is_quiet(no_warnings):
 def test_invalid_action_is_refused():
     env = HouseRobotEnv()
     env.reset(seed=0)
-    for bad in (9, -1, 3.0, "3", np.int64(9)):
-        with pytest.raises(ValueError, match="0..8"):
+    for bad in (9, -1, 3.0, "3", np.int64(9)):  # refused by the env's own check, before any step
+        with pytest.raises(ValueError, match="not in the action space"):
             env.step(bad)
     # Python ints take a fast check, numpy integers gym's own; both step alike
     a, b = HouseRobotEnv(), HouseRobotEnv()

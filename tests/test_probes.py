@@ -167,9 +167,10 @@ def test_the_q_phase_probe_changes_one_setting_and_its_recipe_row_is_a_separate_
     from wlcli.experiment.probes import Q_PHASE_VARIANTS, q_phase_probe, q_phase_summary
 
     sets = ["evaluate.steps=600", "evaluate.houses=3", "evaluate.repeats=2", "learn.q_steps=4000"]
-    record = q_phase_probe(["agent-hierarchy", "wq"], [2], "quick", sets)
-    s = pd.DataFrame(record["scores"]).set_index(["method", "variant"])
-    assert len(s) == 2 * len(Q_PHASE_VARIANTS)
+    record = q_phase_probe(["agent-hierarchy", "wq"], [2, 3], "quick", sets)
+    both = pd.DataFrame(record["scores"])
+    s = both[both.seed == 2].set_index(["method", "variant"])
+    assert len(s) == 2 * len(Q_PHASE_VARIANTS) and len(both) == 2 * len(s)
     for method in ("agent-hierarchy", "wq"):
         base = resolve(method, None, None, 2, "quick", sets=sets)
         recipe = s.loc[(method, "the recipe's")]
@@ -185,16 +186,22 @@ def test_the_q_phase_probe_changes_one_setting_and_its_recipe_row_is_a_separate_
     # a different Q phase learns different tables: not every variant scores alike
     assert s.score.nunique() > 2
     agents = pd.DataFrame(record["agents"])
-    assert len(agents) == 2 * len(Q_PHASE_VARIANTS) * 7  # 5 agents, 7 cases
+    assert len(agents) == 2 * 2 * len(Q_PHASE_VARIANTS) * 7  # 5 agents, 7 cases
     rows = q_phase_summary(record)
+    by = both.set_index(["method", "variant", "seed"]).score
     for r in rows:
-        own = s.loc[(r["method"], r["variant"]), "score"]
-        assert r["diff"] == pytest.approx(own - s.loc[(r["method"], "the recipe's"), "score"])
-        assert r["fire_wall_states"] == 8
-        assert r["diff_low"] <= r["diff"] <= r["diff_high"]  # one seed: the interval is the point
+        # paired by seed: each seed's variant minus that seed's recipe row
+        diffs = [by[(r["method"], r["variant"], k)] - by[(r["method"], "the recipe's", k)] for k in (2, 3)]
+        assert r["diff"] == pytest.approx(np.mean(diffs)) and r["seeds"] == 2
+        assert min(diffs) - 1e-12 <= r["diff_low"] <= r["diff"] <= r["diff_high"] <= max(diffs) + 1e-12
+        assert r["higher"] == sum(d > 0 for d in diffs)
+        assert r["fire_wall_states"] == 16
     assert [r["variant"] for r in rows[: len(Q_PHASE_VARIANTS)]] == [v for v, _ in Q_PHASE_VARIANTS]
-    with pytest.raises(WlError, match="no agents' tables"):
-        q_phase_probe(["hand-coded"], [2], "quick", sets)
+    with pytest.raises(WlError, match="no agents' tables"):  # refused before wq learns anything
+        q_phase_probe(["wq", "hand-coded"], [2], "quick", sets)
+    for methods, seeds in ((["wq", "wq"], [2]), (["wq"], [2, 2]), ([], [2])):
+        with pytest.raises(WlError, match="none twice"):
+            q_phase_probe(methods, seeds, "quick", sets)
 
 
 def test_wl_probe_q_phase_writes_its_tables_and_refuses_unknown_methods(tmp_path):
@@ -212,6 +219,6 @@ def test_wl_probe_q_phase_writes_its_tables_and_refuses_unknown_methods(tmp_path
     assert set(scores.method) == {"wq"} and set(scores.seed) == {3} and len(scores) == 6
     md = (tmp_path / "q_phase.md").read_text()
     assert md.count("\n| wq |") == 6 and "2 repetitions of 300 steps over 2 houses" in md
-    for bad, says in (("nope", "unknown nope"), ("hand-coded", "no agents' tables")):
+    for bad, says in (("nope", "unknown nope"), ("hand-coded", "no agents' tables"), ("wq,wq", "given twice")):
         out = runner.invoke(app, [*base, "--methods", bad])
         assert out.exit_code == 2 and says in out.output and "Traceback" not in out.output

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numba import njit
 
 from wlcli.config import WorldConfig
 from wlcli.world import kernels as K
@@ -81,8 +82,30 @@ def test_row_of_divides_exactly_for_every_allowed_width():
         assert np.array_equal(got, cells // width), width
 
 
-def test_a_grid_wider_than_the_row_arithmetic_is_refused():
+@njit(cache=False)
+def _row_col_errors(prm, cells):
+    bad = 0
+    for cell in range(cells):
+        r, c = K.row_col(cell, prm)
+        if r != cell // prm.width or c != cell % prm.width or K.row_of(cell, prm) != r:
+            bad += 1
+    return bad
+
+
+def test_the_compiled_row_arithmetic_is_exact_on_every_cell_of_every_allowed_grid():
+    """The kernels' own row_of / row_col, with the Params a world builds, on every cell of the
+    tallest grid (1024 rows) for every allowed width."""
+    from wlcli.world.engine import make_params
+
+    for width in range(5, 1025):
+        prm = make_params(WorldConfig(height=1024, width=width, wall_length_max=3))
+        assert _row_col_errors(prm, 1024 * width) == 0, width
+
+
+@pytest.mark.parametrize("side", ["height", "width"])
+def test_a_grid_beyond_the_row_arithmetic_is_refused(side):
     from wlcli.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="width"):
-        WorldConfig(width=1025).validate()
+    with pytest.raises(ConfigError, match=f"{side}.*5 to 1024"):
+        WorldConfig(**{side: 1025})
+    WorldConfig(**{side: 1024}).validate()

@@ -164,9 +164,15 @@ def q_phase(
     if not names or unknown:
         raise WlError(f"--methods {methods!r}: unknown {', '.join(unknown) or 'none given'}; see `wl methods`")
     seed_list = parse_seeds(seeds)
+    if len(set(names)) < len(names) or len(set(seed_list)) < len(seed_list):
+        raise WlError(f"--methods {methods!r} / --seeds {seeds!r}: a method or a seed is given twice; give each once")
     with job_progress() as progress:
         task = progress.add_task("q-phase probe", total=len(names) * len(seed_list) * len(Q_PHASE_VARIANTS), info="")
         record = q_phase_probe(names, seed_list, scale, sets, world, tick=lambda: progress.advance(task))
+    if out is not None:  # the scores first: nothing learnt is lost if a table below fails
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(out / "q_phase_scores.csv", pd.DataFrame(record["scores"]).to_csv(index=False))
+        write_text_atomic(out / "q_phase_agents.csv", pd.DataFrame(record["agents"]).to_csv(index=False))
     rows = q_phase_summary(record)
     md = q_phase_markdown(rows, seed_list, world or "default", record["protocol"])
     table = Table(title=f"the Q phase's settings (seeds {seeds}, each from the method's recipe)")
@@ -183,9 +189,6 @@ def q_phase(
         )
     console.print(table)
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(out / "q_phase_scores.csv", pd.DataFrame(record["scores"]).to_csv(index=False))
-        write_text_atomic(out / "q_phase_agents.csv", pd.DataFrame(record["agents"]).to_csv(index=False))
         write_text_atomic(out / "q_phase.md", md)
         write_text_atomic(
             out / "q_phase.json",

@@ -261,7 +261,8 @@ Q_PHASE_VARIANTS: tuple[tuple[str, object], ...] = (
 )
 """The Q phase's settings the q-phase probe varies, each from the method's own recipe (issue 21):
 its length, its learning rate, the noise the tables start with. Its actions stay uniform random:
-that is the Q phase as every agent-based method learns it."""
+that is the Q phase as every agent-based method learns it. (The quarter is at least 1,000 steps and
+the faster rate at most 1; the records hold the values used.)"""
 
 Q_PHASE_METHODS = ("agent-hierarchy", "wq", "w-learning", "negotiated", "collective-happiness")
 """The methods built on the agents' Q tables that the probe scores by default (each with its own
@@ -279,13 +280,18 @@ def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, world: str | 
     """
     from wlcli.experiment.pipeline import score_plan
     from wlcli.experiment.plan import resolve
+    from wlcli.selection.registry import get_method
 
+    methods, seeds = list(methods), list(seeds)
+    if not methods or not seeds or len(set(methods)) < len(methods) or len(set(seeds)) < len(seeds):
+        raise WlError(f"--methods {methods} / --seeds {seeds}: give at least one of each, none twice")
+    for name in methods:  # every method checked before anything is learnt
+        if not get_method(name).uses_q:
+            raise WlError(f"--methods {name}: it has no agents' tables; give methods built on the agents")
     scores, agents = [], []
     for name in methods:
         for seed in seeds:
             base = resolve(name, None, None, seed, scale, sets=list(sets or []), world=world)
-            if not base.method.uses_q:
-                raise WlError(f"--methods {name}: it has no agents' tables; give methods built on the agents")
             for variant, change in Q_PHASE_VARIANTS:
                 plan = replace(base, learn=replace(base.learn, **change(base.learn)))
                 learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
