@@ -51,6 +51,17 @@ def test_same_seed_same_row_and_another_seed_another():
     assert a["parameters"] == (N_INPUTS * 64 + 64) + (64 * 64 + 64) + (64 * 9 + 9)  # MlpPolicy 64-64
 
 
+def test_training_writes_nothing_to_the_temp_dir(tmp_path, monkeypatch):
+    import tempfile
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    assert tempfile.gettempdir() == str(scratch)
+    sb3.train_dqn(WorldConfig(), 100, seed=1, learning_starts=50)
+    assert list(scratch.iterdir()) == []  # SB3's default logger would leave an SB3-<time> folder
+
+
 def test_wl_peer_writes_one_record_per_seed(tmp_path):
     args = ["peer", "--seeds", "1", "--budget", "200", "--repeats", "2", "--steps", "300", "--houses", "5"]
     result = runner.invoke(app, [*args, "--out", str(tmp_path)])

@@ -88,6 +88,10 @@ def train_dqn(world: WorldConfig, budget: int = BUDGET, gamma: float = GAMMA, se
     s = learning_seed(seed)
     env = make_env(world)
     model = sb3.DQN("MlpPolicy", env, gamma=gamma, seed=s, device="cpu", verbose=0, **overrides)
+    # a logger that writes nowhere: SB3's default makes an empty folder in the temp dir each run
+    from stable_baselines3.common.logger import Logger
+
+    model.set_logger(Logger(folder=None, output_formats=[]))
     env.reset(seed=s)
     model.learn(total_timesteps=budget, progress_bar=False)
     return model
