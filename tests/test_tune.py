@@ -242,3 +242,32 @@ def test_apply_refuses_a_quick_tune(tmp_path):
         ],
     )
     assert result.exit_code == 2 and "only a tune at --scale paper" in result.output
+
+
+def test_a_trial_of_several_learnings_scores_their_mean_and_its_first_is_the_one_learning_trial():
+    import numpy as np
+
+    from wlcli.experiment.collection import child, evaluate, learn
+    from wlcli.experiment.plan import resolve
+
+    plan = resolve("wq", None, None, 3, "quick", sets=["evaluate.steps=500", "evaluate.houses=3"])
+    records = {}
+    for L in (1, 2):
+        config = core.TuneConfig(trials=2, repeats=2, held_out=2, startup=2, learnings=L)
+        records[L] = core.tune_method(plan, config, ["alpha"], core.open_study(None, {"L": L}))
+    root = np.random.SeedSequence(3)
+    protocol = plan.protocol.__class__(**{**plan.protocol.__dict__, "repeats": 2})
+    alone = []
+    for seed in (child(root, 2, 0), child(root, 2, 0, 1)):
+        learnt = learn(plan.method, plan.weights, plan.world, plan.learn, [seed])
+        alone.append(evaluate(plan.method, learnt, plan.world, protocol, child(root, 1)).scores[0])
+    # trial 0 (the starting settings): one learning's score, and with 2 the mean of two learnings
+    assert records[1]["trials"][0]["value"] == pytest.approx(alone[0].mean(), abs=1e-12)
+    assert records[2]["trials"][0]["value"] == pytest.approx(np.mean(alone), abs=1e-12)
+    assert alone[0].mean() != alone[1].mean()  # the second learning is another learning
+    assert records[2]["budget"]["learnings"] == 2 and "learnings" not in records[1]["budget"]
+
+
+def test_learnings_below_1_are_refused():
+    with pytest.raises(WlError, match="tune.learnings"):
+        core.TuneConfig(learnings=0)

@@ -73,9 +73,13 @@ class TuneConfig:
     """Repetitions of the held-out houses for the before and after scores."""
     startup: int = 8
     """Trials drawn uniformly before TPE models the history."""
+    learnings: int = 1
+    """Independent learnings per trial (and for the before and after scores), each scored on the same
+    houses; a trial's score is their mean [ours]. 1 is one learning a trial, as every committed tune
+    has it; more keeps a learner whose learnings vary widely from picking one lucky learning."""
 
     def __post_init__(self) -> None:
-        for name in ("trials", "repeats", "held_out", "startup"):
+        for name in ("trials", "repeats", "held_out", "startup", "learnings"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise WlError(f"tune.{name} = {value!r} is out of range: allowed is a whole number, at least 1")

@@ -27,6 +27,11 @@ def tune(
         None, "--repeats", help="Search-house repetitions per trial (default: the recipe's, else 3)."
     ),
     held_out: int = typer.Option(None, "--held-out", help="Held-out repetitions for before and after (default 20)."),
+    learnings: int = typer.Option(
+        None,
+        "--learnings",
+        help="Independent learnings per trial, their scores averaged (default: the recipe's, else 1).",
+    ),
     strengths: str = typer.Option(
         None,
         "--strengths-from",
@@ -55,7 +60,7 @@ def tune(
         own = method_recipe(method)  # the method's own recipe: its strengths, learning and budget
         recipe = own.path if own is not None else None
     plan = resolve(method, weights, recipe, seed, scale, sets=sets, world=world)
-    cfg = _config(plan, budget, repeats, held_out)
+    cfg = _config(plan, budget, repeats, held_out, learnings)
     if apply and (plan.recipe is None or plan.recipe.path is None):
         raise WlError("--apply: no recipe to write into; give --recipe")
     if apply and plan.scale != "paper":
@@ -78,6 +83,7 @@ def tune(
         "scale": plan.scale,
         "repeats": cfg.repeats,
         "startup": cfg.startup,
+        **({"learnings": cfg.learnings} if cfg.learnings > 1 else {}),  # absent at 1: older studies resume
         "settings": names or [],
         **json.loads(json.dumps(plan.to_dict())),  # as JSON gives it back, so a resumed study compares equal
     }
@@ -149,15 +155,16 @@ def _apply(plan, record: dict, folder: Path) -> None:
     console.print(f"[dim]wrote the pick into {path} [learn][/]")
 
 
-def _config(plan, budget, repeats, held_out):
+def _config(plan, budget, repeats, held_out, learnings=None):
     from wlcli.settings import TuneConfig
 
     table = dict(plan.recipe.tune) if plan.recipe is not None else {}
-    values = {k: table[k] for k in ("trials", "repeats", "held_out", "startup") if k in table}
+    values = {k: table[k] for k in ("trials", "repeats", "held_out", "startup", "learnings") if k in table}
     for key, value, flag in (
         ("trials", budget, "--budget"),
         ("repeats", repeats, "--repeats"),
         ("held_out", held_out, "--held-out"),
+        ("learnings", learnings, "--learnings"),
     ):
         if value is not None:
             if value < 1:

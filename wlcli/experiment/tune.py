@@ -214,9 +214,12 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
     held_houses = child(root, 4)
     strengths = np.atleast_2d(plan.weights)
 
+    L = config.learnings
+    seeds_of = lambda k: [child(root, 2, k)] + [child(root, 2, k, j) for j in range(1, L)]  # noqa: E731
+
     def learnt_for(k: int, params: dict):
         learning = replace(base, **_typed(base, params))
-        return learn(method, strengths, plan.world, learning, [child(root, 2, k)])
+        return learn(method, np.repeat(strengths, L, axis=0), plan.world, learning, seeds_of(k))
 
     def objective(k: int, params: dict):
         try:
@@ -224,7 +227,7 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
         except FloatingPointError as err:
             raise WlError(f"learning diverged: {err}") from None
         ev = evaluate(method, learnt, plan.world, replace(plan.protocol, repeats=config.repeats), search_houses)
-        scores = ev.scores[0]
+        scores = ev.scores.mean(axis=0)  # per repetition, the mean over the trial's learnings
         return float(scores.mean()), list(scores)
 
     trials = run_trials(space, start, objective, config, plan.seed, study, progress)
@@ -237,7 +240,7 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
             out[label] = None
             continue
         learnt = learnt_for(trial.number, trial.params)
-        scores = evaluate(method, learnt, plan.world, held, held_houses).scores[0]
+        scores = evaluate(method, learnt, plan.world, held, held_houses).scores.mean(axis=0)
         low, high = bootstrap_ci(scores, rng)
         out[label] = {
             "trial": trial.number,
@@ -249,7 +252,8 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
     chosen = _typed(base, pick.params)
     return {
         "method": method.name,
-        "budget": {"trials": config.trials, "repeats": config.repeats, "held_out": config.held_out},
+        "budget": {"trials": config.trials, "repeats": config.repeats, "held_out": config.held_out}
+        | ({"learnings": L} if L > 1 else {}),
         "space": {n: p.describe() for n, p in space.items()},
         "strengths": {k: float(v) for k, v in zip("dpcwusmf", strengths[0])},
         "start": start,
