@@ -136,7 +136,8 @@ def _apply(plan, record: dict, folder: Path) -> None:
     b, a = record["before"], record["after"]
     comment = (
         f"Tuned by `wl tune --recipe {plan.method.name} --apply` in world {record['world_name']} (docs/tune.md; "
-        f"trials in {folder}):\n{record['budget']['trials']} trials x {record['budget']['repeats']} repetitions; "
+        f"trials in {folder}):\n{record['budget']['trials']} trials x {record['budget']['repeats']} repetitions"
+        f"{_learnings(record)}; "
         f"held out on {record['budget']['held_out']} repetitions, "
         f"before {b['score_per_100']:.2f} -> after {a['score_per_100']:.2f}."
     )
@@ -153,6 +154,12 @@ def _apply(plan, record: dict, folder: Path) -> None:
         raise
     os.replace(tmp, path)
     console.print(f"[dim]wrote the pick into {path} [learn][/]")
+
+
+def _learnings(record: dict) -> str:
+    """ ", each the mean of K learnings" where a tune learnt more than one collection a trial."""
+    k = record["budget"].get("learnings", 1)
+    return f", each the mean of {k} learnings" if k > 1 else ""
 
 
 def _config(plan, budget, repeats, held_out, learnings=None):
@@ -203,7 +210,8 @@ def _markdown(record: dict, frame) -> str:
         f"# wl tune: {record['method']}",
         "",
         f"World {record['world_name']}, seed {record['seed']}, scale {record['scale']}; budget "
-        f"{record['budget']['trials']} trials x {record['budget']['repeats']} repetitions of the search houses; "
+        f"{record['budget']['trials']} trials x {record['budget']['repeats']} repetitions of the search houses"
+        f"{_learnings(record)}; "
         f"before and after on {record['budget']['held_out']} held-out repetitions.",
         "",
     ]
@@ -226,6 +234,7 @@ def _markdown(record: dict, frame) -> str:
 def _print(record: dict, folder: Path) -> None:
     table = Table(
         title=f"{record['method']}: {record['budget']['trials']} trials x {record['budget']['repeats']} repetitions"
+        f"{_learnings(record)}"
     )
     table.add_column("")
     table.add_column("held-out score", justify="right")
