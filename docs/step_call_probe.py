@@ -1,0 +1,66 @@
+"""The cost of one B = 1 step call from Python, and what one boxed argument would save (docs/engine.md,
+fourth round, "Where the targets stand").
+
+    .venv/bin/python docs/step_call_probe.py
+
+Times, best of 5 x 20,000 calls on one world of the default preset: `HouseBatch.step` as it is;
+the compiled entry of `step_range` called with its 13 arguments, as `step` calls it; and a numba
+`structref` holding those arguments, passed to a compiled wrapper of `step_range`. Nothing here is
+used by wl; it measures a design that was not built.
+"""
+
+from __future__ import annotations
+
+import timeit
+
+import numba
+import numpy as np
+from numba import njit, types
+from numba.experimental import structref
+
+from wlcli.recipe import load_world
+from wlcli.world import kernels as K
+from wlcli.world.engine import HouseBatch
+
+FIELDS = ["actions", "w", "prm", "off_dr", "off_dc", "off_index", "dir_code", "obs", "events", "gr", "reward"]
+
+
+@structref.register
+class StepArgsType(types.StructRef):
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class StepArgs(structref.StructRefProxy):
+    pass
+
+
+structref.define_proxy(StepArgs, StepArgsType, FIELDS)
+
+
+@njit(nogil=True)
+def step_args(a, hi):
+    return K.step_range(
+        0, hi, a.actions, a.w, a.prm, a.off_dr, a.off_dc, a.off_index, a.dir_code, a.obs, a.events, a.gr, a.reward
+    )
+
+
+def best_us(fn) -> float:
+    return min(timeit.repeat(fn, number=20_000, repeat=5)) / 20_000 * 1e6
+
+
+def main() -> None:
+    batch = HouseBatch(load_world("default").config, batch=1, seed=3, threads=1)
+    actions = np.array([3])
+    batch.step(actions)
+    entry, args = batch._step_entry, (0, 1, *batch._step_args)
+    boxed = StepArgs(*batch._step_args)
+    step_args(boxed, 1)
+    boxed_entry = step_args.overloads[(numba.typeof(boxed), types.int64)].entry_point
+    print(f"HouseBatch.step              {best_us(lambda: batch.step(actions)):.2f} us a call")
+    print(f"compiled entry, 13 arguments {best_us(lambda: entry(*args)):.2f} us")
+    print(f"compiled entry, one structref {best_us(lambda: boxed_entry(boxed, 1)):.2f} us")
+
+
+if __name__ == "__main__":
+    main()
