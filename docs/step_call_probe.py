@@ -4,7 +4,8 @@ fourth round, "Where the targets stand").
     .venv/bin/python docs/step_call_probe.py
 
 Times, best of 5 x 20,000 calls on one world of the default preset: `HouseBatch.step` as it is;
-the compiled entry of `step_range` called with its 13 arguments, as `step` calls it; and a numba
+copying the actions into the batch's buffer; a compiled function with the step's 13 arguments that
+does nothing; the compiled entry of `step_range` with them, as `step` calls it; and a numba
 `structref` holding those arguments, passed to a compiled wrapper of `step_range`. Nothing here is
 used by wl; it measures a design that was not built.
 """
@@ -45,6 +46,11 @@ def step_args(a, hi):
     )
 
 
+@njit(nogil=True, _nrt=False)
+def nothing(lo, hi, actions, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr, reward):
+    return -1
+
+
 def best_us(fn) -> float:
     return min(timeit.repeat(fn, number=20_000, repeat=5)) / 20_000 * 1e6
 
@@ -57,7 +63,12 @@ def main() -> None:
     boxed = StepArgs(*batch._step_args)
     step_args(boxed, 1)
     boxed_entry = step_args.overloads[(numba.typeof(boxed), types.int64)].entry_point
+    nothing(*args)
+    empty = nothing.overloads[tuple(numba.typeof(x) for x in args)].entry_point
+    copy = batch._actions
     print(f"HouseBatch.step              {best_us(lambda: batch.step(actions)):.2f} us a call")
+    print(f"copying the actions          {best_us(lambda: copy.__setitem__(slice(None), actions)):.2f} us")
+    print(f"an entry that does nothing   {best_us(lambda: empty(*args)):.2f} us (the 13 arguments' unboxing)")
     print(f"compiled entry, 13 arguments {best_us(lambda: entry(*args)):.2f} us")
     print(f"compiled entry, one structref {best_us(lambda: boxed_entry(boxed, 1)):.2f} us")
 
