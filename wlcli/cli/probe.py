@@ -179,14 +179,7 @@ def q_phase(
     for col in ("method", "Q phase", "mean score", "minus the recipe's", "higher in", "A_f straight through a wall"):
         table.add_column(col, justify="right")
     for r in rows:
-        table.add_row(
-            r["method"],
-            r["variant"],
-            f"{r['mean']:.2f}",
-            f"{r['diff']:+.2f} [{r['diff_low']:+.2f}, {r['diff_high']:+.2f}]",
-            f"{r['higher']} of {r['seeds']}",
-            f"{r['fire_wall_straight']} of {r['fire_wall_states']}",
-        )
+        table.add_row(*_q_phase_cells(r))
     console.print(table)
     if out is not None:
         write_text_atomic(out / "q_phase.md", md)
@@ -195,6 +188,18 @@ def q_phase(
             json.dumps({"world": world or "default", "scale": scale, "sets": sets, **record}, indent=2),
         )
         console.print(f"[dim]{out}/q_phase.md, q_phase_scores.csv, q_phase_agents.csv, q_phase.json[/]")
+
+
+def _q_phase_cells(r: dict) -> list[str]:
+    """One summary row as the printed table and the Markdown file show it."""
+    return [
+        r["method"],
+        r["variant"],
+        f"{r['mean']:.2f}",
+        f"{r['diff']:+.2f} [{r['diff_low']:+.2f}, {r['diff_high']:+.2f}]",
+        f"{r['higher']} of {r['seeds']}",
+        f"{r['fire_wall_straight']} of {r['fire_wall_states']}",
+    ]
 
 
 def q_phase_markdown(rows: list[dict], seeds: list[int], world: str, protocol: dict) -> str:
@@ -211,12 +216,7 @@ def q_phase_markdown(rows: list[dict], seeds: list[int], world: str, protocol: d
         "| A_f straight toward smoke through a wall |",
         "| --- | --- | ---: | ---: | ---: | ---: |",
     ]
-    for r in rows:
-        lines.append(
-            f"| {r['method']} | {r['variant']} | {r['mean']:.2f} "
-            f"| {r['diff']:+.2f} [{r['diff_low']:+.2f}, {r['diff_high']:+.2f}] | {r['higher']} of {r['seeds']} "
-            f"| {r['fire_wall_straight']} of {r['fire_wall_states']} |"
-        )
+    lines += ["| " + " | ".join(_q_phase_cells(r)) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 

@@ -264,10 +264,6 @@ its length, its learning rate, the noise the tables start with. Its actions stay
 that is the Q phase as every agent-based method learns it. (The quarter is at least 1,000 steps and
 the faster rate at most 1; the records hold the values used.)"""
 
-Q_PHASE_METHODS = ("agent-hierarchy", "wq", "w-learning", "negotiated", "collective-happiness")
-"""The methods built on the agents' Q tables that the probe scores by default (each with its own
-recipe and the strengths its committed search found)."""
-
 
 def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, world: str | None = None, tick=None) -> dict:
     """What the Q phase does to the agents and to every method built on them (issue 21).

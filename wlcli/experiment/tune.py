@@ -215,11 +215,12 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
     strengths = np.atleast_2d(plan.weights)
 
     L = config.learnings
-    seeds_of = lambda k: [child(root, 2, k)] + [child(root, 2, k, j) for j in range(1, L)]  # noqa: E731
 
     def learnt_for(k: int, params: dict):
+        """Trial k's L learnings: seed (2, k), then (2, k, j) for j = 1..L-1."""
         learning = replace(base, **_typed(base, params))
-        return learn(method, np.repeat(strengths, L, axis=0), plan.world, learning, seeds_of(k))
+        seeds = [child(root, 2, k)] + [child(root, 2, k, j) for j in range(1, L)]
+        return learn(method, np.repeat(strengths, L, axis=0), plan.world, learning, seeds)
 
     def objective(k: int, params: dict):
         try:
