@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 
 from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
-from wlcli.families.fullspace.lanes import LANES, lane_backward, lane_dot, lane_errors
+from wlcli.families.fullspace.lanes import LANES, lane_dot, lane_errors, lane_rows_sum, lane_step
 from wlcli.families.fullspace.tanh32 import tanh32
 from wlcli.families.loops import exploited_step
 from wlcli.world import kernels as K
@@ -77,21 +77,8 @@ def forward_all(W1, b1, w2, b2, c, hot, z, v, relu):
     hidden units' values (unit j of lane m at j * L + m)."""
     L = v.shape[0]
     HL = z.shape[0]
-    W1f = W1[c].reshape((W1.shape[1], HL))
-    b1f, w2f = b1[c].reshape(HL), w2[c].reshape(HL)
-    h0, h1, h2, h3, h4, h5, h6, h7 = hot[0], hot[1], hot[2], hot[3], hot[4], hot[5], hot[6], hot[7]
-    for f in range(HL):  # the bias, then the 8 hot rows in input order, held in a register
-        z[f] = (
-            b1f[f]
-            + W1f[h0, f]
-            + W1f[h1, f]
-            + W1f[h2, f]
-            + W1f[h3, f]
-            + W1f[h4, f]
-            + W1f[h5, f]
-            + W1f[h6, f]
-            + W1f[h7, f]
-        )
+    lane_rows_sum(W1[c], b1[c], z, hot, HL)  # the bias, then the 8 hot rows in input order
+    w2f = w2[c].reshape(HL)
     _activate(z, relu)
     for block in range(0, L, LANES):  # LANES outputs at once, each summed in unit order
         lane_dot(w2f, z, b2[c], v, block, HL // L, L)
@@ -210,7 +197,6 @@ def w_replay_range(lo, hi, W1, b1, w2, b2, M, X, KW, D, sweeps, lr, relu, z, v, 
     for c in range(lo, hi):
         status[c] = -1
         zc, vc, ec = z[c], v[c], err[c]
-        W1f = W1[c].reshape((W1.shape[1], HL))
         b1f, w2f = b1[c].reshape(HL), w2[c].reshape(HL)
         for s in range(sweeps):
             for n in range(T):
@@ -223,22 +209,9 @@ def w_replay_range(lo, hi, W1, b1, w2, b2, M, X, KW, D, sweeps, lr, relu, z, v, 
                 if bad:
                     status[c] = s * T + n
                     break
-                for block in range(0, L, LANES):
-                    lane_backward(zc[block:], w2f[block:], b1f[block:], ec[block:], HL // L, L, relu)
+                lane_step(zc, w2f, b1f, ec, W1[c], X[c, t], HL, L, relu)
                 for m in range(L):
                     b2[c, m] += ec[m]
-                x = X[c, t]
-                h0, h1, h2, h3, h4, h5, h6, h7 = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7]
-                for f in range(HL):
-                    g = zc[f]
-                    W1f[h0, f] += g
-                    W1f[h1, f] += g
-                    W1f[h2, f] += g
-                    W1f[h3, f] += g
-                    W1f[h4, f] += g
-                    W1f[h5, f] += g
-                    W1f[h6, f] += g
-                    W1f[h7, f] += g
                 writes[c] += M - 1
             if status[c] >= 0:
                 break

@@ -1,4 +1,4 @@
-"""One operation numba cannot express: a sum of products kept in a vector register across a loop.
+"""Operations numba cannot express well: vector loops whose every step is a vector of LANES floats.
 
 `lane_dot(w, z, b, v, start, rows, stride)` sets, for the LANES = 8 lanes start..start+7,
 
@@ -9,6 +9,12 @@ chains (it may not reorder a float sum into a vector one without fast-math); wri
 over a memory accumulator, every step waits for the last store. Here each lane's sum is taken in
 exactly the order above, with plain IEEE multiplies and adds (no fused multiply-add), so the
 result is the same on every CPU: the same bits as the scalar loop would give.
+
+`lane_rows_sum` (the first layer at a one-hot input) and `lane_step` (the W nets' step with the
+first layer's) are loops numba writes too, but LLVM, unable to prove that the 8 hot rows and the
+other arrays never overlap, guards its vectorised version with run-time overlap checks and runs
+scalar code in part; written here, each block of 8 floats is one vector load, add and store, with
+exactly the scalar loop's operations in its order (docs/engine.md, "Speed work, fifth round").
 """
 
 from __future__ import annotations
@@ -46,44 +52,106 @@ def lane_dot(typingctx, w, z, b, v, start, rows, stride):
     return sig, codegen
 
 
+def _hot_bases(builder, hot, signed, width):
+    """The 8 hot rows' first float: hot[k] * width, k < 8 (hot: a pointer to integers of any width)."""
+    bases = []
+    for k in range(8):
+        index = builder.load(builder.gep(hot, [ir.Constant(width.type, k)]))
+        if index.type.width < width.type.width:
+            index = (builder.sext if signed else builder.zext)(index, width.type)
+        bases.append(builder.mul(index, width))
+    return bases
+
+
+def _contiguous(*arrays):
+    """Whether every argument is a C-contiguous array (what the intrinsics' pointer arithmetic needs)."""
+    return all(isinstance(a, types.Array) and a.layout == "C" for a in arrays)
+
+
 @intrinsic
-def lane_backward(typingctx, z, w2, b1, e, rows, stride, relu):
-    """The W nets' step, lane by lane, for the LANES lanes of offset 0 in each of `rows` rows of
-    `stride` floats: with h = z[o:o+8] (the hidden units' values) and E = e[0:8] (each lane's
-    error times the rate),
+def lane_rows_sum(typingctx, w, b, z, hot, width):
+    """The first layer at a one-hot input: for every block of LANES floats o = 0, 8, ... < width,
 
-        g = E * w2 * slope(h)      slope: 1 - h * h (tanh), or 1 where h > 0 else 0 (relu)
-        w2 += E * h;   b1 += g;   z = g     (z keeps the first layer's step)
+        z[o:o+8] = b[o:o+8] + w[r0 + o : +8] + w[r1 + o : +8] + ... + w[r7 + o : +8]
 
-    in that order, each a plain IEEE operation, E held in a vector register for the whole loop."""
-    sig = types.void(z, w2, b1, e, types.intp, types.intp, types.boolean)
+    with rk = hot[k] * width, summed in that order (the bias, then the hot rows in input order) in
+    one vector. w: a collection's first layer, rows of `width` floats; `width` a multiple of LANES.
+    The same bits as the scalar sum per float; written here because LLVM, not knowing that the 8
+    rows and z never overlap, guards its own vector loop with run-time overlap checks."""
+    if not _contiguous(w, b, z, hot):
+        return None
+    sig = types.void(w, b, z, hot, types.intp)
 
     def codegen(context, builder, signature, args):
-        z_, w_, b_, e_ = (context.make_array(t)(context, builder, a).data for t, a in zip(signature.args[:4], args[:4]))
-        rows_, stride_, relu_ = args[4], args[5], args[6]
-        f32 = ir.FloatType()
-        vt = ir.VectorType(f32, LANES)
+        w_, b_, z_, h_ = (context.make_array(t)(context, builder, a).data for t, a in zip(signature.args[:4], args[:4]))
+        width = args[4]
+        vec = ir.VectorType(ir.FloatType(), LANES).as_pointer()
+
+        def at(ptr, offset):
+            return builder.bitcast(builder.gep(ptr, [offset]), vec)
+
+        bases = _hot_bases(builder, h_, hot.dtype.signed, width)
+        with cgutils.for_range(builder, builder.udiv(width, ir.Constant(width.type, LANES))) as loop:
+            o = builder.mul(loop.index, ir.Constant(width.type, LANES))
+            u = builder.load(at(b_, o), align=4)
+            for base in bases:
+                u = builder.fadd(u, builder.load(at(w_, builder.add(base, o)), align=4))
+            builder.store(u, at(z_, o), align=4)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def lane_step(typingctx, z, w2, b1, e, w, hot, width, stride, relu):
+    """The W nets' step, lane by lane, with the first layer's: for every block of LANES floats
+    o = 0, 8, ... < width, with h = z[o:o+8] (the hidden units' values) and E = e[o % stride : +8]
+    (each lane's error times the rate; `stride` = L, the lanes of a stack),
+
+        g = E * w2 * slope(h)      slope: 1 - h * h (tanh), or 1 where h > 0 else 0 (relu)
+        w2 += E * h;   b1 += g;   w[rk + o : +8] += g for k = 0..7 (rk = hot[k] * width)
+
+    each a plain IEEE operation, so the same bits as the scalar loops; the 8 rows are different
+    rows (the hot units lie in 8 different components)."""
+    if not _contiguous(z, w2, b1, e, w, hot):
+        return None
+    sig = types.void(z, w2, b1, e, w, hot, types.intp, types.intp, types.boolean)
+
+    def codegen(context, builder, signature, args):
+        z_, w2_, b1_, e_, w_, h_ = (
+            context.make_array(t)(context, builder, a).data for t, a in zip(signature.args[:6], args[:6])
+        )
+        width, stride, relu_ = args[6], args[7], args[8]
+        vt = ir.VectorType(ir.FloatType(), LANES)
         vec = vt.as_pointer()
 
         def at(ptr, offset):
             return builder.bitcast(builder.gep(ptr, [offset]), vec)
 
-        E = builder.load(at(e_, ir.Constant(rows_.type, 0)), align=4)
         one = ir.Constant(vt, [1.0] * LANES)
         zero = ir.Constant(vt, [0.0] * LANES)
+        bases = _hot_bases(builder, h_, hot.dtype.signed, width)
         relu_bit = builder.trunc(relu_, ir.IntType(1)) if relu_.type != ir.IntType(1) else relu_
-        with cgutils.for_range(builder, rows_) as loop:
-            offset = builder.mul(loop.index, stride_)
-            h = builder.load(at(z_, offset), align=4)
-            w = builder.load(at(w_, offset), align=4)
-            b = builder.load(at(b_, offset), align=4)
-            tanh_slope = builder.fsub(one, builder.fmul(h, h))
-            relu_slope = builder.select(builder.fcmp_ordered(">", h, zero), one, zero)
-            slope = builder.select(relu_bit, relu_slope, tanh_slope)
-            g = builder.fmul(builder.fmul(E, w), slope)
-            builder.store(builder.fadd(w, builder.fmul(E, h)), at(w_, offset), align=4)
-            builder.store(builder.fadd(b, g), at(b_, offset), align=4)
-            builder.store(g, at(z_, offset), align=4)
+
+        def steps(slope_of):
+            with cgutils.for_range(builder, builder.udiv(width, ir.Constant(width.type, LANES))) as loop:
+                o = builder.mul(loop.index, ir.Constant(width.type, LANES))
+                E = builder.load(at(e_, builder.urem(o, stride)), align=4)
+                h = builder.load(at(z_, o), align=4)
+                w2v = builder.load(at(w2_, o), align=4)
+                b1v = builder.load(at(b1_, o), align=4)
+                g = builder.fmul(builder.fmul(E, w2v), slope_of(h))
+                builder.store(builder.fadd(w2v, builder.fmul(E, h)), at(w2_, o), align=4)
+                builder.store(builder.fadd(b1v, g), at(b1_, o), align=4)
+                for base in bases:
+                    row = at(w_, builder.add(base, o))
+                    builder.store(builder.fadd(builder.load(row, align=4), g), row, align=4)
+
+        with builder.if_else(relu_bit) as (then, otherwise):
+            with then:
+                steps(lambda h: builder.select(builder.fcmp_ordered(">", h, zero), one, zero))
+            with otherwise:
+                steps(lambda h: builder.fsub(one, builder.fmul(h, h)))
         return context.get_dummy_value()
 
     return sig, codegen
