@@ -188,6 +188,7 @@ class NetStack:
         writes = np.zeros(C, np.int64)
         status = np.full(C, -1, np.int64)
         R = np.ascontiguousarray(R, dtype=np.float32)
+        X, Y = np.ascontiguousarray(X), np.ascontiguousarray(Y)  # the kernels read rows of hot units
         if not self.on_cpu:
             return self._replay_q_torch(X, A, R, Y, sweeps, lr, gamma, writes, status, frozen)
         scratch = (*self.scratch(C), np.zeros((C, H), np.float32))
@@ -203,6 +204,7 @@ class NetStack:
         writes = np.zeros(C, np.int64)
         status = np.full(C, -1, np.int64)
         D = np.ascontiguousarray(D, dtype=np.float32)
+        X = np.ascontiguousarray(X)  # the kernels read rows of hot units
         if not self.on_cpu:
             return self._replay_w_torch(X, KW, D, sweeps, lr, writes, status)
         scratch = (*self.scratch(C), np.zeros((C, self.lanes), np.float32))
