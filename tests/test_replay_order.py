@@ -127,28 +127,30 @@ def test_q_replay_is_the_plain_reading_to_the_bit(activation, M, H):
 
 
 @pytest.mark.parametrize("activation", ["tanh", "relu"])
-@pytest.mark.parametrize("H", [10, 20])
-def test_w_replay_is_the_plain_reading_to_the_bit(activation, H):
-    rng = np.random.default_rng(H)
+@pytest.mark.parametrize("M, H", [(8, 10), (8, 20), (5, 20), (11, 10)])
+def test_w_replay_is_the_plain_reading_to_the_bit(activation, M, H):
+    # M = 8 and 5: one lane block, the step fused with the next forward pass; 11: two blocks, unfused
+    rng = np.random.default_rng(H + M)
     C, T = 3, 400
     X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))).astype(np.uint8)
-    KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8)).astype(np.float32)
-    fast, plain = _pair(C, 8, H, activation, 3)
+    KW, D = rng.integers(0, M, (C, T)), rng.normal(size=(C, T, M)).astype(np.float32)
+    fast, plain = _pair(C, M, H, activation, 3)
     writes, status = fast.replay_w(X, KW, D, 3, 0.01, threads=2)
     pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
     plain_w(*_arrays(plain), X, KW, D, 3, F32(0.01), activation == "relu", pw, ps)
-    assert _same(fast, plain) and (writes == pw).all() and (writes == 3 * T * 7).all() and (status == -1).all()
+    assert _same(fast, plain) and (writes == pw).all() and (writes == 3 * T * (M - 1)).all() and (status == -1).all()
 
 
-def test_a_diverging_replay_stops_where_the_plain_reading_does():
+@pytest.mark.parametrize("activation, M", [("relu", 8), ("tanh", 8), ("relu", 11)])
+def test_a_diverging_replay_stops_where_the_plain_reading_does(activation, M):
     rng = np.random.default_rng(0)
     C, T = 2, 200
     X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8)))
-    KW, D = rng.integers(0, 8, (C, T)), (rng.normal(size=(C, T, 8)) * 1e3).astype(np.float32)
-    fast, plain = _pair(C, 8, 20, "relu", 1)
-    writes, status = fast.replay_w(X, KW, D, 2, 0.5)
+    KW, D = rng.integers(0, M, (C, T)), (rng.normal(size=(C, T, M)) * 1e3).astype(np.float32)
+    fast, plain = _pair(C, M, 20, activation, 1)
+    writes, status = fast.replay_w(X, KW, D, 2, 0.5 if activation == "relu" else 50.0)
     pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
-    plain_w(*_arrays(plain), X, KW, D, 2, F32(0.5), True, pw, ps)
+    plain_w(*_arrays(plain), X, KW, D, 2, F32(0.5 if activation == "relu" else 50.0), activation == "relu", pw, ps)
     assert (status >= 0).all() and (status == ps).all() and (writes == pw).all() and _same(fast, plain)
 
 
