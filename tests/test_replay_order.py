@@ -129,7 +129,7 @@ def test_q_replay_is_the_plain_reading_to_the_bit(activation, M, H):
 @pytest.mark.parametrize("activation", ["tanh", "relu"])
 @pytest.mark.parametrize("M, H", [(8, 10), (8, 20), (5, 20), (11, 10)])
 def test_w_replay_is_the_plain_reading_to_the_bit(activation, M, H):
-    # M = 8 and 5: one lane block, the step fused with the next forward pass; 11: two blocks, unfused
+    # M = 8 and 5: one lane block of 8 (5 with unused lanes); 11: two blocks, E read at o % L
     rng = np.random.default_rng(H + M)
     C, T = 3, 400
     X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))).astype(np.uint8)
