@@ -624,21 +624,24 @@ def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
     obs[b, S_H] = h
     obs[b, S_C] = cls
     # f, w_f: nearest burning cell within the smoke radius, through walls.
-    best_d2 = 1 << 30
-    best_cell = 1 << 30
-    f = NONE_VISIBLE
+    # the least (d2, cell) as one key d2 * 2^20 + cell (cells < 2^20), taken without a branch
+    none = np.int64(1) << 62
+    best = none
+    sr = prm.smoke_radius
     for j in range(w.ws[b, WS_FIRE_N]):
         cell = w.fire_list[b, j]
         fr, fc = row_col(cell, prm)
         dr = fr - ar
         dc = fc - ac
-        if abs(dr) > prm.smoke_radius or abs(dc) > prm.smoke_radius:
-            continue
-        d2 = dr * dr + dc * dc
-        if d2 < best_d2 or (d2 == best_d2 and cell < best_cell):
-            best_d2 = d2
-            best_cell = cell
-            f = dir_code[dr + code_r, dc + code_r]
+        key = ((dr * dr + dc * dc) << 20) + cell
+        key = key if (abs(dr) <= sr) & (abs(dc) <= sr) else none
+        best = min(best, key)
+    f = NONE_VISIBLE
+    best_cell = 1 << 30
+    if best != none:
+        best_cell = best & ((1 << 20) - 1)
+        br, bc = row_col(best_cell, prm)
+        f = dir_code[br - ar + code_r, bc - ac + code_r]
     obs[b, S_F] = f
     wf = 0
     if f != NONE_VISIBLE and best_cell != animat:
