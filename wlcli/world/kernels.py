@@ -105,7 +105,9 @@ def rand_int(rng, b, n):
 
 # --- geometry ---------------------------------------------------------------------------
 ROW_SHIFT = 40
-"""`row_of` divides by the width as a multiply and a shift: exact for cells and widths below 2**20."""
+"""`row_of` divides by the width as a multiply and a shift: exact for cells and widths below 2**CELL_BITS."""
+CELL_BITS = 20
+"""Every cell index is below 2**CELL_BITS (WorldConfig allows grids up to 1024 a side)."""
 
 
 def row_magic(width: int) -> int:
@@ -624,7 +626,7 @@ def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
     obs[b, S_H] = h
     obs[b, S_C] = cls
     # f, w_f: nearest burning cell within the smoke radius, through walls.
-    # the least (d2, cell) as one key d2 * 2^20 + cell (cells < 2^20), taken without a branch
+    # the least (d2, cell) as one key d2 * 2**CELL_BITS + cell, taken without a branch
     none = np.int64(1) << 62
     best = none
     sr = prm.smoke_radius
@@ -633,13 +635,13 @@ def sense_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
         fr, fc = row_col(cell, prm)
         dr = fr - ar
         dc = fc - ac
-        key = ((dr * dr + dc * dc) << 20) + cell
+        key = ((dr * dr + dc * dc) << CELL_BITS) + cell
         key = key if (abs(dr) <= sr) & (abs(dc) <= sr) else none
         best = min(best, key)
     f = NONE_VISIBLE
     best_cell = 1 << 30
     if best != none:
-        best_cell = best & ((1 << 20) - 1)
+        best_cell = best & ((1 << CELL_BITS) - 1)
         br, bc = row_col(best_cell, prm)
         f = dir_code[br - ar + code_r, bc - ac + code_r]
     obs[b, S_F] = f
