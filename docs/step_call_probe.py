@@ -1,13 +1,14 @@
-"""The cost of one B = 1 step call from Python, and what one boxed argument would save (docs/engine.md,
-fourth round, "Where the targets stand").
+"""The cost of one B = 1 step call from Python (docs/engine.md, fourth and sixth rounds).
 
     .venv/bin/python docs/step_call_probe.py
 
-Times, best of 5 x 20,000 calls on one world of the default preset: `HouseBatch.step` as it is;
-copying the actions into the batch's buffer; a compiled function with the step's 13 arguments that
-does nothing; the compiled entry of `step_range` with them, as `step` calls it; and a numba
-`structref` holding those arguments, passed to a compiled wrapper of `step_range`. Nothing here is
-used by wl; it measures a design that was not built.
+Times, best of 5 x 20,000 calls on one world of the default preset: `HouseBatch.step` as it is
+(the C call of `wlcli/world/fast.py` where the extension is built); its numba way
+(`_step_python`, the step before the sixth round); copying the actions into the batch's buffer; a
+compiled function with the step's 13 arguments that does nothing; the compiled entry of
+`step_range` with them, as `_step_python` calls it; and a numba `structref` holding those
+arguments, passed to a compiled wrapper of `step_range` (a design measured in the fourth round and
+not built).
 """
 
 from __future__ import annotations
@@ -58,7 +59,8 @@ def best_us(fn) -> float:
 def main() -> None:
     batch = HouseBatch(load_world("default").config, batch=1, seed=3, threads=1)
     actions = np.array([3])
-    batch.step(actions)
+    batch.step(actions)  # from here on the C call, where the extension is built
+    batch._step_python(actions)  # compiles numba's entry
     entry, args = batch._step_entry, (0, 1, *batch._step_args)
     boxed = StepArgs(*batch._step_args)
     step_args(boxed, 1)
@@ -66,7 +68,9 @@ def main() -> None:
     nothing(*args)
     empty = nothing.overloads[tuple(numba.typeof(x) for x in args)].entry_point
     copy = batch._actions
-    print(f"HouseBatch.step              {best_us(lambda: batch.step(actions)):.2f} us a call")
+    way = "the C call" if batch._stepper else "numba's entry: no C extension here"
+    print(f"HouseBatch.step              {best_us(lambda: batch.step(actions)):.2f} us a call ({way})")
+    print(f"HouseBatch._step_python      {best_us(lambda: batch._step_python(actions)):.2f} us a call (numba's entry)")
     print(f"copying the actions          {best_us(lambda: copy.__setitem__(slice(None), actions)):.2f} us")
     print(f"an entry that does nothing   {best_us(lambda: empty(*args)):.2f} us (the 13 arguments' unboxing)")
     print(f"compiled entry, 13 arguments {best_us(lambda: entry(*args)):.2f} us")

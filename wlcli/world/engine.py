@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections import namedtuple
+import warnings
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import astuple, dataclass, fields
@@ -27,27 +27,12 @@ from wlcli.config import GlobalReward, WorldConfig
 from wlcli.errors import ConfigError
 from wlcli.timing import stage
 from wlcli.world import kernels as K
+from wlcli.world.layout import Params, WorldArrays, Worlds
 
-WorldArrays = namedtuple(
-    "WorldArrays",
-    "cells ws hum fire_list doors door_dist vis wall_code plug_code ign_list ign_index rng scratch "
-    "sight_walls sight_paths",
-)
-"""Structure of arrays for a batch; every array's first axis is the world b, except sight_paths
-(the lines of sight of the offsets, one table for every world: `kernels.sight_paths`)."""
-
-Params = namedtuple(
-    "Params",
-    "height width doors_min doors_max internal_walls wall_length_min wall_length_max initial_dirt "
-    "bag_capacity p_enter p_family p_path p_dirt p_ignite p_grow large_fire vision_radius "
-    "smoke_radius id_distance house_attempts action_noise wall_slide burn_after code_radius row_magic",
-)
-"""The scalars of a WorldConfig, as the kernels read them."""
-
-Worlds = namedtuple("Worlds", "w prm off_dr off_dc off_index dir_code obs events points")
-"""A batch as the compiled loops take it (`HouseBatch.worlds`): its arrays (WorldArrays), its
-rates (Params), the movement tables (offsets and their direction codes), and the buffers the
-step writes: the observation [B, 8], the events [B, N_EVENTS] and the points [8]."""
+try:  # the step behind one C call (wlcli/world/fast.py); built at install where a C compiler is
+    import wlcli.world._stepper as _stepper
+except ImportError:  # pragma: no cover - a build without it steps through numba's entry
+    _stepper = None
 
 EVENT_NAMES = (
     "picked_up_dirt",
@@ -172,6 +157,21 @@ def compiled_entry(dispatcher, args: tuple):
     return dispatcher.overloads[signature].entry_point
 
 
+def fast_stepper(batch: HouseBatch):
+    """The C entry of `batch`'s step (`wlcli/world/fast.py`), or None where there is none: the
+    extension was not built, WL_C_STEP=0, or it could not be set up (a warning says why)."""
+    if _stepper is None or os.environ.get("WL_C_STEP", "1") == "0":
+        return None
+    try:
+        with stage("compile"):
+            from wlcli.world import fast  # compiles or loads the C-callable step on first use
+
+        return fast.stepper(batch, threads=min(len(batch.ranges), cores()))
+    except Exception as err:  # the numba way still steps: say why the C one does not
+        warnings.warn(f"the world's C step is off for this batch ({err}); stepping through numba", stacklevel=3)
+        return None
+
+
 def reward_points(reward: GlobalReward) -> np.ndarray:
     """The global reward's points as the kernels read them (field order of GlobalReward)."""
     return np.array(astuple(reward), dtype=np.float64)
@@ -269,6 +269,7 @@ class HouseBatch:
             self.reset()
         self._step_args = (self._actions, *self.kernel_args, self.obs, self.events, self.points, self.reward)
         self._step_entry = None
+        self._stepper = None
         self._result = StepResult(self.obs, self.reward, self.events)
 
     # -- the kernels' argument tuple, in their order --
@@ -319,7 +320,31 @@ class HouseBatch:
         return self.obs
 
     def step(self, actions: np.ndarray) -> StepResult:
-        """Step every world once; actions [B] ints in 0..8."""
+        """Step every world once; actions [B] ints in 0..8.
+
+        The step goes through one C call (`fast.stepper`, where the extension is built; WL_C_STEP=0
+        turns it off): after the first step, `self.step` is that call (a builtin method), which
+        takes an int64 array [B] as it is, steps `self.ranges` on threads of its own, and hands
+        anything else (lists, other dtypes, bad actions) to `_step_python`, the same step through
+        numba's entry. A subclass that overrides `step` keeps its own.
+        """
+        if self._stepper is None:
+            self._stepper = fast_stepper(self) or False
+            if self._stepper and type(self).step is HouseBatch.step:
+                self.step = self._stepper.step  # later calls go straight to C
+        if self._stepper:
+            return self._stepper.step(actions)
+        return self._step_python(actions)
+
+    def __getstate__(self) -> dict:
+        """For copy and pickle: without the compiled entries (a copy makes its own at its first step)."""
+        state = dict(self.__dict__)
+        state.pop("step", None)
+        state.update(_stepper=None, _step_entry=None)
+        return state
+
+    def _step_python(self, actions) -> StepResult:
+        """`step` through numba's entry: copies `actions`, checks them and says what is wrong."""
         try:
             self._actions[:] = actions
         except (ValueError, TypeError) as err:
