@@ -7,7 +7,9 @@ import dataclasses
 import gc
 import os
 import shutil
+import sysconfig
 import weakref
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -22,10 +24,11 @@ needs_c = pytest.mark.skipif(engine._stepper is None, reason="the C extension is
 
 def test_the_extension_is_built_where_a_compiler_is():
     # `pip install -e .` builds it (pyproject's ext-modules, optional); a failed build would pass
-    # silently, so where a compiler is, its absence is a failure
-    if shutil.which("cc") is None:
-        pytest.skip("no C compiler here")
-    assert engine._stepper is not None
+    # silently, so where a compiler and Python's headers are, its absence is a failure
+    headers = Path(sysconfig.get_paths()["include"]) / "Python.h"
+    if shutil.which("cc") is None or not headers.exists():
+        pytest.skip("no C compiler or no Python headers here: the install skips the extension")
+    assert engine._stepper is not None, "the C extension was not built: run `make install` (pip install -e .)"
 
 
 def _configs():
