@@ -341,20 +341,13 @@ static int Stepper_init(Stepper *self, PyObject *args, PyObject *kwds) {
         PyMem_RawFree(pool);
         return -1;
     }
-    Py_INCREF(table);
-    Py_INCREF(keep);
-    Py_INCREF(actions);
-    Py_INCREF(result);
-    Py_INCREF(fallback);
-    Py_INCREF(array_type);
-    Py_INCREF(dtype);
-    Py_XSETREF(self->table_obj, table);
-    Py_XSETREF(self->keep, keep);
-    Py_XSETREF(self->actions_obj, actions);
-    Py_XSETREF(self->result, result);
-    Py_XSETREF(self->fallback, fallback);
-    Py_XSETREF(self->array_type, array_type);
-    Py_XSETREF(self->dtype, dtype);
+    Py_XSETREF(self->table_obj, Py_NewRef(table));
+    Py_XSETREF(self->keep, Py_NewRef(keep));
+    Py_XSETREF(self->actions_obj, Py_NewRef(actions));
+    Py_XSETREF(self->result, Py_NewRef(result));
+    Py_XSETREF(self->fallback, Py_NewRef(fallback));
+    Py_XSETREF(self->array_type, Py_NewRef(array_type));
+    Py_XSETREF(self->dtype, Py_NewRef(dtype));
     self->fn = (step_fn)(uintptr_t)address;
     self->table = t->data;
     self->actions = (int64_t *)a->data;
