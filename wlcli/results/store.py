@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wlcli import __version__
+from wlcli import __version__, paths
 from wlcli.errors import WlError
 from wlcli.learning import Learnt
 from wlcli.timing import timed
@@ -61,16 +61,8 @@ def provenance() -> dict:
 
 @timed("I/O")
 def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write `text` to a temporary file beside `path`, then rename it over `path`."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write `text` to a temporary file beside `path`, then rename it over `path` (wlcli.paths)."""
+    paths.write_text_atomic(path, text)
 
 
 @timed("I/O")
