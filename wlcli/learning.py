@@ -32,6 +32,22 @@ def _range(name, value, low, high, allowed, lower_open=False, upper_open=False):
         raise ConfigError(f"learn.{name} = {value!r} is out of range: allowed is {allowed}")
 
 
+LEARN_BOUNDS = (
+    ("q_steps", 10**9, "a billion steps is about ten minutes of one core"),
+    ("w_steps", 10**9, "a billion steps is about ten minutes of one core"),
+    ("table_steps", 10**10, "ten billion steps is hours of one core"),
+    ("house_steps", 10**9, "a new house every billion steps"),
+    ("wfull_steps", 10**7, "each is remembered: ten million steps hold about 2 GB"),
+    ("trial_steps", 10**6, "each is remembered and replayed"),
+    ("trials", 10**5, "a hundred thousand trials is days of replay"),
+    ("sweeps", 10**4, "ten thousand replays of every trial"),
+    ("wfull_sweeps", 10**4, "ten thousand replays"),
+    ("memory_trials", 10**4, "each is remembered"),
+    ("hidden", 10**4, "ten thousand hidden units a net"),
+)
+"""Upper bounds of LearnConfig's sizes, checked before anything is allocated: (field, most, why)."""
+
+
 @dataclass(frozen=True)
 class LearnConfig:
     """How a collection learns. The paper leaves all but gamma open; defaults measured in docs/methods.md."""
@@ -116,6 +132,9 @@ class LearnConfig:
             if getattr(self, name) < 1:
                 raise ConfigError(f"learn.{name} = {getattr(self, name)} is out of range: allowed is at least 1")
         _range("w_init", self.w_init, 0.0, 1e6, "0 or more")
+        for name, most, why in LEARN_BOUNDS:
+            if getattr(self, name) > most:
+                raise ConfigError(f"learn.{name} = {getattr(self, name):,} is out of range: at most {most:,} ({why})")
 
 
 @dataclass(frozen=True)
@@ -138,6 +157,15 @@ class Protocol:
             )
         if self.repeats < 1:
             raise ConfigError(f"evaluate.repeats = {self.repeats} is out of range: allowed is at least 1")
+        for name, most, why in (
+            ("steps", 10**8, "5,000 times the paper's 20,000"),
+            ("houses", 10**5, "each house is drawn and held"),
+            ("repeats", 10**4, "each repetition is a whole protocol"),
+        ):
+            if getattr(self, name) > most:
+                raise ConfigError(
+                    f"evaluate.{name} = {getattr(self, name):,} is out of range: at most {most:,} ({why})"
+                )
 
 
 SCALES: dict[str, tuple[LearnConfig, Protocol]] = {

@@ -65,6 +65,8 @@ def load_world(name_or_path: str | None) -> World:
     defaults) and a `[calibration]` table that is reported, never read. Unknown keys and values
     out of range are one WlError naming the file and the key.
     """
+    if name_or_path is not None and not str(name_or_path).strip():
+        raise WlError(f"--world is empty: give a preset ({', '.join(world_names())}) or a world file")
     spec = name_or_path or DEFAULT_WORLD
     path = Path(spec)
     if spec.endswith(".toml") or path.is_file() or "/" in spec:

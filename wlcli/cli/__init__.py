@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import sys
 
-from rich.markup import escape
-
 from wlcli.cli import (  # noqa: F401  (each registers its command)
     bench,
     compare,
@@ -26,7 +24,7 @@ from wlcli.cli import (  # noqa: F401  (each registers its command)
     watch,
     worldmap,
 )
-from wlcli.cli.app import app
+from wlcli.cli.app import app, print_error
 from wlcli.errors import WlError
 
 __all__ = ["app", "main"]
@@ -37,7 +35,5 @@ def main(argv: list[str] | None = None) -> None:
     try:
         app(args=argv, standalone_mode=True)
     except WlError as err:
-        from wlcli.cli.console import err_console
-
-        err_console.print(f"[bold red]error:[/] {escape(str(err))}", soft_wrap=True, highlight=False)
+        print_error(str(err))
         sys.exit(2)

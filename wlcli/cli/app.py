@@ -2,24 +2,65 @@
 
 from __future__ import annotations
 
+import sys
+
 import typer
+
+try:  # typer >= 0.22 carries its own copy of click
+    from typer._click import exceptions as click_errors
+except ImportError:  # pragma: no cover
+    from click import exceptions as click_errors
 from rich.markup import escape
 from typer.core import TyperGroup
 
 from wlcli.errors import WlError
 
 
+def print_error(message: str) -> None:
+    """One line on stderr: `error: MESSAGE` (newlines folded), the form every refusal of wl takes."""
+    from wlcli.cli.console import err_console
+
+    line = " ".join(str(message).split())
+    err_console.print(f"[bold red]error:[/] {escape(line)}", soft_wrap=True, highlight=False)
+
+
+_NO_ARGS = getattr(click_errors, "NoArgsIsHelpError", ())
+"""click 8.2+ raises this for a group called with no arguments: its help is the answer."""
+
+
 class _Group(TyperGroup):
-    """Turns a WlError raised by any command into one line on stderr and exit code 2."""
+    """Turns a WlError raised by any command, and click's own usage errors (a bad integer, an unknown
+    option), into one line on stderr and exit code 2."""
 
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
         except WlError as err:
-            from wlcli.cli.console import err_console
-
-            err_console.print(f"[bold red]error:[/] {escape(str(err))}", soft_wrap=True, highlight=False)
+            print_error(str(err))
             raise typer.Exit(2) from None
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        if not standalone_mode:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            code = super().main(*args, standalone_mode=False, **kwargs)
+        except _NO_ARGS as err:
+            print(err.ctx.get_help())
+            sys.exit(err.exit_code)
+        except click_errors.UsageError as err:
+            where = err.ctx.command_path if err.ctx is not None else "wl"
+            print_error(f"{where}: {err.format_message()} (see {where} --help)")
+            sys.exit(2)
+        except click_errors.ClickException as err:
+            print_error(err.format_message())
+            sys.exit(err.exit_code)
+        except WlError as err:  # raised while the options are parsed (a callback), before invoke
+            print_error(str(err))
+            sys.exit(2)
+        except typer.Abort:
+            print_error("aborted")
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) else 0)
 
 
 app = typer.Typer(

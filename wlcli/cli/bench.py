@@ -7,12 +7,19 @@ import json
 import typer
 from rich.table import Table
 
+from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
+from wlcli.errors import WlError
+
+MAX_BUDGET = 100_000_000
+MAX_BATCH = 65_536
+MAX_POPULATION = 10_000
 
 
 @app.command()
 def bench(
+    ctx: typer.Context,
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
     batches: str = typer.Option("1,64,1024", help="Comma-separated batch sizes."),
     repeats: int = typer.Option(5, min=1, help="Repeats per measurement; the median is reported."),
@@ -44,6 +51,21 @@ def bench(
     """World-steps per second with random actions, full sensing and rewards, at several batch sizes."""
     from wlcli.experiment import bench as core
 
+    modes = [flag for flag, v in (("--problem", problem), ("--profile", profile), ("--generation", generation)) if v]
+    if len(modes) > 1:
+        raise WlError(f"{' and '.join(modes)}: each is a bench of its own; give one")
+    if problem is not None:
+        options.only(ctx, "with --problem", {"problem", "repeats", "json_out"})
+    elif profile is not None:
+        options.only(ctx, "with --profile", {"profile", "json_out"})
+    elif generation is not None:
+        options.only(ctx, "with --generation", {"generation", "population", "json_out"})
+    else:
+        options.only(ctx, "by the world bench", {"json_out", "batches", "repeats", "budget", "threads", "with_methods"})
+        if budget > MAX_BUDGET:
+            raise WlError(f"--budget {budget:,}: at most {MAX_BUDGET:,} world-steps a repeat (minutes at ~1 M steps/s)")
+    if population > MAX_POPULATION:
+        raise WlError(f"--population {population:,}: at most {MAX_POPULATION:,} collections in one timed generation")
     if problem is not None:
         _problem(core, problem, repeats, json_out)
         return
@@ -66,7 +88,9 @@ def bench(
         if any(b < 1 for b in sizes):
             raise ValueError
     except ValueError:
-        raise typer.BadParameter(f"{batches!r}: expected positive integers separated by commas") from None
+        raise WlError(f"--batches {batches!r}: expected positive integers separated by commas") from None
+    if max(sizes) > MAX_BATCH:
+        raise WlError(f"--batches {batches!r}: at most {MAX_BATCH:,} worlds a batch (each holds a house's tables)")
     rows = core.bench_world(batches=sizes, repeats=repeats, budget=budget, threads=threads)
     houses = core.bench_houses()
     method_rows = core.bench_methods() if with_methods else []

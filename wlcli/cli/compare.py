@@ -11,11 +11,21 @@ from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console, err_console
 from wlcli.errors import WlError
+from wlcli.paths import check_out_dir
+
+COMMITTED_RUNS = Path("results/runs")
+COMMITTED_TABLES = Path("results/tables")
+COMMITTED_FIGURES = Path("results/figures")
+"""Where `make reproduce` keeps the paper's comparison: only a compare of those runs writes here by default."""
+
+
+def _same(a: Path, b: Path) -> bool:
+    return Path(a).resolve() == Path(b).resolve()
 
 
 @app.command()
 def compare(
-    runs: list[Path] = typer.Option(
+    runs: list[Path] = options.path_option(
         None,
         "--runs",
         help="Folder holding run folders with result.json; repeatable. Default: results/runs, and "
@@ -24,15 +34,24 @@ def compare(
     world: str = typer.Option(
         "default", "--world", help="The world whose records the paper's tables show (a preset name or file)."
     ),
-    out: Path = typer.Option(Path("results/tables"), "--out", help="Where the .md and .csv tables go."),
-    figures: Path = typer.Option(
+    out: Path = options.path_option(
+        None,
+        "--out",
+        help="Where the .md and .csv tables go. Default: results/tables for the committed runs (results/runs), "
+        "else RUNS/tables, so a side run never overwrites the committed tables.",
+    ),
+    figures: Path = options.path_option(
         None,
         "--figures",
         help="Where the PNG figures go (the paper's Figures 1 and 3, ours). Default: results/figures for the "
         "default --out, else OUT/figures, so a side run never redraws the committed figures.",
     ),
     no_figures: bool = typer.Option(False, "--no-figures", help="Tables only."),
-    rerun: bool = typer.Option(False, "--rerun", help="First run every method that has no record under --runs."),
+    rerun: bool = typer.Option(
+        False,
+        "--rerun",
+        help="First run every method that has no record under --runs (default runs/SCALE at a scale other than paper).",
+    ),
     scale: str = typer.Option("paper", "--scale", help="Sizes for --rerun: paper, or quick (a pass in minutes)."),
     seed: int = typer.Option(1, "--seed", callback=options.check_seed, help="Root seed of the runs --rerun makes."),
     workers: int = typer.Option(
@@ -59,16 +78,39 @@ def compare(
             world=None if world == "default" else world,
             scale=None if scale == "paper" else scale, seed=None if seed == 1 else seed,
         )  # fmt: skip
+        from wlcli.paths import safe_name
+
+        options.check_executor(executor, workers, ray_address)
+        out = check_out_dir(out if out is not None else Path("runs") / f"compare-{safe_name(problem)}", "--out")
         compare_problem(found, out, problem, executor=executor, workers=workers, ray_address=ray_address)
         return
     from wlcli.recipe import load_world
     from wlcli.results import compare as core
 
+    if scale != "paper" and not rerun:
+        raise WlError(
+            f"--scale {scale}: sizes for --rerun's runs; without --rerun the tables show the records as they are"
+        )
+    options.check_executor(executor, workers, ray_address)
+    if (executor != "local" or workers or ray_address) and not rerun:
+        raise WlError("--executor, --workers and --ray-address spread --rerun's runs: give them with --rerun")
     given = bool(runs)
-    runs = list(runs) if given else [Path("results/runs")]
-    if not given and Path("results/sensitivity").is_dir():
-        runs.append(Path("results/sensitivity"))
+    if given:
+        runs = list(runs)
+    elif rerun and scale != "paper":  # a quick pass never lands among the committed runs
+        runs = [Path("runs") / scale]
+    else:
+        runs = [COMMITTED_RUNS] + ([Path("results/sensitivity")] if Path("results/sensitivity").is_dir() else [])
+    committed = _same(runs[0], COMMITTED_RUNS) and scale == "paper"
+    if out is None:
+        out = COMMITTED_TABLES if committed else runs[0] / "tables"
+    if figures is None:
+        figures = COMMITTED_FIGURES if _same(out, COMMITTED_TABLES) else out / "figures"
+    check_out_dir(out, "--out")
+    if not no_figures:
+        check_out_dir(figures, "--figures")
     if rerun:
+        check_out_dir(runs[0], "--runs")
         _rerun(runs[0], scale, seed, workers, executor, ray_address, world)
     for folder in runs:
         if not folder.is_dir():
@@ -78,6 +120,11 @@ def compare(
     loaded = core.load_records(runs, world_key)
     for folder, why in loaded.skipped:
         err_console.print(f"[yellow]skipped[/] {folder}: {why}", soft_wrap=True, highlight=False)
+    if not loaded.records:
+        raise WlError(
+            f"--runs {', '.join(map(str, runs))}: no result records of world {world_key} there "
+            f"({len(loaded.skipped)} folders skipped); nothing to tabulate"
+        )
     # name: (table for reading, tidy table for programs)
     tables = {
         "general": (core.general_table(), core.general_table()),
@@ -102,8 +149,6 @@ def compare(
         _atomic(out / "orderings.csv", orders.to_csv(index=False))
         _atomic(out / "sensitivity.md", core.sensitivity_markdown(by_world))
         console.print(f"[dim]sensitivity over {len(worlds)} worlds: {', '.join(worlds)}[/]")
-    if figures is None:
-        figures = Path("results/figures") if out == Path("results/tables") else out / "figures"
     if not no_figures:
         from wlcli.results.figures import write_figures
 

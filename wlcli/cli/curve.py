@@ -10,22 +10,9 @@ from rich.table import Table
 from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
+from wlcli.cli.options import parse_seeds
 from wlcli.errors import WlError
-
-
-def parse_seeds(text: str) -> list[int]:
-    """'1,2,3' or '1-5' -> [1, 2, 3] / [1, ..., 5]; one WlError naming what is wrong otherwise."""
-    out: list[int] = []
-    for part in filter(None, (p.strip() for p in text.split(","))):
-        lo, dash, hi = part.partition("-")
-        try:
-            values = range(int(lo), int(hi) + 1) if dash else [int(lo)]
-        except ValueError:
-            raise WlError(f"--seeds {text!r}: {part!r} is not a seed or a range a-b of seeds") from None
-        out += list(values)
-    if not out or min(out) < 0:
-        raise WlError(f"--seeds {text!r}: allowed are seeds 0 or more, as 1,2,3 or 1-5")
-    return out
+from wlcli.paths import check_out_dir, check_out_file
 
 
 @app.command()
@@ -33,7 +20,7 @@ def curve(
     method: str = options.METHOD,
     recipe: str = options.RECIPE,
     weights: str = options.WEIGHTS,
-    strengths_from: Path = typer.Option(
+    strengths_from: Path = options.path_option(
         None, "--strengths-from", help="Learn with the strengths of a saved search (a folder of `wl evolve`)."
     ),
     seeds: str = typer.Option("1,2,3", "--seeds", help="Learning seeds, e.g. 1,2,3 or 1-5: one curve each."),
@@ -43,8 +30,10 @@ def curve(
     sets: list[str] = options.SET,
     world: str = options.WORLD,
     defaults: bool = options.DEFAULTS,
-    out: Path = typer.Option(Path("results/curves"), "--out", help="Folder of the curves' CSVs (METHOD.csv)."),
-    figure: Path = typer.Option(
+    out: Path = options.path_option(
+        None, "--out", help="Folder of the curves' CSVs, METHOD.csv (default results/curves, or runs/SCALE/curves)."
+    ),
+    figure: Path = options.path_option(
         None, "--figure", help="Draw every curve under --out into this PNG (e.g. results/figures/learning_curves.png)."
     ),
 ) -> None:
@@ -56,6 +45,10 @@ def curve(
     from wlcli.results.store import write_text_atomic
 
     seed_list = parse_seeds(seeds)
+    out = check_out_dir(options.side_default(out, Path("results/curves"), scale), "--out")
+    check_out_file(figure, "--figure")
+    if every < 1:
+        raise WlError(f"--every {every} is out of range: allowed is 1 or more")
     if repeats < 2:
         raise WlError(f"--repeats {repeats} is out of range: allowed is at least 2 (an interval needs two)")
     plan = resolve(

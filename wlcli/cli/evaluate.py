@@ -13,12 +13,13 @@ from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
+from wlcli.paths import check_out_dir
 
 
 @app.command()
 def evaluate(
     method: str = options.METHOD,
-    run: Path = typer.Option(None, "--run", help="A run folder from `wl train` (else it trains first)."),
+    run: Path = options.path_option(None, "--run", help="A run folder from `wl train` (else it trains first)."),
     weights: str = options.WEIGHTS,
     recipe: str = options.RECIPE,
     steps: int = typer.Option(None, "--steps", help="Steps per repetition (paper: 20000)."),
@@ -31,13 +32,14 @@ def evaluate(
     device: str = options.DEVICE,
     defaults: bool = options.DEFAULTS,
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
-    out_dir: Path = typer.Option(None, "--out", help="Also save the result record here (for `wl compare`)."),
+    out_dir: Path = options.path_option(None, "--out", help="Also save the result record here (for `wl compare`)."),
     problem: str = options.PROBLEM,
     episodes: int = typer.Option(None, "--episodes", help="With --problem: held-out episodes (default 50)."),
 ) -> None:
     """Score per 100 steps with a 95% bootstrap interval, memory, updates, win shares.
 
     With --problem ant (or a problem file): the mean return per held-out episode with its interval."""
+    check_out_dir(out_dir, "--out")
     if problem not in (None, "house"):
         from wlcli.cli.problem import evaluate_problem, refuse_house_options
         from wlcli.problems.registry import resolve

@@ -13,6 +13,7 @@ from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
+from wlcli.paths import check_out_dir
 
 
 @app.command()
@@ -21,13 +22,13 @@ def evolve(
     population: int = typer.Option(None, "--population", help="Individuals per generation (paper: 60)."),
     generations: int = typer.Option(None, "--generations", help="Generations (paper: 30)."),
     seed: int = options.SEED,
-    out: Path = typer.Option(None, "--out", help="Run folder (default runs/evolve-<method>-<time>)."),
+    out: Path = options.path_option(None, "--out", help="Run folder (default runs/evolve-<method>-<time>)."),
     recipe: str = options.RECIPE,
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
     world: str = options.WORLD,
     defaults: bool = options.DEFAULTS,
-    resume: Path = typer.Option(None, "--resume", help="Continue the search in this run folder."),
+    resume: Path = options.path_option(None, "--resume", help="Continue the search in this run folder."),
     workers: int = typer.Option(0, "--workers", min=0, help="Worker processes (local) or tasks per generation (ray)."),
     executor: str = typer.Option("local", "--executor", help="local (in-process / --workers processes) or ray."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
@@ -74,8 +75,7 @@ def evolve(
     from wlcli.experiment import pipeline
     from wlcli.experiment.plan import resolve
 
-    if executor not in ("local", "ray"):
-        raise WlError(f"--executor {executor!r}: allowed are local, ray")
+    options.check_executor(executor, workers, ray_address, local_workers=True)
     if resume is not None:
         if any(v is not None for v in (method, population, generations, recipe, out, world, finalists, rank)):
             raise WlError(
@@ -99,6 +99,7 @@ def evolve(
             rank=rank,
         )
         folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
+        check_out_dir(folder, "--out")
         state = pipeline.start_search(folder, plan, ga)
     total = state.ga["generations"]
     pool = core.Executor(workers, executor, ray_address)

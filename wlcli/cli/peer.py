@@ -11,6 +11,7 @@ from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
+from wlcli.paths import check_out_dir
 
 ALGOS = ("dqn",)
 
@@ -24,7 +25,9 @@ def peer(
     repeats: int = typer.Option(20, "--repeats", help="Held-out protocol repetitions (20,000 steps, 30 houses each)."),
     steps: int = typer.Option(None, "--steps", help="Steps per repetition (default the protocol's 20,000)."),
     houses: int = typer.Option(None, "--houses", help="Houses per repetition (default 30)."),
-    out: Path = typer.Option(Path("results/peers"), "--out", help="Records go to OUT/sb3-ALGO/seed-K/result.json."),
+    out: Path = options.path_option(
+        Path("results/peers"), "--out", help="Records go to OUT/sb3-ALGO/seed-K/result.json."
+    ),
 ) -> None:
     """Train the peer for --budget interactions at each seed and score it on the houses
     `wl evaluate --seed K` gives every method; one record per seed."""
@@ -38,6 +41,7 @@ def peer(
     from wlcli.peers import sb3
 
     chosen = parse_seeds(seeds)
+    check_out_dir(out, "--out")
     loaded = load_world(world)
     if budget < 1:
         raise WlError(f"--budget {budget} is out of range: allowed is at least 1 interaction")

@@ -11,6 +11,7 @@ from rich.table import Table
 from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
+from wlcli.paths import check_out_dir
 
 probe_app = typer.Typer(help="Probes of the nets (issue 21, docs/neural.md).", no_args_is_help=True)
 app.add_typer(probe_app, name="probe")
@@ -19,11 +20,12 @@ app.add_typer(probe_app, name="probe")
 def _save(out: Path | None, name: str, record: dict) -> None:
     if out is None:
         return
-    from wlcli.results.store import write_text_atomic
+    from wlcli.paths import safe_name, write_json_atomic
 
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / f"{name}.json", json.dumps(record, indent=2))
-    console.print(f"[dim]{out / name}.json[/]")
+    path = out / f"{safe_name(name)}.json"
+    write_json_atomic(path, record)
+    console.print(f"[dim]{path}[/]")
 
 
 def _check_fit(samples: int, sweeps: int) -> None:
@@ -47,9 +49,10 @@ def agents(
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
     world: str = options.WORLD,
-    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/agents.json)."),
+    out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/agents.json)."),
 ) -> None:
     """Each agent's greedy action against its goal's straight move, state by state."""
+    check_out_dir(out, "--out")
     from dataclasses import asdict
 
     from wlcli.experiment.plan import resolve
@@ -82,9 +85,10 @@ def capacity(
     ),
     sweeps: int = typer.Option(20, "--sweeps", help="Passes of the supervised fit."),
     lr: float = typer.Option(None, "--lr", help="The fit's SGD step (default: the recipe's net_lr)."),
-    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/capacity.json)."),
+    out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/capacity.json)."),
 ) -> None:
     """Can the paper's nets hold a lookup table's policy? Fit them to its values, score both."""
+    check_out_dir(out, "--out")
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import capacity_probe
 
@@ -116,9 +120,10 @@ def switch(
     samples: int = typer.Option(100_000, "--samples", help="States the fixed switch visits: 80% fitted, 20% tested."),
     sweeps: int = typer.Option(20, "--sweeps", help="Passes of the imitation's supervised fit."),
     lr: float = typer.Option(None, "--lr", help="The fit's SGD step (default: the recipe's net_lr)."),
-    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/switch.json)."),
+    out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/switch.json)."),
 ) -> None:
     """Hierarchical's switch four ways over the same agents: learnt, fixed, imitating, imitation + learning."""
+    check_out_dir(out, "--out")
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import switch_probe
 
@@ -147,9 +152,10 @@ def q_phase(
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
     world: str = options.WORLD,
-    out: Path = typer.Option(None, "--out", help="Also write the tables here (FOLDER/q_phase*.{csv,md,json})."),
+    out: Path = options.path_option(None, "--out", help="Also write the tables here (FOLDER/q_phase*.{csv,md,json})."),
 ) -> None:
     """What the Q phase (length, rate, starting noise) does to the agents and every method on them."""
+    check_out_dir(out, "--out")
     import pandas as pd
 
     from wlcli.cli.curve import parse_seeds
@@ -231,9 +237,10 @@ def opportunism(
     houses: int = typer.Option(10, "--houses", help="Houses watched."),
     steps: int = typer.Option(2000, "--steps", help="Steps in each house."),
     margin: float = typer.Option(0.1, "--margin", help="Within this share of an agent's Q range of its best."),
-    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/opportunism-METHOD.json)."),
+    out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/opportunism-METHOD.json)."),
 ) -> None:
     """How often the executed action also serves an agent other than the one obeyed (issue 24)."""
+    check_out_dir(out, "--out")
     from wlcli.errors import WlError
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import opportunism_probe
@@ -269,13 +276,14 @@ def ecosystem(
     houses: int = typer.Option(200, "--houses", help="Houses run."),
     steps: int = typer.Option(1500, "--steps", help="Steps in each house."),
     window: int = typer.Option(50, "--window", help="Steps per point of the score's curve."),
-    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/ecosystem-METHOD.json)."),
+    out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/ecosystem-METHOD.json)."),
 ) -> None:
     """Agents arriving and leaving while the animat runs, nothing re-learnt (issue 24, experiment 4).
 
     The collection is learnt once; in each house the newcomer arrives at a third of the steps and
     leaves at two thirds. Prints the score's response and the residents' bids in the states the
     newcomer contests (docs/further.md)."""
+    check_out_dir(out, "--out")
     from wlcli.agents.collection import AGENT_KEYS
     from wlcli.errors import WlError
     from wlcli.experiment.collection import learn
@@ -325,10 +333,11 @@ def crowd(
     size: int = typer.Option(16, "--size", help="Agents in the crowd, all after putting out fire."),
     seed: int = options.SEED,
     world: str = options.WORLD,
-    out: Path = typer.Option(None, "--out", help="Also write the record here (FOLDER/crowd-METHOD-SIZE.json)."),
+    out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/crowd-METHOD-SIZE.json)."),
 ) -> None:
     """A crowd after one goal (putting out fire) against one Q-learner on it, and the crowd with a
     random quarter removed (issue 24, experiment 3; docs/further.md)."""
+    check_out_dir(out, "--out")
     import numpy as np
 
     from wlcli.experiment import crowd as C

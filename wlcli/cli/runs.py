@@ -7,10 +7,12 @@ from pathlib import Path
 
 import typer
 
+from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.cli.progress import run_jobs_with_progress
 from wlcli.errors import WlError
+from wlcli.paths import check_out_dir
 
 STEPS = ("status", "run", "tables")
 
@@ -20,13 +22,23 @@ def runs(
     world: str = typer.Option("default", "--world", help="World preset NAME or a world FILE."),
     n: str = typer.Option("10", "--n", "-n", help="How many independent runs (1 to 1000)."),
     first: str = typer.Option("1", "--first", help="The first run's number (run k is seeded k)."),
-    out: Path = typer.Option(Path("results/independent"), "--out", help="Runs go to OUT/WORLD/run-KK/METHOD."),
+    out: Path = options.path_option(
+        None,
+        "--out",
+        help="Runs go to OUT/WORLD/run-KK/METHOD (default results/independent, or runs/SCALE/independent).",
+    ),
     methods: str = typer.Option(None, "--methods", help="Only these methods (comma-separated; default all)."),
     steps: str = typer.Option(
         "run,tables", "--steps", help="Which steps: status (what is done), run, tables (comma-separated)."
     ),
-    tables: Path = typer.Option(Path("results/tables"), "--tables", help="Where across_runs.* and claims.* go."),
-    figures: Path = typer.Option(Path("results/figures"), "--figures", help="Where the across-runs figures go."),
+    tables: Path = options.path_option(
+        None,
+        "--tables",
+        help="Where across_runs.* and claims.* go (default results/tables, else OUT/tables).",
+    ),
+    figures: Path = options.path_option(
+        None, "--figures", help="Where the across-runs figures go (default results/figures, else OUT/figures)."
+    ),
     executor: str = typer.Option("local", "--executor", help="local (one job after another) or ray (a task each)."),
     workers: int = typer.Option(0, "--workers", min=0, help="ray: CPUs per task (default 1)."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
@@ -46,7 +58,20 @@ def runs(
         raise WlError(f"--steps {steps!r}: allowed are {', '.join(STEPS)} (comma-separated)")
     if scale not in SCALES:
         raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
-    names = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
+    from wlcli.selection.registry import METHODS
+
+    names = options.parse_methods(methods, METHODS)
+    options.check_executor(executor, workers, ray_address)
+    if "run" not in chosen and (executor != "local" or workers or ray_address):
+        raise WlError("--executor, --workers and --ray-address spread the runs: give them with --steps run")
+    committed = Path("results/independent")
+    out = options.side_default(out, committed, scale)
+    tables = options.beside(tables, out, committed, Path("results/tables"), "tables")
+    figures = options.beside(figures, out, committed, Path("results/figures"), "figures")
+    check_out_dir(out, "--out")
+    if "tables" in chosen:
+        check_out_dir(tables, "--tables")
+        check_out_dir(figures, "--figures")
     jobs = core.runs_jobs(world, core.check_n(n), out, names, core.check_n(first, "--first"), scale=scale)
     if "status" in chosen:
         _status(jobs, world, out)

@@ -6,11 +6,11 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-import typer
-
 from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
+from wlcli.errors import WlError
+from wlcli.paths import check_out_dir
 
 
 @app.command()
@@ -24,7 +24,7 @@ def train(
     world: str = options.WORLD,
     device: str = options.DEVICE,
     defaults: bool = options.DEFAULTS,
-    out: Path = typer.Option(None, "--out", help="Run folder to create (default runs/<method>-<time>)."),
+    out: Path = options.path_option(None, "--out", help="Run folder to create (default runs/<method>-<time>)."),
 ) -> None:
     """Learn a collection's Q (and W) tables; save them with their config and seed."""
     from wlcli.experiment import collection
@@ -37,6 +37,9 @@ def train(
 
     _sources(plan)
     folder = out or Path("runs") / f"{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
+    if folder.exists():  # checked before the learning, not after it
+        raise WlError(f"--out {folder}: already exists; a run folder is never overwritten, choose another")
+    check_out_dir(folder.parent, "--out")
     start = time.perf_counter()
     with console.status(f"learning {plan.method.name} ({describe(plan)})"):
         learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)

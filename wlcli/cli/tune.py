@@ -13,6 +13,7 @@ from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.errors import WlError
+from wlcli.paths import check_out_dir
 
 
 @app.command()
@@ -45,7 +46,11 @@ def tune(
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
     world: str = options.WORLD,
-    out: Path = typer.Option(None, "--out", help="Folder of the study and its tables (default results/tune/<method>)."),
+    out: Path = options.path_option(
+        None,
+        "--out",
+        help="Folder of the study and its tables (default results/tune/METHOD, or runs/SCALE/tune/METHOD).",
+    ),
     json_out: bool = typer.Option(False, "--json", help="Print the record as one JSON object."),
     apply: bool = typer.Option(
         False, "--apply", help="Write the pick into the recipe's [learn] (the recipe given, or the method's own)."
@@ -76,7 +81,8 @@ def tune(
     if names is None and plan.recipe is not None:
         names = list(plan.recipe.tune.get("settings", [])) or None
     core.restrict(core.space_for(plan.method), names, plan.method.name)  # refuse a bad name before any work
-    folder = out or Path("results/tune") / plan.method.name
+    folder = out or options.side_default(None, Path("results/tune"), plan.scale) / plan.method.name
+    check_out_dir(folder, "--out")
     fingerprint = {
         "method": plan.method.name,
         "seed": plan.seed,

@@ -46,7 +46,7 @@ def breakdown_line(b: dict) -> str:
 @app.command()
 def watch(
     method: str = options.METHOD,
-    run: Path = typer.Option(None, "--run", help="A run folder from `wl train` or an evolve run's best/."),
+    run: Path = options.path_option(None, "--run", help="A run folder from `wl train` or an evolve run's best/."),
     weights: str = options.WEIGHTS,
     recipe: str = options.RECIPE,
     seed: int = options.SEED,

@@ -7,25 +7,39 @@ from pathlib import Path
 
 import typer
 
+from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
 from wlcli.cli.progress import job_progress, run_jobs_with_progress
 from wlcli.errors import WlError
+from wlcli.paths import check_out_dir
 
 STEPS = ("calibrate", "run", "tables")
 
 
 @app.command("map")
 def map_(
-    grid: Path = typer.Option(Path("recipes/map/grid.toml"), "--grid", help="The grid file (cells, knobs, methods)."),
-    out: Path = typer.Option(Path("results/map"), "--out", help="The map's folder: one folder per cell."),
+    grid: Path = options.path_option(
+        Path("recipes/map/grid.toml"), "--grid", help="The grid file (cells, knobs, methods)."
+    ),
+    out: Path = options.path_option(
+        None,
+        "--out",
+        help="The map's folder, one folder per cell (default results/map; runs/SCALE/map at another scale).",
+    ),
     steps: str = typer.Option(
         ",".join(STEPS), "--steps", help="Which steps, in order: calibrate, run, tables (comma-separated)."
     ),
     cells: str = typer.Option(None, "--cells", help="Only these cells (ids as in OUT/cells, comma-separated)."),
     methods: str = typer.Option(None, "--methods", help="Only these methods of those the grid runs (comma-separated)."),
-    tables: Path = typer.Option(Path("results/tables"), "--tables", help="Where map.md / map.csv and the rest go."),
-    figures: Path = typer.Option(Path("results/figures"), "--figures", help="Where map.png goes."),
+    tables: Path = options.path_option(
+        None,
+        "--tables",
+        help="Where map.md, map.csv and the rest go (default results/tables, else OUT/tables).",
+    ),
+    figures: Path = options.path_option(
+        None, "--figures", help="Where map.png goes (default results/figures for results/map, else OUT/figures)."
+    ),
     executor: str = typer.Option("local", "--executor", help="local (one job after another) or ray (a task each)."),
     workers: int = typer.Option(0, "--workers", min=0, help="ray: CPUs per task (default 1)."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
@@ -44,16 +58,19 @@ def map_(
         raise WlError(f"--steps {steps!r}: allowed are {', '.join(STEPS)} (comma-separated)")
     g = core.load_grid(grid)
     every = [core.cell_id(c) for c in g.cells()]
-    only = [c.strip() for c in cells.split(",")] if cells else None
-    if only:
-        unknown = [c for c in only if c not in every]
-        if unknown:
-            raise WlError(f"--cells: unknown cell {unknown[0]!r}; cells are {', '.join(every)}")
-    names = [m.strip() for m in methods.split(",")] if methods else None
-    if names:
-        unknown = [m for m in names if m not in g.methods]
-        if unknown:
-            raise WlError(f"--methods: {unknown[0]!r} is not run by {grid}; its methods: {', '.join(g.methods)}")
+    only = options.parse_methods(cells, every, "--cells", "cell")
+    names = options.parse_methods(methods, g.methods)
+    options.check_executor(executor, workers, ray_address)
+    if "run" not in chosen and (executor != "local" or workers or ray_address):
+        raise WlError("--executor, --workers and --ray-address spread the runs: give them with --steps run")
+    committed = Path("results/map")
+    out = options.side_default(out, committed, g.scale)
+    tables = options.beside(tables, out, committed, Path("results/tables"), "tables")
+    figures = options.beside(figures, out, committed, Path("results/figures"), "figures")
+    check_out_dir(out, "--out")
+    if "tables" in chosen:
+        check_out_dir(tables, "--tables")
+        check_out_dir(figures, "--figures")
     shapes = [c for c in g.cells() if not only or core.cell_id(c) in only]
     if "calibrate" in chosen:
         with job_progress() as progress:

@@ -55,7 +55,9 @@ def found_collection(method: str, world_name: str) -> tuple[list[float], str] | 
     from wlcli.results.records import load_records
 
     results = ROOT / "results"
-    candidates = [results / "runs", results / "sensitivity" / world_name, Path(world_name).parent / "runs"]
+    candidates = [results / "runs", results / "sensitivity" / world_name]
+    if world_name.endswith(".toml") or "/" in world_name:  # a world file (a map cell's): the runs beside it
+        candidates.append(Path(world_name).resolve().parent / "runs")
     roots = [c for c in candidates if c.is_dir()]
     if not roots:
         return None
