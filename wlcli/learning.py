@@ -149,14 +149,6 @@ class Protocol:
     """K: independent repetitions (fresh houses each), for the interval."""
 
     def __post_init__(self) -> None:
-        if self.houses < 1:
-            raise ConfigError(f"evaluate.houses = {self.houses} is out of range: allowed is at least 1")
-        if self.steps < self.houses:
-            raise ConfigError(
-                f"evaluate.steps = {self.steps} is out of range: allowed is at least houses ({self.houses})"
-            )
-        if self.repeats < 1:
-            raise ConfigError(f"evaluate.repeats = {self.repeats} is out of range: allowed is at least 1")
         for name, most, why in (
             ("steps", 10**8, "5,000 times the paper's 20,000"),
             ("houses", 10**5, "each house is drawn and held"),
@@ -166,6 +158,14 @@ class Protocol:
                 raise ConfigError(
                     f"evaluate.{name} = {getattr(self, name):,} is out of range: at most {most:,} ({why})"
                 )
+        if self.houses < 1:
+            raise ConfigError(f"evaluate.houses = {self.houses} is out of range: allowed is at least 1")
+        if self.steps < self.houses:
+            raise ConfigError(
+                f"evaluate.steps = {self.steps} is out of range: allowed is at least houses ({self.houses})"
+            )
+        if self.repeats < 1:
+            raise ConfigError(f"evaluate.repeats = {self.repeats} is out of range: allowed is at least 1")
 
 
 SCALES: dict[str, tuple[LearnConfig, Protocol]] = {

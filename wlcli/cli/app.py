@@ -28,6 +28,18 @@ _NO_ARGS = getattr(click_errors, "NoArgsIsHelpError", ())
 """click 8.2+ raises this for a group called with no arguments: its help is the answer."""
 
 
+def _empty_value(args: list[str]) -> str | None:
+    """The option (or "an argument") given an empty or blank value: no option of wl takes one, and
+    typer would read it as a default (`--world ""` the default world, a path "" the current folder)."""
+    for i, arg in enumerate(args):
+        if arg.startswith("--") and "=" in arg and not arg.partition("=")[2].strip():
+            return arg.partition("=")[0]
+        if not arg.strip():
+            before = args[i - 1] if i > 0 else ""
+            return before if before.startswith("-") else "an argument"
+    return None
+
+
 class _Group(TyperGroup):
     """Turns a WlError raised by any command, and click's own usage errors (a bad integer, an unknown
     option), into one line on stderr and exit code 2."""
@@ -39,11 +51,15 @@ class _Group(TyperGroup):
             print_error(str(err))
             raise typer.Exit(2) from None
 
-    def main(self, *args, standalone_mode: bool = True, **kwargs):
+    def main(self, args=None, *rest, standalone_mode: bool = True, **kwargs):
         if not standalone_mode:
-            return super().main(*args, standalone_mode=False, **kwargs)
+            return super().main(args, *rest, standalone_mode=False, **kwargs)
+        empty = _empty_value(list(sys.argv[1:] if args is None else args))
+        if empty is not None:
+            print_error(f"{empty} is empty: give a value, or leave the option out (see --help)")
+            sys.exit(2)
         try:
-            code = super().main(*args, standalone_mode=False, **kwargs)
+            code = super().main(args, *rest, standalone_mode=False, **kwargs)
         except _NO_ARGS as err:
             print(err.ctx.get_help())
             sys.exit(err.exit_code)

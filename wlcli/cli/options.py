@@ -19,31 +19,25 @@ def check_seed(value: int | None) -> int | None:
     return value
 
 
-def nonempty(flag: str):
-    """A callback refusing an option given as an empty string (it would mean the default silently)."""
+def in_range(flag: str, low: float, high: float, low_open: bool = False):
+    """A callback for a number option: finite and within [low, high] ((low, high] when `low_open`)."""
+    import math
 
     def check(value):
-        if isinstance(value, str) and not value.strip():
-            raise WlError(f"{flag} is empty: give a value (see `wl COMMAND --help`), or leave the option out")
-        if isinstance(value, list) and any(isinstance(v, str) and not v.strip() for v in value):
-            raise WlError(f"{flag} is empty: give a value, or leave the option out")
+        if value is None:
+            return value
+        ok = math.isfinite(value) and (value > low if low_open else value >= low) and value <= high
+        if not ok:
+            bound = f"{'(' if low_open else '['}{low:g}, {high:g}]"
+            raise WlError(f"{flag} {value} is out of range: allowed is a number in {bound}")
         return value
 
     return check
 
 
-def path_value(value) -> Path:
-    """A path option's value: an empty string is refused (typer would read it as `.`, the current folder)."""
-    if isinstance(value, Path):
-        return value
-    if not str(value).strip():
-        raise typer.BadParameter("is empty: give a path")
-    return Path(value)
-
-
 def path_option(default, *names: str, **kwargs):
-    """typer.Option for a path, refusing an empty string (see `path_value`)."""
-    return typer.Option(default, *names, parser=path_value, metavar="PATH", **kwargs)
+    """typer.Option for a path (an empty value is refused for every option in `wlcli.cli.app`)."""
+    return typer.Option(default, *names, metavar="PATH", **kwargs)
 
 
 def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
@@ -142,54 +136,45 @@ def only(ctx: typer.Context, mode: str, allowed: set[str] | tuple[str, ...]) -> 
         raise WlError(f"{', '.join(extra)}: not used {mode}; leave {'it' if len(extra) == 1 else 'them'} out")
 
 
-METHOD = typer.Option(
-    None, "--method", "-m", callback=nonempty("--method"), help="Selection method (see `wl methods`)."
-)
+METHOD = typer.Option(None, "--method", "-m", help="Selection method (see `wl methods`).")
 PROBLEM = typer.Option(
     None,
     "--problem",
-    callback=nonempty("--problem"),
     help="house (the house robot, the default), ant (Ant World, docs/antworld.md), or a .py file that defines "
     "PROBLEM (docs/own_problem.md).",
 )
 WEIGHTS = typer.Option(
     None,
     "--weights",
-    callback=nonempty("--weights"),
     help="Strengths, e.g. d=0.87,p=0.01,c=0.54,w=0.01,u=1,s=0.08,m=0.74,f=0.34, or 'paper' for the paper's "
     "collection. Default: the collection the committed search found in the world, else the paper's.",
 )
 RECIPE = typer.Option(
     None,
     "--recipe",
-    callback=nonempty("--recipe"),
     help="A recipe: a TOML file, or a name: wq (recipes/found/wq.toml, as wl runs it) or paper/wq (the paper's).",
 )
 SEED = typer.Option(0, "--seed", callback=check_seed, help="Root seed (0 or more): same seed, same result.")
 SCALE = typer.Option(
     "paper",
     "--scale",
-    callback=nonempty("--scale"),
     help="paper: the paper's sizes; quick: the same pipeline in seconds.",
 )
 SET = typer.Option(
     None,
     "--set",
-    callback=nonempty("--set"),
     help="Override a recipe value: SECTION.KEY=VALUE, SECTION world, learn or evaluate "
     "(e.g. --set learn.net_lr=0.001); repeatable.",
 )
 WORLD = typer.Option(
     None,
     "--world",
-    callback=nonempty("--world"),
     help="World preset NAME (recipes/worlds/NAME.toml: default, spec-1, open, slide) or a world FILE. "
     "Default: the recipe's, else default.",
 )
 DEVICE = typer.Option(
     None,
     "--device",
-    callback=nonempty("--device"),
     help="torch device for the full-space methods' nets (cpu, cuda, ...); default cpu.",
 )
 DEFAULTS = typer.Option(

@@ -84,7 +84,12 @@ def capacity(
         100_000, "--samples", help="Visited states the nets are fitted on (80%) and tested on."
     ),
     sweeps: int = typer.Option(20, "--sweeps", help="Passes of the supervised fit."),
-    lr: float = typer.Option(None, "--lr", help="The fit's SGD step (default: the recipe's net_lr)."),
+    lr: float = typer.Option(
+        None,
+        "--lr",
+        callback=options.in_range("--lr", 0.0, 10.0, low_open=True),
+        help="The fit's SGD step (default: the recipe's net_lr).",
+    ),
     out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/capacity.json)."),
 ) -> None:
     """Can the paper's nets hold a lookup table's policy? Fit them to its values, score both."""
@@ -119,7 +124,12 @@ def switch(
     world: str = options.WORLD,
     samples: int = typer.Option(100_000, "--samples", help="States the fixed switch visits: 80% fitted, 20% tested."),
     sweeps: int = typer.Option(20, "--sweeps", help="Passes of the imitation's supervised fit."),
-    lr: float = typer.Option(None, "--lr", help="The fit's SGD step (default: the recipe's net_lr)."),
+    lr: float = typer.Option(
+        None,
+        "--lr",
+        callback=options.in_range("--lr", 0.0, 10.0, low_open=True),
+        help="The fit's SGD step (default: the recipe's net_lr).",
+    ),
     out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/switch.json)."),
 ) -> None:
     """Hierarchical's switch four ways over the same agents: learnt, fixed, imitating, imitation + learning."""
@@ -236,7 +246,12 @@ def opportunism(
     world: str = options.WORLD,
     houses: int = typer.Option(10, "--houses", help="Houses watched."),
     steps: int = typer.Option(2000, "--steps", help="Steps in each house."),
-    margin: float = typer.Option(0.1, "--margin", help="Within this share of an agent's Q range of its best."),
+    margin: float = typer.Option(
+        0.1,
+        "--margin",
+        callback=options.in_range("--margin", 0.0, 1.0),
+        help="Within this share of an agent's Q range of its best.",
+    ),
     out: Path = options.path_option(None, "--out", help="Also write the record here (FOLDER/opportunism-METHOD.json)."),
 ) -> None:
     """How often the executed action also serves an agent other than the one obeyed (issue 24)."""

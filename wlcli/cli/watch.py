@@ -53,7 +53,9 @@ def watch(
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
     world_opt: str = options.WORLD,
-    fps: float = typer.Option(8.0, "--fps", help="Frames per second (0: as fast as it runs)."),
+    fps: float = typer.Option(
+        8.0, "--fps", callback=options.in_range("--fps", 0.0, 1000.0), help="Frames per second (0: as fast as it runs)."
+    ),
     steps: int = typer.Option(400, "--steps", min=1, help="Steps to show."),
     problem: str = options.PROBLEM,
 ) -> None:

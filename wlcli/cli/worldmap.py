@@ -65,8 +65,11 @@ def map_(
         raise WlError("--executor, --workers and --ray-address spread the runs: give them with --steps run")
     committed = Path("results/map")
     out = options.side_default(out, committed, g.scale)
+    given_tables, given_figures = tables, figures
     tables = options.beside(tables, out, committed, Path("results/tables"), "tables")
     figures = options.beside(figures, out, committed, Path("results/figures"), "figures")
+    if "tables" not in chosen and (given_tables is not None or given_figures is not None):
+        raise WlError("--tables and --figures: where the tables step writes; give them with --steps tables")
     check_out_dir(out, "--out")
     if "tables" in chosen:
         check_out_dir(tables, "--tables")
