@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map map-fit probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -97,6 +97,16 @@ curves: install
 EXECUTOR ?= local
 map: install
 	$(BIN)/wl map --grid recipes/map/grid.toml --out results/map --executor $(EXECUTOR)
+
+# The fit of the map to the paper's table (issue 37, docs/map.md "The fit to the paper's table"):
+# results/tables/map_fit.{md,csv} and map_loo.{md,csv} from the map's records and, where a cell has
+# them, its independent runs under FIT_RUNS (`make map-runs`). Tables only: nothing is run.
+FIT_GRID ?= recipes/map/grid.toml
+FIT_OUT ?= results/map
+FIT_RUNS ?= results/map-runs
+FIT_TABLES ?= results/tables
+map-fit: install
+	$(BIN)/python docs/map_fit.py $(FIT_GRID) $(FIT_OUT) $(FIT_RUNS) $(FIT_TABLES)
 
 # The probes of the nets (issue 21, docs/neural.md): the procedure's variants as learning curves of
 # q and hierarchical, from their recipes as they stood before the replay was tuned

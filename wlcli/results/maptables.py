@@ -10,6 +10,8 @@ of the cell), not to the calibration mean, so numerator and denominator come fro
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 
 from wlcli.results.compare import PAPER_ORDERINGS, ROW_ORDER, ordering_verdict, to_markdown
@@ -192,3 +194,162 @@ def map_markdown(grid, cells) -> str:
 
 def _fmt(v, digits: int) -> str:
     return "-" if v is None or (isinstance(v, float) and pd.isna(v)) else f"{v:.{digits}f}"
+
+
+# --- the fit to the paper's table (issue 37, docs/map.md; the rule is wlcli/results/fit.py's) ---
+FIT_FILES = ("map_fit.md", "map_fit.csv", "map_loo.md", "map_loo.csv")
+
+
+def paper_fit_ratios(grid) -> dict[str, float]:
+    """The paper's ratio to its plain program of every method the grid runs that the paper scores, in
+    the tables' row order."""
+    from wlcli.results.fit import paper_ratios
+    from wlcli.selection.registry import METHODS
+
+    runs = [m for m in ROW_ORDER if m in grid.methods and METHODS[m].paper_score is not None]
+    return paper_ratios({m: METHODS[m].paper_score for m in runs})
+
+
+def fit_scores(cells, runs: dict | None = None) -> dict:
+    """{cell: {method: [scores [K] of each run]}} for the fit: a cell's independent runs where `runs`
+    ({cell id: read_runs' {method: {k: record}}}) holds the method there, else the map's own record,
+    one run (the map's record is run 1 of `wl runs`: the same job, so it is never counted twice)."""
+    out = {}
+    for cell in cells:
+        if not cell.records:
+            continue
+        own = (runs or {}).get(cell.id, {})
+        table = {m: [rec["summary"]["scores"]] for m, rec in cell.records.items()}
+        for m, by_k in own.items():
+            table[m] = [by_k[k]["summary"]["scores"] for k in sorted(by_k)]
+        out[cell.id] = table
+    return out
+
+
+def fit_tidy(grid, cells, runs: dict | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(fits, loo): one row per cell with runs (its shape, ratios [95% CI], distance [95% CI], rank),
+    nearest first; one row per fitted method (the leave-one-method-out check)."""
+    from wlcli.results.fit import fit_table, leave_one_out
+
+    paper = paper_fit_ratios(grid)
+    fits = fit_table(fit_scores(cells, runs), paper)
+    shapes = pd.DataFrame(
+        [{"cell": c.id, **{k: c.shape[k] for k in ("action_noise", "wall_slide", "internal_walls")}} for c in cells]
+    )
+    fits = shapes.merge(fits, on="cell", how="right")
+    return fits, leave_one_out(fits, paper)
+
+
+def _ci(v, lo, hi) -> str:
+    return "-" if pd.isna(v) else f"{v:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def fit_markdown(grid, fits: pd.DataFrame) -> str:
+    """The fit table for reading: every fitted cell, nearest the paper first."""
+    paper = paper_fit_ratios(grid)
+    fitted = fits[fits.fitted.astype(bool)]
+    units = sorted(set(fitted.resampled)) if not fitted.empty else []
+    lines = [
+        f"# The fit of the map's cells to the paper's table ({grid.path})\n",
+        "Each method's score over its cell's `hand-coded` score, against the paper's ratios; the distance "
+        f'is the root mean square of the differences over {", ".join(paper)} (docs/map.md, "The fit to the '
+        "paper's table\"). Intervals: 95% percentile bootstrap, each method redrawn on its own from its runs "
+        "(2 or more) or else from its one run's evaluation repetitions; redrawn here: "
+        f"{', '.join(units) or '-'}. Over repetitions, an interval holds the held-out houses' noise, not "
+        "the learning's luck. 'within' marks a distance inside the nearest cell's interval.\n",
+        to_markdown(pd.DataFrame([{"": "paper", **{m: f"{r:.3f}" for m, r in paper.items()}}], dtype=object)),
+    ]
+    rows = []
+    for r in fitted.to_dict("records"):  # (a method's columns are no identifiers: w-learning_ratio)
+        row = {
+            "rank": int(r["rank"]),
+            "cell": r["cell"],
+            "noise": r["action_noise"],
+            "slide": "on" if r["wall_slide"] else "off",
+            "walls": r["internal_walls"],
+            "runs": int(r["runs"]),
+            "distance [95% CI]": _ci(r["distance"], r["distance_lo"], r["distance_hi"]),
+            "within": "yes" if r["within_best"] else "",
+            "hand-coded": f"{r['hand_coded']:.2f}",
+        }
+        for m in paper:
+            row[m] = _ci(r[f"{m}_ratio"], r[f"{m}_lo"], r[f"{m}_hi"])
+        rows.append(row)
+    lines.append(to_markdown(pd.DataFrame(rows, dtype=object)))
+    left = fits[~fits.fitted.astype(bool)]
+    if not left.empty:
+        lines.append("Not fitted: " + "; ".join(f"{r.cell} ({r.note})" for r in left.itertuples(index=False)) + ".\n")
+    return "\n".join(lines)
+
+
+def loo_markdown(grid, loo: pd.DataFrame) -> str:
+    """The leave-one-method-out table for reading."""
+    rows = []
+    for r in loo.itertuples(index=False):
+        if pd.isna(r.explained):
+            rows.append({"left out": r.method, "paper": f"{r.paper_ratio:.3f}", "chosen by the others": "-"})
+            continue
+        rows.append(
+            {
+                "left out": r.method,
+                "paper": f"{r.paper_ratio:.3f}",
+                "chosen by the others": r.chosen_cell,
+                "their distance": f"{r.chosen_distance:.2f}",
+                "predicted [95% CI]": _ci(r.predicted_ratio, r.predicted_lo, r.predicted_hi),
+                "predicted - paper": f"{r.difference:+.2f}",
+                "paper inside": "yes" if r.inside_chosen else "no",
+                "cells explaining": r.cells_explaining,
+                "closest cell": f"{r.closest_cell} ({r.closest_ratio:.2f})",
+                "flag": "" if r.explained else "no cell explains it",
+            }
+        )
+    return "\n".join(
+        [
+            f"# Leave one method out ({grid.path})\n",
+            "For each method, the cell nearest the paper by the other methods' ratios alone, and the left-out "
+            "method's ratio there against the paper's. A cell explains a method where the paper's ratio lies "
+            "inside that cell's 95% interval for it; 'cells explaining' counts them over every fitted cell, "
+            "and a method none explains is flagged.\n",
+            to_markdown(pd.DataFrame(rows, dtype=object)),
+        ]
+    )
+
+
+def fit_files(grid, cells, runs: dict | None = None) -> dict[str, str]:
+    """map_fit.{md,csv} and map_loo.{md,csv}: {file name: text}."""
+    fits, loo = fit_tidy(grid, cells, runs)
+    return dict(
+        zip(
+            FIT_FILES,
+            (fit_markdown(grid, fits), fits.to_csv(index=False), loo_markdown(grid, loo), loo.to_csv(index=False)),
+        )
+    )
+
+
+def read_cell_runs(grid, out, runs_out) -> dict:
+    """{cell id: {method: {k: record}}}: the independent runs `wl runs` made of each landed cell's
+    world file (OUT/cells/ID/world.toml) under `runs_out` (map-runs' folder)."""
+    from wlcli.experiment.runs import read_runs
+    from wlcli.experiment.worldmap import WORLD_FILE, cell_id
+
+    found = {}
+    for shape in grid.cells():
+        world = Path(out) / "cells" / cell_id(shape) / WORLD_FILE
+        if world.is_file():
+            runs = read_runs(runs_out, str(world))
+            if runs:
+                found[cell_id(shape)] = runs
+    return found
+
+
+def write_fit_tables(grid, cells, tables, runs: dict | None = None) -> list:
+    """Write `fit_files` into the folder `tables`; returns the paths."""
+    from wlcli.results.store import write_text_atomic
+
+    tables = Path(tables)
+    tables.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in fit_files(grid, cells, runs).items():
+        write_text_atomic(tables / name, text)
+        written.append(tables / name)
+    return written
