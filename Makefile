@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map map-fit probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map map-fit map-fine-calibrate map-fine-run map-runs probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -107,6 +107,42 @@ FIT_RUNS ?= results/map-runs
 FIT_TABLES ?= results/tables
 map-fit: install
 	$(BIN)/python docs/map_fit.py $(FIT_GRID) $(FIT_OUT) $(FIT_RUNS) $(FIT_TABLES)
+
+# The finer grid near the fit (issue 37, docs/map.md): recipes/map/fine.toml's 40 cells calibrated by
+# the plain program alone, into results/map-fine, resumable cell by cell (a calibrated cell is read,
+# not measured again; a cell cut short is measured again from its start). Calibration only.
+map-fine-calibrate: install
+	$(BIN)/wl map --grid recipes/map/fine.toml --out results/map-fine --steps calibrate
+
+# One run of every method of the finer grid in each of its landed cells (resumable job by job), its
+# map tables in results/tables/map-fine and figures/map-fine, and its fit (map_fit, map_loo) there.
+map-fine-run: install
+	$(BIN)/wl map --grid recipes/map/fine.toml --out results/map-fine --steps run,tables --executor $(EXECUTOR) \
+		--tables results/tables/map-fine --figures results/figures/map-fine
+	$(MAKE) map-fit FIT_GRID=recipes/map/fine.toml FIT_OUT=results/map-fine FIT_RUNS=results/map-fine-runs \
+		FIT_TABLES=results/tables/map-fine
+
+# The map across learnings (issue 37): MAP_RUNS_N independent runs (run k at seed k; run 1 is the map's
+# own job again) of every method the map runs, in every landed cell of the map with internal walls
+# (results/map-runs/CELL/run-KK/METHOD) and in the finer grid's cells the fit rule names (FINE_CELLS:
+# those whose distance lies inside the nearest cell's interval in results/tables/map-fine/map_fit.csv,
+# so after `make map-fine-run`; results/map-fine-runs), one `wl runs` per cell, resumable job by job.
+# Runs only: `make map-fit` (and the map-fine one) read them into the fit tables.
+MAP_RUNS_N ?= 3
+MAP_METHODS = $(shell $(BIN)/python -c "from wlcli.experiment.worldmap import load_grid; \
+	print(','.join(load_grid('recipes/map/grid.toml').methods))")
+MAP_WALLED = $(filter-out %-walls0/world.toml,$(wildcard results/map/cells/*/world.toml))
+FINE_CELLS ?= $(shell $(BIN)/python -c "import pandas as pd; t = pd.read_csv('results/tables/map-fine/map_fit.csv'); \
+	print(' '.join(t.cell[t.within_best.astype(bool)]))" 2>/dev/null)
+map-runs: install
+	for w in $(MAP_WALLED); do \
+		$(BIN)/wl runs --world $$w --n $(MAP_RUNS_N) --methods $(MAP_METHODS) --out results/map-runs \
+			--steps run --executor $(EXECUTOR) || exit 1; \
+	done
+	for c in $(FINE_CELLS); do \
+		$(BIN)/wl runs --world results/map-fine/cells/$$c/world.toml --n $(MAP_RUNS_N) --methods $(MAP_METHODS) \
+			--out results/map-fine-runs --steps run --executor $(EXECUTOR) || exit 1; \
+	done
 
 # The probes of the nets (issue 21, docs/neural.md): the procedure's variants as learning curves of
 # q and hierarchical, from their recipes as they stood before the replay was tuned

@@ -147,3 +147,24 @@ def test_the_maps_fit_tables_from_its_records_with_a_cells_runs_in_place_of_its_
     assert fits.distance.iloc[0] == pytest.approx(0.0, abs=1e-12) and fits.resampled.iloc[0] == "mixed"
     written = T.write_fit_tables(grid, cells, tmp_path / "tables")
     assert sorted(p.name for p in written) == sorted(T.FIT_FILES)
+
+
+def test_the_finer_grid_is_the_issues_40_cells_calibrated_and_run_as_the_maps():
+    from dataclasses import fields
+
+    fine, grid = M.load_grid("recipes/map/fine.toml"), M.load_grid("recipes/map/grid.toml")
+    assert fine.axes == {
+        "action_noise": [0.025, 0.05, 0.075, 0.1, 0.15],
+        "wall_slide": [False, True],
+        "internal_walls": [2, 3, 4, 5],
+    }
+    ids = [M.cell_id(c) for c in fine.cells()]
+    assert len(ids) == 40 and len(set(ids)) == 40  # one folder a cell
+    assert {"noise0.05-slide-walls3", "noise0.10-noslide-walls3", "noise0.15-slide-walls5"} <= set(ids)
+    # every cell's world is valid (WorldConfig checks it), and the shape is the cell's own
+    for shape in fine.cells():
+        world = M.cell_world(fine, shape)
+        assert {k: getattr(world, k) for k in M.SHAPE_FIELDS} == shape
+    # the calibration and what runs are the map's, field for field
+    same = [f.name for f in fields(M.Grid) if f.name not in ("path", "axes", "description")]
+    assert {k: getattr(fine, k) for k in same} == {k: getattr(grid, k) for k in same}
