@@ -106,7 +106,8 @@ FIT_OUT ?= results/map
 FIT_RUNS ?= results/map-runs
 FIT_TABLES ?= results/tables
 map-fit: install
-	$(BIN)/python docs/map_fit.py $(FIT_GRID) $(FIT_OUT) $(FIT_RUNS) $(FIT_TABLES)
+	$(BIN)/wl map --grid $(FIT_GRID) --out $(FIT_OUT) --steps tables --tables $(FIT_TABLES) \
+		--figures $(FIT_TABLES)/../figures $(if $(wildcard $(FIT_RUNS)),--cell-runs $(FIT_RUNS))
 
 # The finer grid near the fit (issue 37, docs/map.md): recipes/map/fine.toml's 40 cells calibrated by
 # the plain program alone, into results/map-fine, resumable cell by cell (a calibrated cell is read,

@@ -40,6 +40,11 @@ def map_(
     figures: Path = options.path_option(
         None, "--figures", help="Where map.png goes (default results/figures for results/map, else OUT/figures)."
     ),
+    cell_runs: Path = options.path_option(
+        None,
+        "--cell-runs",
+        help="The cells' independent runs (`wl runs` of each cell's world.toml), for the fit.",
+    ),
     executor: str = typer.Option("local", "--executor", help="local (one job after another) or ray (a task each)."),
     workers: int = typer.Option(0, "--workers", min=0, help="ray: CPUs per task (default 1)."),
     ray_address: str = typer.Option(None, "--ray-address", help="Ray cluster address (default: RAY_ADDRESS)."),
@@ -68,8 +73,10 @@ def map_(
     given_tables, given_figures = tables, figures
     tables = options.beside(tables, out, committed, Path("results/tables"), "tables")
     figures = options.beside(figures, out, committed, Path("results/figures"), "figures")
-    if "tables" not in chosen and (given_tables is not None or given_figures is not None):
-        raise WlError("--tables and --figures: where the tables step writes; give them with --steps tables")
+    if "tables" not in chosen and (given_tables is not None or given_figures is not None or cell_runs is not None):
+        raise WlError("--tables, --figures and --cell-runs belong to the tables step; give them with --steps tables")
+    if cell_runs is not None and not cell_runs.is_dir():
+        raise WlError(f"--cell-runs {cell_runs}: no such folder")
     check_out_dir(out, "--out")
     if "tables" in chosen:
         check_out_dir(tables, "--tables")
@@ -90,12 +97,14 @@ def map_(
         console.print(f"{len(jobs)} jobs in the landed cells, {len(todo)} to run ({executor})")
         run_jobs_with_progress(todo, "run", out, executor, workers, ray_address)
     if "tables" in chosen:
-        written = write_tables(g, out, tables, figures)
+        written = write_tables(g, out, tables, figures, cell_runs)
         console.print("[dim]" + ", ".join(map(str, written)) + "[/]")
 
 
-def write_tables(grid, out: Path, tables: Path, figures: Path) -> list[Path]:
-    """map.md, map.csv, map_calibration.csv, map_claims.csv and figures/map.png from what `out` holds."""
+def write_tables(grid, out: Path, tables: Path, figures: Path, cell_runs: Path | None = None) -> list[Path]:
+    """map.md, map.csv, map_calibration.csv, map_claims.csv, the fit to the paper's table (map_fit,
+    map_loo; docs/map.md) and figures/map.png from what `out` holds, and the cells' independent runs
+    under `cell_runs` (`make map-runs`) where there are any."""
     from wlcli.experiment.worldmap import read_map
     from wlcli.results import maptables as T
     from wlcli.results.figures import map_figure
@@ -110,6 +119,8 @@ def write_tables(grid, out: Path, tables: Path, figures: Path) -> list[Path]:
         "map_calibration.csv": cal.to_csv(index=False),
         "map_claims.csv": claims.to_csv(index=False),
     }
+    runs = T.read_cell_runs(grid, out, cell_runs) if cell_runs is not None and Path(cell_runs).is_dir() else None
+    files.update(T.fit_files(grid, cells, runs))
     written = []
     for name, text in files.items():
         write_text_atomic(tables / name, text)

@@ -79,7 +79,9 @@ class Grid:
 def cell_id(shape: dict) -> str:
     """A cell's folder name, e.g. noise0.10-slide-walls3 (noise, sliding on/off, internal walls)."""
     slide = "slide" if shape["wall_slide"] else "noslide"
-    return f"noise{shape['action_noise']:.2f}-{slide}-walls{shape['internal_walls']}"
+    noise = shape["action_noise"]
+    text = f"{noise:.2f}" if round(noise, 2) == noise else f"{noise:g}"  # 0.10 as ever; 0.025 not as 0.03
+    return f"noise{text}-{slide}-walls{shape['internal_walls']}"
 
 
 def _need(table: dict, key: str, kind, where: str):
