@@ -105,9 +105,10 @@ FIT_GRID ?= recipes/map/grid.toml
 FIT_OUT ?= results/map
 FIT_RUNS ?= results/map-runs
 FIT_TABLES ?= results/tables
+FIT_FIGURES ?= results/figures
 map-fit: install
 	$(BIN)/wl map --grid $(FIT_GRID) --out $(FIT_OUT) --steps tables --tables $(FIT_TABLES) \
-		--figures $(FIT_TABLES)/../figures $(if $(wildcard $(FIT_RUNS)),--cell-runs $(FIT_RUNS))
+		--figures $(FIT_FIGURES) $(if $(wildcard $(FIT_RUNS)),--cell-runs $(FIT_RUNS))
 
 # The finer grid near the fit (issue 37, docs/map.md): recipes/map/fine.toml's 40 cells calibrated by
 # the plain program alone, into results/map-fine, resumable cell by cell (a calibrated cell is read,
@@ -121,7 +122,7 @@ map-fine-run: install
 	$(BIN)/wl map --grid recipes/map/fine.toml --out results/map-fine --steps run,tables --executor $(EXECUTOR) \
 		--tables results/tables/map-fine --figures results/figures/map-fine
 	$(MAKE) map-fit FIT_GRID=recipes/map/fine.toml FIT_OUT=results/map-fine FIT_RUNS=results/map-fine-runs \
-		FIT_TABLES=results/tables/map-fine
+		FIT_TABLES=results/tables/map-fine FIT_FIGURES=results/figures/map-fine
 
 # The map across learnings (issue 37): MAP_RUNS_N independent runs (run k at seed k; run 1 is the map's
 # own job again) of every method the map runs, in every landed cell of the map with internal walls
