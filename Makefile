@@ -48,13 +48,13 @@ endef
 # The paper's comparison in the calibrated default world; then the tables and figures.
 reproduce: install
 	$(call comparison,results/runs,default)
-	$(BIN)/wl compare --out results/tables
+	$(BIN)/wl compare --out results/tables --found recipes/found/strengths
 
 # SPEC §9: the same comparison in every other world preset (each calibrated on its own by the
 # plain hand-coded program, and spec-1 as it was), then the tables with results/tables/sensitivity.md.
 SENSITIVITY_WORLDS := spec-1 open slide
 sensitivity: install $(addprefix sensitivity-,$(SENSITIVITY_WORLDS))
-	$(BIN)/wl compare --out results/tables
+	$(BIN)/wl compare --out results/tables --found recipes/found/strengths
 
 sensitivity-%: install
 	$(call comparison,results/sensitivity/$*,$*)

@@ -21,6 +21,20 @@ from wlcli.errors import WlError
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
 
 
+PACKAGE = Path(__file__).resolve().parent
+CHECKOUT = PACKAGE.parent
+"""The source checkout holding the package (its recipes/ and results/), where there is one."""
+
+
+def recipes_dir() -> Path:
+    """The shipped recipes: the checkout's recipes/ (a source or editable install), else the copy a
+    wheel carries inside the package (wlcli/recipes). Never the working folder's."""
+    for folder in (CHECKOUT / "recipes", PACKAGE / "recipes"):
+        if (folder / "worlds").is_dir():
+            return folder
+    raise WlError(f"no recipes shipped with wl: neither {CHECKOUT / 'recipes'} nor {PACKAGE / 'recipes'} exists")
+
+
 def safe_name(name: str, fallback: str = "unnamed") -> str:
     """`name` as one path component: every run of characters other than letters, digits and
     `._+-` becomes `-`, leading dots and dashes go (no `..`, no hidden file), at most 100 characters.

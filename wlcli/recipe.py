@@ -29,18 +29,13 @@ import numpy as np
 from wlcli.config import WorldConfig
 from wlcli.errors import ConfigError, WlError
 from wlcli.learning import LearnConfig, Protocol, strengths_from_mapping
+from wlcli.paths import recipes_dir
 from wlcli.selection.registry import get_method
 from wlcli.settings import TUNE_KEYS, GAConfig, TuneConfig
 
 TOP_KEYS = ("method", "description", "weights", "world", "learn", "evaluate", "search", "tune", "paper")
 WORLD_FILE_KEYS = ("description", "world", "calibration")
 DEFAULT_WORLD = "default"
-
-
-def recipes_dir() -> Path:
-    """The recipe folder that ships beside the package (a source checkout), else ./recipes."""
-    shipped = Path(__file__).resolve().parent.parent / "recipes"
-    return shipped if shipped.is_dir() else Path("recipes")
 
 
 def world_names() -> list[str]:

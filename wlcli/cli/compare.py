@@ -47,6 +47,12 @@ def compare(
         "default --out, else OUT/figures, so a side run never redraws the committed figures.",
     ),
     no_figures: bool = typer.Option(False, "--no-figures", help="Tables only."),
+    found: Path = options.path_option(
+        None,
+        "--found",
+        help="Also write the strengths every search among the records found, one WORLD.toml a world, into "
+        "this folder (`make reproduce`: recipes/found/strengths, what --method M uses).",
+    ),
     rerun: bool = typer.Option(
         False,
         "--rerun",
@@ -107,6 +113,7 @@ def compare(
     if figures is None:
         figures = COMMITTED_FIGURES if _same(out, COMMITTED_TABLES) else out / "figures"
     check_out_dir(out, "--out")
+    check_out_dir(found, "--found")
     if not no_figures:
         check_out_dir(figures, "--figures")
     if rerun:
@@ -141,6 +148,9 @@ def compare(
         notes = "".join(f"\n{line}\n" for line in core.house_robot_notes()) if name == "house_robot" else ""
         _atomic(out / f"{name}.md", core.to_markdown(readable) + notes)
         _show(name, readable)
+    if found is not None:
+        for path in write_found(by_world, found):
+            console.print(f"[dim]strengths found: {path}[/]")
     worlds = sorted(w for w in by_world if w and by_world[w].records)
     if len(worlds) > 1:
         sens = core.sensitivity_tidy(by_world)
@@ -160,6 +170,28 @@ def compare(
     console.print(
         f"[dim]{len(loaded.records)} records of world {world_key} from {', '.join(map(str, runs))}; tables in {out}[/]"
     )
+
+
+def write_found(by_world: dict, folder: Path) -> list[Path]:
+    """FOLDER/WORLD.toml for every preset world among `by_world` ({world: loaded records}) with a
+    search among its records: the strengths each found (`wlcli.experiment.known.found_text`)."""
+    from wlcli.experiment import known
+    from wlcli.paths import write_text_atomic
+
+    written = []
+    for world, loaded in sorted(by_world.items()):
+        if not world or known.found_file(world) is None:
+            continue
+        searches = {
+            name: (rec["summary"]["weights"], known.short(rec["_folder"]))
+            for name, rec in loaded.records.items()
+            if rec.get("kind") == "evolve"
+        }
+        if searches:
+            folder.mkdir(parents=True, exist_ok=True)
+            write_text_atomic(folder / f"{world}.toml", known.found_text(world, searches))
+            written.append(folder / f"{world}.toml")
+    return written
 
 
 def _rerun(runs: Path, scale: str, seed: int, workers: int, executor: str, ray_address: str | None, world: str) -> None:

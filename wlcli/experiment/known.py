@@ -13,10 +13,14 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-import wlcli
+from wlcli.paths import CHECKOUT as ROOT
+from wlcli.paths import recipes_dir
 
-ROOT = Path(wlcli.__file__).resolve().parent.parent
-"""The source checkout (its recipes/ and results/)."""
+AGENT_ORDER = ("d", "p", "c", "w", "u", "s", "m", "f")
+"""The agents' keys in the order of a strengths vector (wlcli.agents.collection.AGENT_KEYS, not
+imported here so that this module stays light)."""
+FOUND = "found/strengths"
+"""Under the recipes: WORLD.toml, the strengths each committed search found in world WORLD."""
 UNTUNED = "LearnConfig's defaults (untuned)"
 
 
@@ -30,13 +34,13 @@ def short(path) -> str:
 
 def method_recipe_file(name: str) -> Path | None:
     """recipes/found/NAME.toml (the method as we run it), where the checkout ships one."""
-    path = ROOT / "recipes" / "found" / f"{name}.toml"
+    path = recipes_dir() / "found" / f"{name}.toml"
     return path if path.is_file() else None
 
 
 def paper_recipe_file(name: str) -> Path | None:
     """recipes/paper/NAME.toml (the paper's configuration of the method), where the checkout ships one."""
-    path = ROOT / "recipes" / "paper" / f"{name}.toml"
+    path = recipes_dir() / "paper" / f"{name}.toml"
     return path if path.is_file() else None
 
 
@@ -48,25 +52,43 @@ def settings_source(name: str) -> str:
     return UNTUNED
 
 
-def found_collection(method: str, world_name: str) -> tuple[list[float], str] | None:
-    """The strengths [8] the committed search of `method` found in world `world_name` and where:
-    results/runs (the default world), results/sensitivity/NAME (a preset), or the runs beside a map
-    cell's world file. None when no such search is there."""
-    from wlcli.results.records import load_records
+def found_file(world_name: str) -> Path | None:
+    """recipes/found/strengths/WORLD.toml for a world preset's name; None for a world file or a
+    world changed by --set (no committed search is of those)."""
+    if not world_name or "/" in world_name or world_name.endswith(".toml") or "+" in world_name:
+        return None
+    return recipes_dir() / FOUND / f"{world_name}.toml"
 
-    results = ROOT / "results"
-    candidates = [results / "runs", results / "sensitivity" / world_name]
-    if world_name.endswith(".toml") or "/" in world_name:  # a world file (a map cell's): the runs beside it
-        candidates.append(Path(world_name).resolve().parent / "runs")
-    roots = [c for c in candidates if c.is_dir()]
-    if not roots:
+
+def found_collection(method: str, world_name: str) -> tuple[list[float], str] | None:
+    """The strengths [8] (agents' order d p c w u s m f) the committed search of `method` found in
+    world `world_name`, and where: recipes/found/strengths/WORLD.toml [METHOD], which `wl compare
+    --found` writes from the searches' records. None where that file has no such table. Read from
+    the shipped recipes only, never from results/ nor the working folder."""
+    path = found_file(world_name)
+    if path is None or not path.is_file():
         return None
-    rec = load_records(roots, world_name).records.get(method)
-    if rec is None or rec.get("kind") != "evolve":
+    table = tomllib.loads(path.read_text()).get(method)
+    if not isinstance(table, dict):
         return None
-    weights = rec["summary"]["weights"]  # written in the agents' order, d p c w u s m f
-    where = f"the collection the committed search found ({short(rec['_folder'])}, world {world_name})"
-    return [float(v) for v in weights.values()], where
+    weights = [float(table[k]) for k in AGENT_ORDER]
+    where = f"the collection the committed search found ({short(path)} [{method}], from {table.get('source', '?')})"
+    return weights, where
+
+
+def found_text(world_name: str, searches: dict[str, tuple[dict, str]]) -> str:
+    """The text of recipes/found/strengths/WORLD.toml: {method: ({agent key: strength}, source)}."""
+    lines = [
+        f"# The strengths each committed search found in world {world_name}: what `--method M` uses there",
+        "# when no strengths are given. Written by `wl compare --found` from the searches' records (the",
+        "# source of each); edit by re-running the search, not by hand.",
+    ]
+    for method in sorted(searches):
+        weights, source = searches[method]
+        lines += ["", f"[{method}]"]
+        lines += [f"{k} = {float(weights[k])!r}" for k in AGENT_ORDER]
+        lines.append(f"source = {source!r}".replace("'", '"'))
+    return "\n".join(lines) + "\n"
 
 
 def weights_source(method: str, searched: bool, world_name: str) -> str:
