@@ -38,8 +38,8 @@ SEARCHED := negotiated wq w-learning collective-happiness collective-unhappiness
 TRAINED := q hierarchical q-table agent-hierarchy
 define comparison
 	rm -rf $(1).new
-	for m in $(FIXED); do $(BIN)/wl evaluate --method $$m --seed 1 --seeds 20 --world $(2) --out $(1).new/$$m || exit 1; done
-	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/found/$$m.toml --seed 1 --seeds 20 --world $(2) --out $(1).new/$$m || exit 1; done
+	for m in $(FIXED); do $(BIN)/wl evaluate --method $$m --seed 1 --repeats 20 --world $(2) --out $(1).new/$$m || exit 1; done
+	for m in $(TRAINED); do $(BIN)/wl evaluate --recipe recipes/found/$$m.toml --seed 1 --repeats 20 --world $(2) --out $(1).new/$$m || exit 1; done
 	for m in $(SEARCHED); do $(BIN)/wl evolve --recipe recipes/found/$$m.toml --seed 1 --world $(2) --out $(1).new/evolve-$$m || exit 1; done
 	rm -rf $(1).old; [ ! -d $(1) ] || mv $(1) $(1).old
 	mv $(1).new $(1) && rm -rf $(1).old
@@ -48,13 +48,13 @@ endef
 # The paper's comparison in the calibrated default world; then the tables and figures.
 reproduce: install
 	$(call comparison,results/runs,default)
-	$(BIN)/wl compare --out results/tables --found recipes/found/strengths
+	$(BIN)/wl compare --out results/tables --found recipes/found/strengths --document docs/results.md
 
 # SPEC §9: the same comparison in every other world preset (each calibrated on its own by the
 # plain hand-coded program, and spec-1 as it was), then the tables with results/tables/sensitivity.md.
 SENSITIVITY_WORLDS := spec-1 open slide
 sensitivity: install $(addprefix sensitivity-,$(SENSITIVITY_WORLDS))
-	$(BIN)/wl compare --out results/tables --found recipes/found/strengths
+	$(BIN)/wl compare --out results/tables --found recipes/found/strengths --document docs/results.md
 
 sensitivity-%: install
 	$(call comparison,results/sensitivity/$*,$*)

@@ -179,7 +179,8 @@ def _under_a_file(tmp_path: Path) -> str:
 HUGE = "1000000000000"
 LISTED = [
     (["evaluate", "--method", "wq", "--steps", HUGE], "evaluate.steps"),
-    (["evaluate", "--method", "wq", "--seeds", HUGE], "evaluate.repeats"),
+    (["evaluate", "--method", "wq", "--repeats", HUGE], "evaluate.repeats"),
+    (["evaluate", "--method", "wq", "--seeds", "20"], "--repeats"),  # the old spelling, with its hint
     (["evaluate", "--method", "wq", "--houses", HUGE], "evaluate.houses"),
     (["evaluate", "--method", "wq", "--set", f"learn.q_steps={HUGE}"], "learn.q_steps"),
     (["train", "--method", "q", "--set", f"learn.trials={HUGE}"], "learn.trials"),

@@ -139,7 +139,7 @@ def test_every_recipe_loads_and_runs_at_a_tiny_scale(recipe):
             "300",
             "--houses",
             "3",
-            "--seeds",
+            "--repeats",
             "2",
             "--json",
         ],

@@ -73,7 +73,7 @@ def test_a_world_without_a_committed_search_falls_back_to_the_papers_collection(
 @pytest.mark.parametrize("recipe_set", ["paper", "found"])
 def test_a_recipe_of_either_set_loads_and_its_run_names_it(tmp_path, recipe_set):
     out = tmp_path / recipe_set
-    args = ["evaluate", "--recipe", f"{recipe_set}/wq", "--scale", "quick", "--seeds", "2", "--out", str(out)]
+    args = ["evaluate", "--recipe", f"{recipe_set}/wq", "--scale", "quick", "--repeats", "2", "--out", str(out)]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     config = json.loads((out / "result.json").read_text())["config"]
@@ -102,8 +102,10 @@ def test_evolve_by_name_searches_with_the_recipes_settings(tmp_path):
 
 
 def test_a_run_names_where_its_strengths_and_settings_came_from(tmp_path):
-    result = runner.invoke(app, ["evaluate", "-m", "wq", "--scale", "quick", "--seeds", "2", "--out", str(tmp_path)])
+    result = runner.invoke(app, ["evaluate", "-m", "wq", "--scale", "quick", "--repeats", "2", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
-    assert "strengths: the collection the committed search found (results/runs/evolve-wq" in result.output
+    assert "strengths: the collection the committed search found (recipes/found/strengths/default.toml [wq]" in (
+        " ".join(result.output.split())
+    )
     config = json.loads((tmp_path / "result.json").read_text())["config"]
     assert "results/runs/evolve-wq" in config["weights_from"] and config["learn_from"].endswith("[learn]")

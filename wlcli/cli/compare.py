@@ -11,7 +11,7 @@ from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console, err_console
 from wlcli.errors import WlError
-from wlcli.paths import check_out_dir
+from wlcli.paths import check_out_dir, check_out_file
 
 COMMITTED_RUNS = Path("results/runs")
 COMMITTED_TABLES = Path("results/tables")
@@ -47,6 +47,11 @@ def compare(
         "default --out, else OUT/figures, so a side run never redraws the committed figures.",
     ),
     no_figures: bool = typer.Option(False, "--no-figures", help="Tables only."),
+    document: Path = options.path_option(
+        None,
+        "--document",
+        help="Also write every table under --out into one Markdown document here (`make reproduce`: docs/results.md).",
+    ),
     found: Path = options.path_option(
         None,
         "--found",
@@ -114,6 +119,7 @@ def compare(
         figures = COMMITTED_FIGURES if _same(out, COMMITTED_TABLES) else out / "figures"
     check_out_dir(out, "--out")
     check_out_dir(found, "--found")
+    check_out_file(document, "--document")
     if not no_figures:
         check_out_dir(figures, "--figures")
     if rerun:
@@ -170,6 +176,12 @@ def compare(
     console.print(
         f"[dim]{len(loaded.records)} records of world {world_key} from {', '.join(map(str, runs))}; tables in {out}[/]"
     )
+    if document is not None:
+        from wlcli.paths import write_text_atomic
+        from wlcli.results.document import results_document
+
+        write_text_atomic(document, results_document(out))
+        console.print(f"[dim]every table in {document}[/]")
 
 
 def write_found(by_world: dict, folder: Path) -> list[Path]:

@@ -24,7 +24,8 @@ def evaluate(
     recipe: str = options.RECIPE,
     steps: int = typer.Option(None, "--steps", help="Steps per repetition (paper: 20000)."),
     houses: int = typer.Option(None, "--houses", help="Houses per repetition (paper: 30)."),
-    seeds: int = typer.Option(None, "--seeds", help="K repetitions on independent houses (default 5)."),
+    repeats: int = typer.Option(None, "--repeats", help="K protocol repetitions on independent houses (default 5)."),
+    old_seeds: str = typer.Option(None, "--seeds", hidden=True, help="The old spelling of --repeats: refused."),
     seed: int = options.SEED,
     scale: str = options.SCALE,
     sets: list[str] = options.SET,
@@ -39,6 +40,11 @@ def evaluate(
     """Score per 100 steps with a 95% bootstrap interval, memory, updates, win shares.
 
     With --problem ant (or a problem file): the mean return per held-out episode with its interval."""
+    if old_seeds is not None:
+        raise WlError(
+            f"--seeds {old_seeds}: wl evaluate learns once (--seed); its protocol repetitions are --repeats K "
+            "(--seeds names learning seeds, in wl curve, peer, probe and problem)"
+        )
     check_out_dir(out_dir, "--out")
     if problem not in (None, "house"):
         from wlcli.cli.problem import evaluate_problem, refuse_house_options
@@ -46,7 +52,7 @@ def evaluate(
 
         found = resolve(problem)
         refuse_house_options(
-            problem, run=run, weights=weights, recipe=recipe, houses=houses, seeds=seeds, set=sets, world=world,
+            problem, run=run, weights=weights, recipe=recipe, houses=houses, repeats=repeats, set=sets, world=world,
             device=device, defaults=defaults, scale=None if scale == "paper" else scale,
         )  # fmt: skip
         evaluate_problem(found, method, seed, episodes, steps, json_out, out_dir)
@@ -68,12 +74,12 @@ def evaluate(
         learnt, saved = load_run(run)
         if method and method != saved["method"]:
             raise WlError(f"--method {method} contradicts the run's method {saved['method']}")
-        plan = resolve(saved["method"], None, None, seed, scale, steps, houses, seeds, sets, device)
+        plan = resolve(saved["method"], None, None, seed, scale, steps, houses, repeats, sets, device)
         plan.world = WorldConfig.from_dict(saved["world"], f"{run}/config.json world")
         plan.world_name = saved.get("world_name", "default")
         plan.weights = np.asarray(saved["weights"])
     else:
-        plan = resolve(method, weights, recipe, seed, scale, steps, houses, seeds, sets, device, world, defaults)
+        plan = resolve(method, weights, recipe, seed, scale, steps, houses, repeats, sets, device, world, defaults)
         if not json_out:
             _sources(plan)
         with console.status(f"learning {plan.method.name} ({describe(plan)})"):
