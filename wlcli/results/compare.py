@@ -123,7 +123,7 @@ def house_robot_table(loaded: Loaded) -> pd.DataFrame:
                         f"{s['updates_learning']:.2f} / {s['updates_exploiting']:.2f}" if learns else "n/applicable"
                     ),
                     "best found": _best_cell(best, rec.get("search_best_ci")),
-                    "score [95% CI]": f"{s['score_per_100']:.3f} [{s['ci95'][0]:.2f}, {s['ci95'][1]:.2f}]",
+                    "score [95% CI]": f"{s['score_per_100']:.3f} {_interval(s['ci95'])}",
                     "from": f"{rec['kind']}, {s.get('repeats', '?')} x {s.get('steps', '?')} steps",
                     "tuning": _tuning_cell(rec, learns),
                 }
@@ -155,7 +155,13 @@ def _tuning_cell(rec: dict, learns: bool) -> str:
 def _best_cell(best: float | None, band: list | None) -> str | None:
     if best is None:
         return None
-    return f"{best:.3f}" if not band else f"{best:.3f} [{band[0]:.2f}, {band[1]:.2f}]"
+    return f"{best:.3f}" if not band else f"{best:.3f} {_interval(band)}"
+
+
+def _interval(band: list | None) -> str:
+    """[low, high] to two places; a bound a record could not measure (null) shows as -."""
+    low, high = band if band else (None, None)
+    return "[" + ", ".join("-" if x is None else f"{x:.2f}" for x in (low, high)) + "]"
 
 
 def house_robot_notes() -> list[str]:
@@ -193,8 +199,8 @@ def house_robot_tidy(loaded: Loaded, world: str = DEFAULT_WORLD) -> pd.DataFrame
             "repeats": s.get("repeats"),
             "steps": s.get("steps"),
             "score": s.get("score_per_100"),
-            "ci_low": s["ci95"][0] if rec else None,
-            "ci_high": s["ci95"][1] if rec else None,
+            "ci_low": (s["ci95"] or [None, None])[0] if rec else None,
+            "ci_high": (s["ci95"] or [None, None])[1] if rec else None,
             "best_found": rec.get("search_best") if rec else None,
             "best_found_ci_low": None,
             "best_found_ci_high": None,
@@ -280,6 +286,8 @@ def ordering_verdict(a: dict | None, relation: str, b: dict | None) -> str:
     """
     if a is None or b is None:
         return "not run"
+    if None in (a["ci95"] or [None]) or None in (b["ci95"] or [None]):
+        return "no interval"
     (a_lo, a_hi), (b_lo, b_hi) = a["ci95"], b["ci95"]
     above, below = a_lo > b_hi, a_hi < b_lo
     if relation == "~":
@@ -308,8 +316,8 @@ def sensitivity_tidy(by_world: dict[str, Loaded]) -> pd.DataFrame:
                     "world": world,
                     "method": name,
                     "score": s["score_per_100"],
-                    "ci_low": s["ci95"][0],
-                    "ci_high": s["ci95"][1],
+                    "ci_low": (s["ci95"] or [None, None])[0],
+                    "ci_high": (s["ci95"] or [None, None])[1],
                     "ratio_to_hand_coded": ratio,
                     "above_hand_coded": ordering_verdict(s, ">", hand["summary"] if hand else None)
                     if name != "hand-coded"

@@ -7,12 +7,15 @@ A result record is `<run>/result.json`, written by `wl evaluate --out` or `wl ev
      "search_best": float | null, "config": {...}, "provenance": {...}}
 
 Records of another format, or damaged ones, are named and skipped, never mixed in. When a
-method has several records in one world, the newest (by its `created` stamp) is used.
+method has several records in one world, the newest (by its `created` stamp) is used. A value a
+record could not measure is null (never NaN, which is not JSON): a record with no score is
+skipped with that reason; a null interval (`ci95`) or rate is shown as missing.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,6 +47,27 @@ DEFAULT_WORLD = "default"
 def record_world(rec: dict) -> str:
     """The world a record was made in: its preset's name or file (records before presets: default)."""
     return str((rec.get("config") or {}).get("world_name") or DEFAULT_WORLD)
+
+
+def same_world(a: str, b: str) -> bool:
+    """The same preset name, or the same world file (paths compared resolved)."""
+    if a == b:
+        return True
+    is_file = [x.endswith(".toml") or "/" in x for x in (a, b)]
+    return all(is_file) and Path(a).resolve() == Path(b).resolve()
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _check_score(summary: dict) -> None:
+    """A record's score must be a finite number, its interval a pair of them or null; else ValueError."""
+    score, ci = summary["score_per_100"], summary["ci95"]
+    if not _number(score):
+        raise ValueError(f"summary score_per_100 is {json.dumps(score)}: no score to compare")
+    if ci is not None and not (isinstance(ci, list) and len(ci) == 2 and all(x is None or _number(x) for x in ci)):
+        raise ValueError(f"summary ci95 is {json.dumps(ci)}: not an interval (two numbers, or null)")
 
 
 def load_records(roots, world: str = DEFAULT_WORLD) -> Loaded:
@@ -83,6 +107,7 @@ def _load_root(root: str | Path) -> dict[str, Loaded]:
             gone = [k for k in SUMMARY_REQUIRED if k not in rec["summary"]]
             if gone:
                 raise ValueError(f"summary has no {gone[0]!r}")
+            _check_score(rec["summary"])
         except (OSError, ValueError, TypeError) as err:
             out.skipped.append((str(path.parent), str(err)))
             continue
