@@ -30,6 +30,13 @@ into batches or processes:
 Operators (`experiment/ga.py`, our own; docs/evolve.md says why no library): tournament selection of size 3,
 uniform crossover with probability 0.9 per pair, creep mutation (each gene with probability
 1/8 moves by a rounded Normal(0, 15) hundredths, clipped to 1..100), elitism 2.
+
+The run folder, written in an order a kill at any moment cannot break (`start`, `save_state`):
+config.json (the search's settings) first, then generations.csv and checkpoint.json after every
+generation (the checkpoint last: it is what a resume continues from). A folder holding only
+config.json resumes from generation 0, rebuilt from it; every resume checks the checkpoint
+against config.json and, where the caller asks for settings, both against those (`begin`).
+Sizes are bounded before anything is allocated (`check_size`).
 """
 
 from __future__ import annotations
@@ -37,9 +44,8 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import multiprocessing
-import os
-import tempfile
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -53,12 +59,15 @@ from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.experiment.collection import LearnConfig, Protocol, child, evaluate, learn, summary
 from wlcli.experiment.ga import GENE_MAX, GENE_MIN, genotype_means, next_generation, ranked_genotypes  # noqa: F401
+from wlcli.paths import json_text
+from wlcli.results import store
 from wlcli.results.stats import bootstrap_ci
 from wlcli.selection.registry import get_method
 from wlcli.settings import GAConfig
-from wlcli.timing import timed
 
 CHECKPOINT = "checkpoint.json"
+CONFIG = "config.json"
+GENERATIONS = "generations.csv"
 Q_AGENT = np.repeat(np.arange(N_AGENTS), N_STATES * N_ACTIONS)  # the agent of each Q entry
 FORMAT = 2  # 2: rank, finalists and the final round; worlds with movement noise
 FINAL = 100_000
@@ -101,6 +110,7 @@ def initial_state(
             f"--method {method}: its collection has no strengths to search; searched methods: "
             + ", ".join(n for n in _searched())
         )
+    check_size(method_, ga, learning, protocol)
     rng = np.random.default_rng(child(np.random.SeedSequence(seed), 13))
     genes = rng.integers(GENE_MIN, GENE_MAX + 1, size=(ga.population, N_AGENTS))
     return State(
@@ -115,6 +125,43 @@ def initial_state(
         rng.bit_generator.state,
         world_name=world_name,
     )
+
+
+MAX_POPULATION = 10_000
+"""Individuals per generation: a generation learns them side by side (the paper: 60)."""
+MAX_GENERATIONS = 10_000
+"""Generations (the paper: 30)."""
+MAX_SEARCH_STEPS = 10**11
+"""World steps of a whole search, learning and scoring (the paper-scale searches: 4e7 to 1.1e8)."""
+STEPS_PER_SECOND = 3e6
+"""About what this machine's engine runs (docs/engine.md), for the time a refused size would take."""
+TABLE_BYTES = 8 * (1440 + 160)
+"""One collection's Q and W tables in float64, the least a learning collection holds."""
+
+
+def _duration(steps: float) -> str:
+    hours = steps / STEPS_PER_SECOND / 3600
+    return f"about {hours / 24:,.0f} days" if hours >= 48 else f"about {hours:,.1f} hours"
+
+
+def check_size(method, ga: GAConfig, learning: LearnConfig, protocol: Protocol) -> None:
+    """Refuse a search too large to run, before anything is allocated: one WlError saying what it would take."""
+    if ga.population > MAX_POPULATION:
+        gb = ga.population * TABLE_BYTES / 1e9
+        raise WlError(
+            f"--population {ga.population:,} is out of range: allowed is 2 to {MAX_POPULATION:,} "
+            f"(a generation learns its collections side by side: at least {gb:,.0f} GB of tables)"
+        )
+    if ga.generations > MAX_GENERATIONS:
+        raise WlError(f"--generations {ga.generations:,} is out of range: allowed is 1 to {MAX_GENERATIONS:,}")
+    cost = _cost(method, ga, learning, protocol, ga.generations, True)
+    steps = cost["world_steps_learning"] + cost["world_steps_scoring"]
+    if steps > MAX_SEARCH_STEPS:
+        raise WlError(
+            f"this search would run {steps:.2g} world steps ({ga.population:,} x {ga.generations:,} generations, "
+            f"{_duration(steps)} at {STEPS_PER_SECOND / 1e6:.0f} M steps/s); allowed is at most "
+            f"{MAX_SEARCH_STEPS:.0e}: give fewer individuals, generations, repetitions or steps"
+        )
 
 
 def _searched() -> list[str]:
@@ -252,6 +299,12 @@ def run(
         start = time.perf_counter()
         genes = np.array(state.genes, dtype=np.int64)
         fitness = executor(state, genes)
+        bad = [i for i in range(genes.shape[0]) if not math.isfinite(fitness[i])]
+        if bad:
+            raise WlError(
+                f"generation {state.generation}, individual {bad[0]} (strengths {genes[bad[0]].tolist()}): "
+                f"its fitness is {fitness[bad[0]]}, not a number a search can rank; this generation is not saved"
+            )
         rng = np.random.default_rng()
         rng.bit_generator.state = state.rng_state
         state.history.extend([state.generation, i, genes[i].tolist(), float(fitness[i])] for i in range(genes.shape[0]))
@@ -334,14 +387,16 @@ def search_cost(state: State) -> dict:
     remembered steps are updates, not world steps, and are not counted.
     """
     ga, learning, protocol = GAConfig(**state.ga), LearnConfig(**state.learn), Protocol(**state.protocol)
-    m = get_method(state.method)
+    return _cost(get_method(state.method), ga, learning, protocol, state.generation, state.final is not None)
+
+
+def _cost(m, ga: GAConfig, learning: LearnConfig, protocol: Protocol, generations: int, final: bool) -> dict:
     own = learning.wfull_steps if m.full_space else (learning.w_steps if m.uses_w else 0)
     per_batch_q = learning.q_steps if ga.share_q else 0
     per_collection = own + (0 if ga.share_q else learning.q_steps)
-    generations = state.generation
     learn_steps = generations * (per_batch_q + ga.population * per_collection)
     score_steps = generations * ga.population * ga.fitness_repeats * protocol.steps
-    if state.final is not None:  # the finalists learn once, and the pick again for its confirmation
+    if final and ga.finalists > 0:  # the finalists learn once, and the pick again for its confirmation
         shared = (ga.finalists + 1) if ga.final_pool == "draws" else 2  # draws: one Q phase each
         learn_steps += shared * per_batch_q + (ga.finalists + 1) * per_collection
         score_steps += (ga.finalists + 1) * ga.final_repeats * protocol.steps
@@ -396,24 +451,140 @@ def rescore(state: State, repeats: int):
 
 
 # --- the run folder -----------------------------------------------------------------------
-def save_state(folder: Path, state: State) -> None:
-    """Checkpoint and generations.csv, each written to a temporary file and renamed."""
+def state_settings(state: State) -> dict:
+    """What a search was made by, as its checkpoint holds it (the keys config.json names them by)."""
+    return {
+        "method": state.method,
+        "seed": state.seed,
+        "world_name": state.world_name,
+        "world": state.world,
+        "learn": state.learn,
+        "evaluate": state.protocol,
+        "ga": state.ga,
+    }
+
+
+SETTINGS = ("method", "seed", "scale", "recipe", "world_name", "world", "learn", "evaluate", "ga")
+"""The keys of config.json that make a search: a resume must ask for the same. (Not the plan's strengths,
+which a search does not start from, nor `sets`, whose effect is in world / learn / evaluate.)"""
+
+
+def config_settings(config: dict) -> dict:
+    return {k: config.get(k) for k in SETTINGS}
+
+
+def start(folder: Path, state: State, config: dict) -> None:
+    """A new search's records: config.json (its settings, `config`) first, then generation 0's checkpoint.
+    `config` is checked whole (no NaN) before anything is written."""
+    text = json_text(config) + "\n"
     folder.mkdir(parents=True, exist_ok=True)
-    _atomic_write(folder / CHECKPOINT, json.dumps(asdict(state)))
+    store.write_text_atomic(folder / CONFIG, text)
+    store.crash_point("evolve.config")
+    save_state(folder, state)
+
+
+def _shared(config: dict) -> dict:
+    return {k: config.get(k) for k in ("method", "seed", "world_name", "world", "learn", "evaluate", "ga")}
+
+
+def check_resume(folder: Path, config: dict) -> bool:
+    """Whether `folder` holds a search (its config.json or its checkpoint); if it does, one WlError unless it
+    was made by the settings of `config` (`SETTINGS`), naming the file and the first setting that differs."""
+    folder = Path(folder)
+    if (folder / CONFIG).is_file():
+        made, asked = config_settings(_read_config(folder)), config_settings(config)
+        store.refuse_other_settings(folder / CONFIG, made, _world_named_as(made, asked))
+        return True
+    if (folder / CHECKPOINT).is_file():  # an older wl's search, cut short before its settings were written
+        made, asked = state_settings(load_state(folder)), _shared(config)
+        store.refuse_other_settings(folder / CHECKPOINT, made, _world_named_as(made, asked))
+        return True
+    return False
+
+
+def _world_named_as(made: dict, asked: dict) -> dict:
+    """`asked`, its world file named as `made` names it where both name the same file (a relative and an
+    absolute path): the world's values are compared all the same."""
+    from wlcli.results.records import same_world
+
+    if same_world(str(made.get("world_name")), str(asked.get("world_name"))):
+        return {**asked, "world_name": made.get("world_name")}
+    return asked
+
+
+def begin(folder: Path, state: State, config: dict, resume: bool) -> State:
+    """Start the search `state` / `config` in `folder`, or (`resume`) take up the one there if it was made
+    by the same settings (`check_resume`). An empty or absent folder starts; a folder with other things
+    in it and no search to resume is refused."""
+    folder = Path(folder)
+    if resume and check_resume(folder, config):
+        found = load_state(folder)
+        if not (folder / CONFIG).is_file():  # the older wl's search: its settings, checked, written now
+            store.write_json_atomic(folder / CONFIG, config)
+        return found
+    if folder.exists() and any(folder.iterdir()):
+        raise WlError(f"--out {folder} exists and is not empty; use --resume {folder} to continue it")
+    start(folder, state, config)
+    return state
+
+
+def save_state(folder: Path, state: State) -> None:
+    """generations.csv, then the checkpoint (what a resume continues from), each written atomically.
+
+    A kill between the two leaves the csv a generation ahead of the checkpoint: the resume redoes
+    that generation, which gives the same rows, and writes both again."""
+    text = json_text(asdict(state), indent=None)  # refused (NaN) before anything is written
+    folder.mkdir(parents=True, exist_ok=True)
     out = io.StringIO()
     writer = csv.writer(out)
     writer.writerow(["generation", "individual", *[f"r_{k}" for k in AGENT_KEYS], "fitness"])
     for g, i, genes, fit in state.history:
         writer.writerow([g, i, *[v / 100.0 for v in genes], repr(fit)])
-    _atomic_write(folder / "generations.csv", out.getvalue())
+    store.write_text_atomic(folder / GENERATIONS, out.getvalue())
+    store.crash_point("evolve.csv")
+    store.write_text_atomic(folder / CHECKPOINT, text)
+    store.crash_point("evolve.checkpoint")
+
+
+def _read_config(folder: Path) -> dict:
+    path = Path(folder) / CONFIG
+    try:
+        config = json.loads(path.read_text())
+        if not isinstance(config, dict):
+            raise ValueError("not a JSON object")
+    except (OSError, ValueError) as err:
+        raise WlError(f"{path}: not a search's settings, or damaged: {err}") from None
+    return config
+
+
+def state_from_config(folder: Path) -> State:
+    """Generation 0 of the search config.json describes (a search killed before its first checkpoint)."""
+    path = Path(folder) / CONFIG
+    config = _read_config(folder)
+    try:
+        return initial_state(
+            config["method"],
+            config["seed"],
+            GAConfig(**config["ga"]),
+            WorldConfig.from_dict(config["world"]),
+            LearnConfig(**config["learn"]),
+            Protocol(**config["evaluate"]),
+            config.get("world_name", "default"),
+        )
+    except (KeyError, TypeError, ValueError, WlError) as err:
+        raise WlError(f"--resume {folder}: {path} is not a search's settings, or damaged: {err}") from None
 
 
 def load_state(folder: Path) -> State:
-    """The checkpoint of a run folder, or a WlError saying what is wrong with it."""
-    path = Path(folder) / CHECKPOINT
-    if not Path(folder).is_dir():
+    """The checkpoint of a run folder (checked against its config.json), generation 0 rebuilt from config.json
+    where no checkpoint was written yet, or a WlError saying what is wrong with it."""
+    folder = Path(folder)
+    path = folder / CHECKPOINT
+    if not folder.is_dir():
         raise WlError(f"--resume {folder}: no such folder")
     if not path.is_file():
+        if (folder / CONFIG).is_file() and "ga" in _read_config(folder):  # killed before its first checkpoint
+            return state_from_config(folder)
         raise WlError(f"--resume {folder}: not an evolve run (no {CHECKPOINT})")
     try:
         data = json.loads(path.read_text())
@@ -426,18 +597,8 @@ def load_state(folder: Path) -> State:
         GAConfig(**state.ga)
     except (ValueError, TypeError, KeyError, WlError) as err:
         raise WlError(f"--resume {folder}: the checkpoint is damaged: {err}") from None
+    if (folder / CONFIG).is_file():
+        store.refuse_other_settings(
+            path, state_settings(state), _shared(_read_config(folder)), f"its {CONFIG} says", "the folder is damaged"
+        )
     return state
-
-
-@timed("I/O")
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

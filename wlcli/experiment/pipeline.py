@@ -18,12 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from wlcli.errors import WlError
 from wlcli.experiment import evolve as core
 from wlcli.experiment.collection import evaluate, learn, summary
 from wlcli.experiment.plan import Plan
-from wlcli.results.compare import RESULT_FILE
-from wlcli.results.store import provenance, save_result, save_run, write_text_atomic
+from wlcli.results.records import RESULT_FILE
+from wlcli.results.store import crash_point, provenance, save_result, save_run, write_json_atomic
 
 QUICK_SEARCH = (10, 3)
 """Population and generations of every search at --scale quick, whatever the recipe says."""
@@ -62,16 +61,12 @@ def search_config(plan: Plan, **overrides) -> core.GAConfig:
     return core.GAConfig(**search)
 
 
-def start_search(folder: str | Path, plan: Plan, ga: core.GAConfig) -> core.State:
-    """Generation 0 of a new search in an empty `folder`: its checkpoint and config.json."""
-    folder = Path(folder)
-    if folder.exists() and any(folder.iterdir()):
-        raise WlError(f"--out {folder} exists and is not empty; use --resume {folder} to continue it")
+def start_search(folder: str | Path, plan: Plan, ga: core.GAConfig, resume: bool = False) -> core.State:
+    """Generation 0 of a new search in an empty `folder`: config.json, then its checkpoint (`core.begin`);
+    with `resume`, the search already there if it was made by the same settings."""
     state = core.initial_state(plan.method.name, plan.seed, ga, plan.world, plan.learn, plan.protocol, plan.world_name)
-    core.save_state(folder, state)
     config = {**plan.to_dict(), "ga": state.ga, "provenance": provenance()}
-    write_text_atomic(folder / "config.json", json.dumps(config, indent=2))
-    return state
+    return core.begin(Path(folder), state, config, resume)
 
 
 def finish_search(folder: str | Path, state: core.State, rescore: int | None = None) -> dict:
@@ -106,7 +101,8 @@ def finish_search(folder: str | Path, state: core.State, rescore: int | None = N
         "wall_s": sum(state.seconds),
         **core.search_cost(state),
     }
-    write_text_atomic(folder / "search.json", json.dumps(result, indent=2))
+    write_json_atomic(folder / "search.json", result)
+    crash_point("evolve.search")
     config = {
         "ga": state.ga,
         "world_name": state.world_name,
@@ -133,16 +129,12 @@ def evolve_to(
 ) -> dict:
     """Search into `folder`: a new search from `plan` and `ga`, or (plan None) the one there, resumed.
 
-    A folder that already holds a checkpoint is resumed whatever `plan` says, so a job cut short
-    anywhere continues where it stopped and gives the result an uninterrupted one gives.
+    A folder that already holds the search (its config.json, its checkpoint) is resumed if it was made
+    by `plan` and `ga` (else a WlError naming the setting), so a job cut short anywhere continues where
+    it stopped and gives the result an uninterrupted one gives.
     """
     folder = Path(folder)
-    if (folder / core.CHECKPOINT).is_file():
-        state = core.load_state(folder)
-    elif plan is None or ga is None:
-        raise WlError(f"--resume {folder}: not an evolve run (no {core.CHECKPOINT})")
-    else:
-        state = start_search(folder, plan, ga)
+    state = core.load_state(folder) if plan is None or ga is None else start_search(folder, plan, ga, resume=True)
     own = executor is None
     executor = executor or core.Executor()
     try:
