@@ -15,12 +15,19 @@ The folder, one cell a folder, so that every piece resumes on its own:
 
 No learned score enters a choice here: the grid, the knobs' order and what runs are read from the
 grid file, which was committed before any learned method ran in a cell (docs/map.md).
+
+Resumes are checked: a cell's calibration.json is reused only if it was made by this grid's
+calibration settings (`calibration_settings`: the cell's shape, the base world, target, tolerance,
+repetitions, seeds, iterations and knobs), else one WlError naming the file and the setting; its
+runs are checked as every job's (`wlcli.experiment.jobs`). world.toml is written before
+calibration.json, which marks the cell done.
 """
 
 from __future__ import annotations
 
 import itertools
 import json
+import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
@@ -32,7 +39,7 @@ from wlcli.experiment.calibrate import Knob, calibrate_knobs, score_hand_coded
 from wlcli.experiment.jobs import Job
 from wlcli.learning import SCALES
 from wlcli.recipe import load_world, read_toml
-from wlcli.results.store import write_text_atomic
+from wlcli.results.store import crash_point, refuse_other_settings, write_json_atomic, write_text_atomic
 
 GRID_KEYS = ("description", "base", "grid", "calibration", "runs")
 CALIBRATION_KEYS = ("program", "target", "tolerance", "repetitions", "seed", "confirm_seed", "iterations", "knobs")
@@ -41,7 +48,16 @@ SHAPE_FIELDS = ("action_noise", "wall_slide", "internal_walls")
 """The grid's axes, in the order a cell's id names them."""
 CALIBRATION_FILE = "calibration.json"
 WORLD_FILE = "world.toml"
-CALIBRATION_FORMAT = 1
+CALIBRATION_FORMAT = 2
+"""2: the record holds `settings`, what made it (format 1 records are checked on the fields they hold)."""
+MAX_REPETITIONS = 100_000
+"""Repetitions of the plain program per point measured (the shipped grid: 100)."""
+MAX_ITERATIONS = 50
+"""Halvings per knob: 50 bring a knob's interval below 1e-15, where a float stops moving."""
+MAX_REPEATS = 10_000
+"""Held-out repetitions of each run."""
+MAX_CELLS = 1_000
+"""Cells of a grid (the shipped grid: 36; each runs every method of [runs])."""
 
 
 @dataclass(frozen=True)
@@ -92,6 +108,8 @@ def _need(table: dict, key: str, kind, where: str):
     if not ok:
         names = {int: "an integer", float: "a number", (int, float): "a number", str: "a string", list: "a list"}
         raise WlError(f"{where}: {key} = {value!r} has the wrong type: expected {names.get(kind, kind)}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise WlError(f"{where}: {key} = {value} is not a finite number")
     return value
 
 
@@ -145,10 +163,16 @@ def load_grid(path: str | Path) -> Grid:
     seed, confirm = cal.get("seed", 21), cal.get("confirm_seed", 22)
     if tolerance <= 0:
         raise WlError(f"{cwhere}: tolerance = {tolerance} is out of range: allowed is more than 0")
-    if repetitions < 2:
-        raise WlError(f"{cwhere}: repetitions = {repetitions} is out of range: allowed is at least 2")
-    if not isinstance(iterations, int) or isinstance(iterations, bool) or iterations < 1:
-        raise WlError(f"{cwhere}: iterations = {iterations!r} is out of range: allowed is an integer, at least 1")
+    if not 2 <= repetitions <= MAX_REPETITIONS:
+        raise WlError(
+            f"{cwhere}: repetitions = {repetitions} is out of range: allowed is 2 to {MAX_REPETITIONS:,} "
+            "(each point measured plays that many repetitions of the plain program's protocol)"
+        )
+    if not isinstance(iterations, int) or isinstance(iterations, bool) or not 1 <= iterations <= MAX_ITERATIONS:
+        raise WlError(
+            f"{cwhere}: iterations = {iterations!r} is out of range: allowed is an integer from 1 to {MAX_ITERATIONS}"
+            " (more halvings cannot move a knob)"
+        )
     for key, value in (("seed", seed), ("confirm_seed", confirm)):
         if not isinstance(value, int) or isinstance(value, bool) or value < 0:
             raise WlError(f"{cwhere}: {key} = {value!r} is out of range: allowed is an integer, 0 or more")
@@ -177,6 +201,14 @@ def load_grid(path: str | Path) -> Grid:
     for key, value, low in (("repeats", repeats, 2), ("seed", runs_seed, 0)):
         if not isinstance(value, int) or isinstance(value, bool) or value < low:
             raise WlError(f"{where} [runs]: {key} = {value!r} is out of range: allowed is an integer, at least {low}")
+    if repeats > MAX_REPEATS:
+        raise WlError(f"{where} [runs]: repeats = {repeats} is out of range: allowed is 2 to {MAX_REPEATS:,}")
+    cells = math.prod(len(v) for v in axes.values())
+    if cells > MAX_CELLS:
+        raise WlError(
+            f"{where} [grid]: {cells:,} cells (the product of the axes' lengths) is too many: allowed is at most "
+            f"{MAX_CELLS:,} (each cell is calibrated, then runs {len(methods)} methods)"
+        )
     scale = runs.get("scale", "paper")
     if scale not in SCALES:
         raise WlError(f"{where} [runs]: scale = {scale!r} is not allowed: allowed are {', '.join(SCALES)}")
@@ -244,7 +276,7 @@ def calibrate_cell(grid: Grid, shape: dict, out: str | Path, score=None) -> dict
     folder = Path(out) / "cells" / cell_id(shape)
     done = folder / CALIBRATION_FILE
     if done.is_file():
-        return json.loads(done.read_text())
+        return read_calibration(grid, shape, done)
     folder.mkdir(parents=True, exist_ok=True)
     measure = score or (lambda world: calibration_score(grid, world, grid.seed)[0])
     landing = calibrate_knobs(
@@ -256,6 +288,7 @@ def calibrate_cell(grid: Grid, shape: dict, out: str | Path, score=None) -> dict
     )
     record = {
         "format": CALIBRATION_FORMAT,
+        "settings": calibration_settings(grid, shape),
         "cell": cell_id(shape),
         "shape": shape,
         "grid": grid.path,
@@ -277,7 +310,52 @@ def calibrate_cell(grid: Grid, shape: dict, out: str | Path, score=None) -> dict
             mean, se = calibration_score(grid, world, grid.confirm_seed)
             record["confirm"] = {"seed": grid.confirm_seed, "mean": mean, "se": se}
         write_text_atomic(folder / WORLD_FILE, world_file_text(grid, shape, world, record))
-    write_text_atomic(done, json.dumps(record, indent=2))
+        crash_point("map.world")
+    write_json_atomic(done, record)
+    crash_point("map.calibration")
+    return record
+
+
+def calibration_settings(grid: Grid, shape: dict) -> dict:
+    """Everything a cell's calibration depends on: the cell, the base world (its every value), and the
+    grid's [calibration] (the grid's [runs] and other cells are not part of it)."""
+    return {
+        "shape": dict(shape),
+        "base": grid.base,
+        "base_world": grid.base_world().to_dict(),
+        "program": "hand-coded",
+        "target": grid.target,
+        "tolerance": grid.tolerance,
+        "repetitions": grid.repetitions,
+        "seed": grid.seed,
+        "confirm_seed": grid.confirm_seed,
+        "iterations": grid.iterations,
+        "knobs": [{"field": k.field, "low": k.low, "high": k.high} for k in grid.knobs],
+    }
+
+
+def read_calibration(grid: Grid, shape: dict, path: str | Path) -> dict:
+    """A cell's calibration.json, if it was made by this grid's settings for the cell; else one WlError
+    naming the file and the first setting that differs. A format 1 record (no `settings`) is checked on
+    the settings it holds."""
+    path = Path(path)
+    try:
+        record = json.loads(path.read_text())
+        if not isinstance(record, dict) or record.get("format") not in (1, CALIBRATION_FORMAT):
+            raise ValueError(f"format {record.get('format') if isinstance(record, dict) else None}")
+    except (OSError, ValueError) as err:
+        raise WlError(f"{path}: not a calibration of wl's, or damaged ({err}); remove it to calibrate again") from None
+    asked = calibration_settings(grid, shape)
+    if "settings" in record:
+        made = record["settings"]
+    else:  # format 1: the shape, target, tolerance, repetitions and seeds it names
+        made = {k: record.get(k) for k in ("shape", "program", "target", "tolerance", "repetitions", "seed")}
+        if "confirm" in record:
+            made["confirm_seed"] = record["confirm"].get("seed")
+        asked = {k: asked[k] for k in made}
+    refuse_other_settings(
+        path, made, asked, "the grid asks", "give another --out, or the grid it was calibrated by to resume it"
+    )
     return record
 
 
@@ -329,8 +407,9 @@ def map_jobs(grid: Grid, out: str | Path, methods: list[str] | None = None, cell
             continue
         folder = Path(out) / "cells" / cid
         world_file = folder / WORLD_FILE
-        if not world_file.is_file():
-            continue
+        cal_file = folder / CALIBRATION_FILE
+        if not cal_file.is_file() or not read_calibration(grid, shape, cal_file)["landed"]:
+            continue  # not calibrated yet (a world.toml without calibration.json: cut short), or did not land
         for name in grid.methods:
             if methods and name not in methods:
                 continue
@@ -359,7 +438,7 @@ def read_map(grid: Grid, out: str | Path) -> list[MapCell]:
         cid = cell_id(shape)
         folder = Path(out) / "cells" / cid
         cal_file = folder / CALIBRATION_FILE
-        calibration = json.loads(cal_file.read_text()) if cal_file.is_file() else None
+        calibration = read_calibration(grid, shape, cal_file) if cal_file.is_file() else None
         records = {}
         if (folder / "runs").is_dir():
             records = load_records(folder / "runs", str(folder / WORLD_FILE)).records
