@@ -26,7 +26,7 @@ import json
 from pathlib import Path
 
 from wlcli.errors import WlError
-from wlcli.experiment.jobs import Job
+from wlcli.experiment.jobs import Job, check_finished, check_record  # noqa: F401 (runs' names)
 
 FIXED = ("hand-coded", "hand-coded-plus", "random")
 TRAINED = ("q", "hierarchical", "q-table", "agent-hierarchy")
@@ -114,56 +114,6 @@ def worlds_in(out: str | Path) -> list[str]:
     if not root.is_dir():
         return []
     return sorted(p.name for p in root.iterdir() if p.is_dir() and any(run_number(q) for q in p.iterdir()))
-
-
-def check_record(path: Path, rec: dict, world: str, k: int, scale: str | None = None) -> None:
-    """A run's record must be of its folder's method, its world (the full name: a preset or the same
-    file), seed k and, where the record says, the scale; else one WlError naming the file, so that no
-    foreign record is skipped over as finished or mixed into an aggregate."""
-    import math
-
-    from wlcli.results.records import record_world
-
-    try:
-        method = rec["method"]
-        score = float(rec["summary"]["score_per_100"])
-    except (KeyError, TypeError, ValueError) as err:
-        raise WlError(f"{path}: not a result record ({err})") from None
-    folder = path.parent.name
-    if folder not in (method, f"evolve-{method}"):
-        raise WlError(f"{path}: a record of {method!r} in folder {folder!r}")
-    if not math.isfinite(score):
-        raise WlError(f"{path}: its score is {score}, not a number a run can be aggregated by")
-    made_in = record_world(rec)
-    if not _same_world(made_in, world):
-        raise WlError(f"{path}: made in world {made_in!r}, not {world!r}; give this world its own --out")
-    seed = (rec.get("config") or {}).get("seed", rec["summary"].get("seed"))
-    if seed is not None and int(seed) != k:
-        raise WlError(f"{path}: made at seed {seed}, but run {k} is seeded {k}")
-    made_at = (rec.get("config") or {}).get("scale")
-    if scale is not None and made_at is not None and made_at != scale:
-        raise WlError(f"{path}: made at --scale {made_at}, not {scale}; give each scale its own --out")
-
-
-def _same_world(a: str, b: str) -> bool:
-    """The same preset name, or the same world file (paths compared resolved)."""
-    if a == b:
-        return True
-    is_file = [x.endswith(".toml") or "/" in x for x in (a, b)]
-    return all(is_file) and Path(a).resolve() == Path(b).resolve()
-
-
-def check_finished(jobs: list[Job]) -> None:
-    """Every finished job's record is the job's own (`check_record`): a folder another world, seed or
-    scale wrote stops the runs before anything is skipped or written."""
-    for job in jobs:
-        path = Path(job.folder) / "result.json"
-        if path.is_file():
-            try:
-                rec = json.loads(path.read_text())
-            except ValueError as err:
-                raise WlError(f"{path}: not a result record ({err})") from None
-            check_record(path, rec, job.world, job.seed, job.scale)
 
 
 def read_runs(out: str | Path, world: str) -> dict[str, dict[int, dict]]:
