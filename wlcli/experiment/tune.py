@@ -98,11 +98,11 @@ def open_study(path: Path | None, fingerprint: dict):
     if saved is None:
         study.set_user_attr("fingerprint", fingerprint)
     elif saved != fingerprint:
-        diff = sorted(k for k in set(saved) | set(fingerprint) if saved.get(k) != fingerprint.get(k))
-        raise WlError(
-            f"{path}: holds a tune with other settings ({', '.join(diff)} differ); "
-            "give another --out, or the same options as before to resume"
-        )
+        from wlcli.results.store import refuse_other_settings
+
+        advice = "give another --out, or the same options as before to resume"
+        refuse_other_settings(path, saved, fingerprint, "this tune asks", advice)
+        raise WlError(f"{path}: holds a tune with other settings; {advice}")
     return study
 
 
