@@ -1,4 +1,4 @@
-"""WorldConfig: SPEC defaults, range checks with messages that name the field and the range, from_dict."""
+"""WorldConfig: docs/spec.md's defaults, range checks with messages that name the field and the range, from_dict."""
 
 from __future__ import annotations
 

@@ -1,4 +1,8 @@
-"""wl: Humphrys (1996), "Action Selection methods using Reinforcement Learning", made runnable."""
+"""wl: Humphrys (1996), "Action Selection methods using Reinforcement Learning", made runnable.
+
+"SPEC §N" in the code and the docs names section N of docs/spec.md, the project's statement of the
+world, the agents, the methods and the protocol.
+"""
 
 from wlcli import _numba_cache
 
