@@ -1,4 +1,4 @@
-"""Typed configs. Every number that SPEC.md marks [ours] is a default here, not a constant in code.
+"""Typed configs. Every number that docs/spec.md marks [ours] is a default here, not a constant in code.
 
 `WorldConfig` describes the house robot world (SPEC §1-§4). It is frozen; build a changed
 copy with `dataclasses.replace` or `WorldConfig.from_dict`. `validate()` runs on creation and
