@@ -38,10 +38,6 @@ OUTSIDE_EXEMPT = {
     "tests/test_spec_refs.py": "this file: its own patterns and the strings that test them",
 }
 """Files whose '../' is test data about escaping paths, not a path to follow (each reason says why)."""
-README_PENDING = pytest.mark.xfail(
-    strict=True,
-    reason="README.md line 9 names ../shared/SPEC.md until the lead's rewrite (issue 35); drop this mark then",
-)
 
 
 @cache
@@ -103,14 +99,14 @@ def test_every_spec_reference_names_a_section_of_docs_spec():
     assert not bad, "references to sections docs/spec.md does not have:\n" + "\n".join(bad)
 
 
-@pytest.mark.parametrize("part", ["repository", pytest.param("README.md", marks=README_PENDING)])
+@pytest.mark.parametrize("part", ["repository", "README.md"])
 def test_no_file_names_the_old_specification(part):
     names = [n for n in tracked() if in_scope(n) and (n == "README.md") == (part == "README.md")]
     bad = offenders(OLD_SPEC, [n for n in names if n not in OUTSIDE_EXEMPT])
     assert not bad, "files naming the old specification (point them to docs/spec.md):\n" + "\n".join(bad)
 
 
-@pytest.mark.parametrize("part", ["repository", pytest.param("README.md", marks=README_PENDING)])
+@pytest.mark.parametrize("part", ["repository", "README.md"])
 def test_no_tracked_file_points_outside_the_repository(part):
     names = [n for n in tracked() if (n == "README.md") == (part == "README.md") and n not in OUTSIDE_EXEMPT]
     bad = offenders(OUTSIDE, names)

@@ -59,9 +59,8 @@ class GAConfig:
             raise WlError(f"--generations {self.generations} is out of range: allowed is at least 1")
         if not 0 <= self.elites < self.population:
             raise WlError(f"elites {self.elites} is out of range: allowed is 0 to population - 1")
+        # population and generations: wlcli.experiment.evolve.check_size, with the memory and time they take
         for name, flag, most, why in (
-            ("population", "--population", 10_000, "each collection learns every generation; the paper's is 60"),
-            ("generations", "--generations", 10_000, "the paper's is 30"),
             ("fitness_repeats", "--fitness-repeats", 1_000, "each is a whole protocol per collection"),
             ("final_repeats", "search.final_repeats", 10_000, "each is a whole protocol per finalist"),
             ("finalists", "--finalists", 10_000, "each is re-scored"),
