@@ -19,31 +19,35 @@ def problem(
     max_steps: int = typer.Option(
         None, "--max-steps", help="Steps at most in a held-out episode (default: the problem's episode_steps)."
     ),
-    out: Path = typer.Option(None, "--out", help="Also write the tidy CSV here."),
+    out: str = typer.Option(None, "--out", help="Also write the tidy CSV here (a file)."),
 ) -> None:
     """Learn and score every method of the house robot's table (`wl methods`) on a problem you define:
     the paper's arbiters, Q-learning in a table and in nets, Hierarchical Q-learning, the problem's own
     program and random actions (docs/own_problem.md)."""
     from wlcli.cli.curve import parse_seeds
+    from wlcli.paths import check_out_file
     from wlcli.problems import METHODS, ProblemError
     from wlcli.problems.compare import compare, markdown
+    from wlcli.problems.core import check_scoring
     from wlcli.problems.registry import load_file
 
-    if out is not None and out.is_dir():
-        raise ProblemError(f"--out {out}: is a folder; give a file name for the CSV")
-    found = load_file(file)
+    out = check_out_file(out, "--out")  # typed str: an empty --out is refused, not read as "."
     methods = tuple(method) if method else METHODS
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
         raise ProblemError(f"--method {unknown[0]}: allowed are {', '.join(METHODS)}")
+    twice = [m for i, m in enumerate(methods) if m in methods[:i]]
+    if twice:
+        raise ProblemError(f"--method {twice[0]} is given twice; give each method once")
+    learnings = parse_seeds(seeds)
+    found = load_file(file)
     max_steps = found.episode_steps if max_steps is None else max_steps
-    if episodes < 1 or max_steps < 1:
-        raise ProblemError(f"--episodes {episodes} / --max-steps {max_steps}: allowed are 1 or more")
+    check_scoring(episodes, max_steps, ("--episodes", "--max-steps"))
     with console.status(f"{found.name}: {len(methods)} methods"):
-        tidy = compare(found, methods, parse_seeds(seeds), episodes=episodes, max_steps=max_steps)
+        tidy = compare(found, methods, learnings, episodes=episodes, max_steps=max_steps)
     console.print(markdown(tidy), markup=False, highlight=False, soft_wrap=True)
     if out is not None:
-        from wlcli.results.store import write_text_atomic
+        from wlcli.paths import write_text_atomic
 
         out.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(out, tidy.to_csv(index=False))
@@ -77,16 +81,13 @@ def _check_method(method: str | None, allowed: tuple[str, ...], problem) -> str:
 
 
 def _save(out: Path, record: dict, extra: dict[str, str] | None = None, quiet: bool = False) -> None:
+    """OUT/result.json (and `extra`'s files), each written whole; `out` was checked before the work."""
     import json
 
-    from wlcli.results.store import write_text_atomic
+    from wlcli.paths import write_json_atomic, write_text_atomic
 
-    if out.exists() and not out.is_dir():
-        from wlcli.problems import ProblemError
-
-        raise ProblemError(f"--out {out}: is a file; give a folder for the record")
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / "result.json", json.dumps(record, indent=2, default=float) + "\n")
+    write_json_atomic(out / "result.json", json.loads(json.dumps(record, default=float)))  # numpy -> JSON
     for name, text in (extra or {}).items():
         write_text_atomic(out / name, text)
     if not quiet:
@@ -100,15 +101,16 @@ def evaluate_problem(problem, method, seed: int, episodes: int | None, steps: in
 
     from rich.table import Table
 
-    from wlcli.problems import METHODS, ProblemError, evaluate, learn
+    from wlcli.paths import check_out_dir
+    from wlcli.problems import METHODS, evaluate, learn
     from wlcli.problems.compare import NAMES, _n_actions
-    from wlcli.problems.core import memory
+    from wlcli.problems.core import check_scoring, memory
 
+    out = check_out_dir(out, "--out")
     method = _check_method(method, METHODS, problem)
     episodes = 50 if episodes is None else episodes
     steps = problem.episode_steps if steps is None else steps
-    if episodes < 1 or steps < 1:
-        raise ProblemError(f"--episodes {episodes} / --steps {steps}: allowed are 1 or more")
+    check_scoring(episodes, steps, ("--episodes", "--steps"))
     start = time.perf_counter()
     with console.status(f"{problem.name}: learning {method} (seed {seed})"):
         learnt = learn(problem, method, seed=seed)
@@ -149,15 +151,22 @@ def evolve_problem(problem, method, seed: int, population: int | None, generatio
 
     import pandas as pd
 
-    from wlcli.problems.search import SEARCHED, search_strengths
+    from wlcli.paths import check_out_dir
+    from wlcli.problems import ProblemError
+    from wlcli.problems.search import SEARCHED, check_search, search_strengths
 
+    out = check_out_dir(out, "--out")
+    if out is not None and out.is_dir() and any(out.iterdir()):  # the house robot's search refuses the same
+        raise ProblemError(
+            f"--out {out} exists and is not empty; give a new folder (a problem's search has no --resume)"
+        )
     method = _check_method(method, SEARCHED, problem)
+    size = {"population": 12 if population is None else population,
+            "generations": 8 if generations is None else generations, "max_steps": problem.episode_steps}  # fmt: skip
+    check_search(**size)
     start = time.perf_counter()
     with console.status(f"{problem.name}: searching {method}'s strengths (seed {seed})"):
-        found = search_strengths(
-            problem, method, seed=seed, population=12 if population is None else population,
-            generations=8 if generations is None else generations, max_steps=problem.episode_steps,
-        )  # fmt: skip
+        found = search_strengths(problem, method, seed=seed, **size)
     history = pd.DataFrame(found["history"])
     best = history.groupby("generation").score.max()
     for g, v in best.items():
@@ -189,9 +198,11 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
     from rich.text import Text
 
     from wlcli.problems import METHODS, ProblemError, learn
-    from wlcli.problems.core import _choose, _Env
+    from wlcli.problems.core import MAX_STEPS, _choose, _Env
 
     method = _check_method(method, METHODS, problem)
+    if not 1 <= steps <= MAX_STEPS:
+        raise ProblemError(f"--steps {steps:,}: allowed are 1 to {MAX_STEPS:,} steps shown")
     with console.status(f"{problem.name}: learning {method} (seed {seed})"):
         learnt = learn(problem, method, seed=seed)
     env_seq, act_seq = np.random.SeedSequence(1000 + seed).spawn(2)  # as `evaluate` draws its episodes
@@ -233,9 +244,11 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
 def compare_problem(problem, out: Path, name: str, executor: str = "local", workers: int = 0, ray_address=None) -> None:
     """`wl compare --problem P`: every method, 5 learnings each, written as OUT/<stem>.{md,csv}."""
     from wlcli.cli.progress import job_progress
+    from wlcli.paths import check_out_dir, safe_name
     from wlcli.problems.compare import write_tables
 
-    stem = "ant_world" if name == "ant" else f"{problem.name}_world"
+    out = check_out_dir(out, "--out")
+    stem = "ant_world" if name == "ant" else f"{safe_name(problem.name)}_world"
     with job_progress() as progress:
         task = progress.add_task(f"{problem.name}: every method", total=None, info="")
 

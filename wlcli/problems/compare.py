@@ -13,7 +13,8 @@ import numpy as np
 import pandas as pd
 
 from wlcli.errors import WlError
-from wlcli.problems.core import METHODS, Problem, ProblemError, evaluate, learn, memory
+from wlcli.paths import check_out_dir, safe_name
+from wlcli.problems.core import METHODS, Problem, ProblemError, check_scoring, evaluate, learn, memory, n_actions
 
 NAMES = {
     "random": "Random actions",
@@ -56,6 +57,7 @@ def compare(
     from wlcli.experiment.jobs import EXECUTORS
 
     problem.check()
+    check_scoring(episodes, max_steps, ("episodes", "max_steps"))
     if executor not in EXECUTORS:
         raise ProblemError(f"--executor {executor!r}: allowed are {', '.join(EXECUTORS)}")
     runs = []
@@ -189,12 +191,7 @@ def _job(spec: str, methods: tuple[str, ...], k: int, episodes: int, max_steps: 
     return _rows(resolve(spec), methods, k, episodes, max_steps)
 
 
-def _n_actions(problem: Problem) -> int:
-    env = problem.make_env()
-    try:
-        return int(env.action_space.n)
-    finally:
-        env.close()
+_n_actions = n_actions  # the problem's env built and checked (`core.open_env`), its actions counted
 
 
 def markdown(tidy: pd.DataFrame) -> str:
@@ -279,11 +276,10 @@ def write_tables(
     """Every method on `problem`, `len(seeds)` learnings each: writes STEM.csv (tidy, one row per
     learning) and STEM.md (one row per method) under out_dir, each whole or not at all. Returns
     (tidy, the Markdown). `spread`: compare's executor, workers, spec and ray_address."""
-    from pathlib import Path
-
     from wlcli.results.store import write_text_atomic
 
-    stem = stem or f"{problem.name}_world"
+    stem = safe_name(stem or f"{problem.name}_world")  # a problem named ../../x writes x_world.* here
+    out = check_out_dir(out_dir, "--out")
     max_steps = problem.episode_steps if max_steps is None else max_steps
     tidy = compare(problem, METHODS, seeds=seeds, episodes=episodes, max_steps=max_steps, report=report, **spread)
     summ = summary(tidy)
@@ -298,7 +294,6 @@ def write_tables(
         f"Made by `{command}`.\n" if command else "",
         table(summ),
     ])  # fmt: skip
-    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / f"{stem}.csv", tidy.to_csv(index=False))
     write_text_atomic(out / f"{stem}.md", text + "\n")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import inspect
+import math
+import numbers
 import operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -37,18 +39,105 @@ FULL_SPACE = ("q-table", "q", "hierarchical", "w-learning-full")
 """The methods that learn over the whole observation (their experience: `Problem.full_steps`)."""
 
 
+MAX_STEPS = 10_000_000
+"""The most steps one phase of learning (`q_steps`, `w_steps`, `full_steps`) or one learning's held-out
+scoring (episodes x steps) may take: about 10 minutes at the Python loops' 16,000 steps a second
+(Ant World on one core, `wl bench --problem ant`), more for a slower env."""
+
+MAX_EPISODES = 1_000_000
+"""The most held-out episodes of one scoring (each has its own seed, drawn before the first)."""
+
+MAX_BYTES = 2_000_000_000
+"""The most memory one learning's tables, W, nets and remembered steps may take (2 GB)."""
+
+STEP_API = "Gymnasium's API is step(action) -> (observation, reward, terminated, truncated, info)"
+RESET_API = "Gymnasium's API is reset(seed=...) -> (observation, info)"
+
+
 class ProblemError(WlError):
     """A problem with a missing or inconsistent part (one line; exit 2 at the command line)."""
 
 
-def _call(problem_name: str, part: str, fn, *args):
-    """Call a function the user gave; an exception in it becomes one ProblemError naming the part."""
+def _call(problem_name: str, part: str, fn, *args, hint: str = ""):
+    """Call a function the user gave; an exception in it becomes one ProblemError naming the part
+    (and `hint`, what the part must be, where the exception may come from breaking it)."""
     try:
         return fn(*args)
     except ProblemError:
         raise
     except Exception as err:  # the user's code: say which part failed, in one line
-        raise ProblemError(f"problem {problem_name}: {part} raised {type(err).__name__}: {err}") from None
+        why = f"{type(err).__name__}: {err}".replace("\n", " ")
+        raise ProblemError(f"problem {problem_name}: {part} raised {why}{'; ' + hint if hint else ''}") from None
+
+
+def _shown(value) -> str:
+    """A value the user's code gave, in a few words (for a one-line message)."""
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape}"
+    if isinstance(value, tuple | list):
+        return f"a {len(value)}-{type(value).__name__}"
+    if isinstance(value, type):
+        return f"the class {value.__name__}"
+    text = repr(value)
+    return text if len(text) <= 40 else f"a {type(value).__name__}"
+
+
+def real(value) -> float | None:
+    """`value` as a float if it is one finite real number (a bool, an int, a float, a numpy scalar of
+    those kinds, or an array holding one such value), else None."""
+    t = type(value)
+    try:
+        if t is bool or t is int or t is float or isinstance(value, numbers.Real | np.bool_):
+            v = float(value)
+        elif isinstance(value, np.ndarray) and value.size == 1 and value.dtype.kind in "biuf":
+            v = float(value.reshape(()))
+        else:
+            return None
+    except (OverflowError, TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def check_real(value, what: str, low: float, high: float, low_open: bool = False, high_open: bool = False):
+    """Raise ProblemError unless `value` is a finite real number in the interval given: `what` is the
+    part ("problem P: alpha"), named with the value and the interval allowed."""
+    v = real(value) if not isinstance(value, bool | np.bool_) else None
+    if v is None or v < low or v > high or (low_open and v == low) or (high_open and v == high):
+        span = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open or high == math.inf else ']'}"
+        if isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_):  # NaN and inf too
+            raise ProblemError(f"{what} {value!r} is outside {span}; allowed is a finite number in it")
+        raise ProblemError(f"{what} is {_shown(value)}; allowed is a finite number in {span}")
+    return v
+
+
+def check_scoring(episodes, steps, what: tuple[str, str] = ("episodes", "steps")) -> None:
+    """Raise ProblemError unless a scoring of `episodes` episodes of at most `steps` steps is in bounds:
+    whole numbers of 1 or more, episodes up to MAX_EPISODES, both together up to MAX_STEPS (`what`:
+    the two names, as the command's options are spelt)."""
+    e_name, s_name = what
+    for name, v in ((e_name, episodes), (s_name, steps)):
+        if not isinstance(v, int | np.integer) or isinstance(v, bool) or v < 1:
+            raise ProblemError(f"{name} {v!r}: allowed is a whole number, 1 or more")
+    if episodes > MAX_EPISODES:
+        raise ProblemError(f"{e_name} {episodes:,}: allowed are 1 to {MAX_EPISODES:,} episodes")
+    if episodes * steps > MAX_STEPS:
+        raise ProblemError(
+            f"{e_name} {episodes:,} x {s_name} {steps:,}: up to {episodes * steps:,} steps (about "
+            f"{_duration(episodes * steps)}); allowed are up to {MAX_STEPS:,} steps a scoring (fewer episodes or steps)"
+        )
+
+
+def _duration(steps: int) -> str:
+    """How long `steps` of the Python loops take, at 16,000 a second (Ant World's)."""
+    s = steps / 16_000
+    return f"{s / 3600:,.1f} hours" if s >= 3600 else f"{s / 60:,.0f} minutes" if s >= 60 else f"{s:.0f} s"
+
+
+def _size(n: float) -> str:
+    for unit, k in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= k:
+            return f"{n / k:,.1f} {unit}"
+    return f"{n / 1e3:,.1f} kB"
 
 
 @dataclass(frozen=True)
@@ -163,12 +252,13 @@ class Problem:
                 )
             if not callable(a.reward):
                 raise ProblemError(f"problem {self.name}: agent {a.name}'s reward must be a function of a Step")
-            if not 0.0 < a.strength <= 1.0:
-                raise ProblemError(f"problem {self.name}: agent {a.name}'s strength {a.strength} is outside (0, 1]")
-        if not isinstance(self.episode_steps, int) or self.episode_steps < 1:
-            raise ProblemError(f"problem {self.name}: episode_steps {self.episode_steps!r} must be 1 or more")
-        if not 0.0 <= self.gamma < 1.0:
-            raise ProblemError(f"problem {self.name}: gamma {self.gamma} is outside [0, 1)")
+            n = math.prod(int(comps[j]) for j in a.senses)
+            if n * 8 > MAX_BYTES:
+                raise ProblemError(
+                    f"problem {self.name}: agent {a.name} senses {n:,} states; its table would take over "
+                    f"{_size(n * 8)}; allowed is up to {_size(MAX_BYTES)} (fewer values in the components it senses)"
+                )
+            check_real(a.strength, f"problem {self.name}: agent {a.name}'s strength", 0.0, 1.0, low_open=True)
         if self.program is not None and not callable(self.program):
             raise ProblemError(f"problem {self.name}: program must be a function (components -> action)")
         if self.hierarchy is not None and not callable(self.hierarchy):
@@ -184,46 +274,79 @@ class Problem:
                     f"problem {self.name}: switch_agents {sw!r}; allowed are distinct agent indices "
                     f"0-{len(self.agents) - 1}"
                 )
-        for name in ("full_steps", "net_hidden", "trial_steps", "sweeps"):
+        for name, low, high in (("gamma", 0.0, 1.0), ("alpha", 0.0, 1.0), ("beta", 0.0, 1.0),
+                                ("epsilon", 0.0, 1.0), ("net_lr", 0.0, math.inf), ("q_init", 0.0, math.inf),
+                                ("w_init", 0.0, math.inf)):  # fmt: skip
+            check_real(getattr(self, name), f"problem {self.name}: {name}", low, high,
+                       low_open=name in ("alpha", "beta", "net_lr"), high_open=name in ("gamma", "net_lr"))  # fmt: skip
+        for name, low, high in (("q_steps", 1, MAX_STEPS), ("w_steps", 0, MAX_STEPS), ("full_steps", 1, MAX_STEPS),
+                                ("episode_steps", 1, MAX_STEPS), ("trial_steps", 1, MAX_STEPS),
+                                ("sweeps", 1, 1000), ("net_hidden", 1, 10_000)):  # fmt: skip
             v = getattr(self, name)
-            if not (v is None and name == "full_steps") and (not isinstance(v, int) or v < 1):
-                raise ProblemError(f"problem {self.name}: {name} {v!r} must be a whole number, 1 or more")
-        if not 0.0 <= self.epsilon <= 1.0:
-            raise ProblemError(f"problem {self.name}: epsilon {self.epsilon} is outside [0, 1]")
-        if not self.net_lr > 0.0:
-            raise ProblemError(f"problem {self.name}: net_lr {self.net_lr} must be above 0")
-        for name in ("alpha", "beta"):
-            if not 0.0 < getattr(self, name) <= 1.0:
-                raise ProblemError(f"problem {self.name}: {name} {getattr(self, name)} is outside (0, 1]")
-        if not isinstance(self.q_steps, int) or not isinstance(self.w_steps, int):
-            raise ProblemError(f"problem {self.name}: q_steps and w_steps must be whole numbers of steps")
-        if self.q_steps < 1 or self.w_steps < 0:
-            raise ProblemError(
-                f"problem {self.name}: q_steps {self.q_steps} / w_steps {self.w_steps} must be >= 1 / >= 0"
-            )
+            if v is None and name == "full_steps":
+                continue
+            if not isinstance(v, int | np.integer) or isinstance(v, bool) or not low <= v <= high:
+                raise ProblemError(
+                    f"problem {self.name}: {name} {v!r}: allowed is a whole number from {low:,} to {high:,}"
+                    + (" (about 10 minutes of the Python loops)" if high == MAX_STEPS else "")
+                )
 
     def subspace_sizes(self) -> np.ndarray:
-        return np.array([int(np.prod([self.components[j] for j in a.senses])) for a in self.agents], dtype=np.int64)
+        """The states of each agent's subspace (`check_memory` bounds them before a table is made)."""
+        return np.array([math.prod(int(self.components[j]) for j in a.senses) for a in self.agents], dtype=np.int64)
+
+    @property
+    def states(self) -> int:
+        """The states of the whole observation (a Python int: the product of the components' counts)."""
+        return math.prod(int(n) for n in self.components)
+
+
+def open_env(problem: Problem):
+    """(env, number of actions): the env `make_env` builds, checked as a Gymnasium env with a Discrete
+    action space from 0. The one check of a problem's env, for every command (`wl problem`, `wl bench
+    --problem`, `wl methods --problem`, the learning and scoring loops)."""
+    import gymnasium as gym
+
+    env = _call(problem.name, "make_env", problem.make_env)
+    if isinstance(env, type) or not all(callable(getattr(env, m, None)) for m in ("reset", "step")):
+        hint = " (make_env must build one: lambda: MyEnv(), not lambda: MyEnv)" if isinstance(env, type) else ""
+        raise ProblemError(
+            f"problem {problem.name}: make_env returned {_shown(env)}, not a Gymnasium env (one with reset, step "
+            f"and a Discrete action_space){hint}"
+        )
+    space = getattr(env, "action_space", None)
+    if not isinstance(space, gym.spaces.Discrete) or int(space.start) != 0:
+        raise ProblemError(f"problem {problem.name}: its env's action space must be Discrete from 0 (it is {space!r})")
+    return env, int(space.n)
+
+
+def n_actions(problem: Problem) -> int:
+    """The actions of the problem's env (built, checked by `open_env`, closed)."""
+    env, n = open_env(problem)
+    close = getattr(env, "close", None)
+    if callable(close):
+        _call(problem.name, "the env's close", close)
+    return n
 
 
 class _Env:
-    """The problem's env with its observations read as checked components."""
+    """The problem's env with its observations read as checked components, and every reset and step
+    checked against Gymnasium's API (`RESET_API`, `STEP_API`), the reward a finite real number."""
 
     def __init__(self, problem: Problem, seed: int) -> None:
-        import gymnasium as gym
-
-        env = _call(problem.name, "make_env", problem.make_env)
-        space = getattr(env, "action_space", None)
-        if not isinstance(space, gym.spaces.Discrete) or int(space.start) != 0:
-            raise ProblemError(
-                f"problem {problem.name}: its env's action space must be Discrete from 0 (it is {space!r})"
-            )
-        self.env, self.problem, self.n_actions = env, problem, int(space.n)
+        self.env, self.n_actions = open_env(problem)
+        self.problem, self.steps = problem, 0
         self.reset(seed)
 
     def reset(self, seed: int | None = None) -> None:
-        obs, _ = _call(self.problem.name, "the env's reset", lambda: self.env.reset(seed=seed))
-        self.x = self.read(obs)
+        p = self.problem
+        out = _call(p.name, "the env's reset", lambda: self.env.reset(seed=seed), hint=RESET_API)
+        if not isinstance(out, tuple) or len(out) != 2 or not isinstance(out[1], dict):
+            raise ProblemError(
+                f"problem {p.name}: the env's reset returned {_shown(out)}; {RESET_API} (an env of the old Gym "
+                "API returns the observation alone)"
+            )
+        self.x = self.read(out[0])
 
     def read(self, obs) -> tuple[int, ...]:
         p = self.problem
@@ -240,14 +363,47 @@ class _Env:
         return x
 
     def step(self, action: int) -> Step:
-        obs, reward, terminated, truncated, info = _call(self.problem.name, "the env's step", self.env.step, action)
+        p = self.problem
+        out = _call(p.name, "the env's step", self.env.step, action, hint=STEP_API)
+        self.steps += 1
+        if not isinstance(out, tuple) or len(out) != 5:
+            old = " (the old Gym API's 4-tuple has one done)" if isinstance(out, tuple) and len(out) == 4 else ""
+            raise ProblemError(f"problem {p.name}: the env's step returned {_shown(out)}; {STEP_API}{old}")
+        obs, reward, terminated, truncated, info = out
+        r = real(reward)
+        if r is None:
+            raise ProblemError(
+                f"problem {p.name}: the env's step {self.steps} gave the reward {_shown(reward)}; allowed is a "
+                "finite real number"
+            )
+        for name, flag in (("terminated", terminated), ("truncated", truncated)):
+            if not isinstance(flag, bool | np.bool_):
+                raise ProblemError(
+                    f"problem {p.name}: the env's step gave {name} {_shown(flag)}; allowed is a bool ({STEP_API})"
+                )
+        if not isinstance(info, dict):
+            raise ProblemError(f"problem {p.name}: the env's step gave info {_shown(info)}; allowed is a dict")
         y = self.read(obs)
-        step = Step(self.x, int(action), y, float(reward), bool(terminated), bool(truncated), dict(info))
+        step = Step(self.x, int(action), y, r, bool(terminated), bool(truncated), dict(info))
         if terminated or truncated:
             self.reset()
         else:
             self.x = y
         return step
+
+    def signals(self, s: Step) -> list[float]:
+        """Every agent's reward for step `s`, each checked: a finite real number."""
+        p, out = self.problem, []
+        for a in p.agents:
+            value = _call(p.name, f"agent {a.name}'s reward", a.reward, s)
+            v = real(value)
+            if v is None:
+                raise ProblemError(
+                    f"problem {p.name}: agent {a.name}'s reward returned {_shown(value)} at the env's step "
+                    f"{self.steps}; allowed is a finite real number (a bool, an int or a float)"
+                )
+            out.append(v)
+        return out
 
 
 def _takes_rng(program) -> bool:
@@ -352,6 +508,7 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
     rng = np.random.default_rng(act_seq)
     init = np.random.default_rng(init_seq)
     A, comps, agents = env.n_actions, tuple(problem.components), problem.agents
+    check_memory(problem, method, A)
     sizes = problem.subspace_sizes()
     # Hierarchical Q-learning's agents learn at reward 1 (§4); its switch weighs them.
     r = np.ones(len(agents)) if method == "hierarchical" else np.array([a.strength for a in agents])
@@ -378,7 +535,7 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
     if method == "q":
         nets, steps = _learn_nets(problem, env, rng, init, A)
         return Learnt(method, [], [], None, steps, steps, nets)
-    states = int(np.prod(comps))
+    states = problem.states
     full = tuple(range(len(comps)))
     g, alpha, beta = problem.gamma, problem.alpha, problem.beta
     table = None
@@ -413,7 +570,7 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
             table[fx, action] += alpha * (s.env_reward + cont * table[fy].max() - table[fx, action])
             continue
         ys = [_index(a.senses, comps, s.y) for a in agents]
-        signals = [float(_call(problem.name, f"agent {a.name}'s reward", a.reward, s)) for a in agents]
+        signals = env.signals(s)
         if k >= 0 and method == "w-learning-full":
             remembered.append((fx, k, xs, ys, signals, cont))
             updates += 1 if len(agents) > 1 else 0  # a loser writes its W, in the replays below
@@ -473,7 +630,7 @@ def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, q=None, r=
             cont = 0.0 if s.terminated else g
             if q is not None:
                 ys = [_index(a.senses, comps, s.y) for a in agents]
-                signals = [float(_call(problem.name, f"agent {a.name}'s reward", a.reward, s)) for a in agents]
+                signals = env.signals(s)
                 _learn_agents(q, r, xs, ys, signals, action, cont, problem.alpha)
             memory.append((x, o, s.env_reward, s.y, cont))
         done += len(memory)
@@ -540,12 +697,40 @@ def _choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random
     return int(np.argmax(rows[k])), int(k), rounds
 
 
+def learning_bytes(problem: Problem, method: str, n_actions: int) -> int:
+    """About the memory one learning of `method` takes: every agent's Q and W tables (drawn for every
+    method), q-table's table, w-learning-full's W over the whole observation and the steps it
+    remembers, the nets and a trial's remembered steps (Python tuples: about 400 + 100 a value)."""
+    sizes = [math.prod(int(problem.components[j]) for j in a.senses) for a in problem.agents]
+    n, states, total = len(problem.agents), problem.states, sum(sizes) * (n_actions + 1) * 8
+    if method == "q-table":
+        total += states * n_actions * 8
+    elif method == "w-learning-full":
+        total += states * n * 8 + problem.full * (400 + 100 * n)
+    elif method in ("q", "hierarchical"):
+        outputs = n_actions if method == "q" else len(problem.switch)
+        inputs = sum(int(c) for c in problem.components)
+        total += outputs * problem.net_hidden * (inputs + 2) * 8 + problem.trial_steps * (400 + 100 * inputs)
+    return total
+
+
+def check_memory(problem: Problem, method: str, n_actions: int) -> None:
+    """Raise ProblemError, before anything is allocated, where a learning would take over MAX_BYTES."""
+    need = learning_bytes(problem, method, n_actions)
+    if need > MAX_BYTES:
+        raise ProblemError(
+            f"problem {problem.name}: method {method} would take about {_size(need)} ({problem.states:,} states "
+            f"of the whole observation, {n_actions} actions); allowed is up to {_size(MAX_BYTES)} (fewer values "
+            "in the components, or fewer steps remembered)"
+        )
+
+
 def memory(problem: Problem, method: str, n_actions: int) -> int:
     """The values a method stores, counted as for the house robot (`wl methods`): the agents' Q tables,
     their W, and for a switch or a monolithic learner the state-action space it covers (the paper's
     measure for nets; q's and the switch's weights are fewer)."""
     sizes = problem.subspace_sizes()
-    q, wsub, states = int(sizes.sum()) * n_actions, int(sizes.sum()), int(np.prod(problem.components))
+    q, wsub, states = int(sizes.sum()) * n_actions, int(sizes.sum()), problem.states
     n, sw = len(problem.agents), problem.switch
     switch = int(sizes[list(sw)].sum()) * n_actions + states * len(sw)  # the switch's agents, and its Q(x, i)
     return {"random": 0, "program": 0, "agent-hierarchy": q, "q-table": states * n_actions,
@@ -561,6 +746,7 @@ def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 10
     from wlcli.results.stats import interval_estimate
 
     problem.check()
+    check_scoring(episodes, max_steps, ("episodes", "max_steps"))
     seq = np.random.SeedSequence(seed)
     env_seq, act_seq = seq.spawn(2)
     episode_seeds = [int(v) for v in env_seq.generate_state(episodes)]

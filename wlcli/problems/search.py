@@ -27,9 +27,35 @@ import dataclasses
 
 import numpy as np
 
-from wlcli.problems.core import Problem, ProblemError, evaluate, learn
+from wlcli.problems.core import Problem, ProblemError, check_scoring, evaluate, learn
 
 SEARCHED = ("wq", "w-learning", "negotiated", "collective-happiness")
+
+MAX_FITNESSES = 10_000
+"""The most genotypes one search scores (population x generations): each is a W phase where the
+method has one, and `search_episodes` episodes (the default 12 x 8 is 96)."""
+
+
+def check_search(
+    population: int,
+    generations: int,
+    search_episodes: int = 5,
+    final_episodes: int = 20,
+    held_out_episodes: int = 50,
+    max_steps: int = 500,
+) -> None:
+    """Raise ProblemError unless a search of these sizes is in bounds (before any learning)."""
+    for name, v, low in (("--population", population, 4), ("--generations", generations, 1)):
+        if not isinstance(v, int | np.integer) or isinstance(v, bool) or not low <= v <= MAX_FITNESSES // 4:
+            raise ProblemError(f"{name} {v!r}: allowed is a whole number from {low} to {MAX_FITNESSES // 4:,}")
+    if population * generations > MAX_FITNESSES:
+        raise ProblemError(
+            f"--population {population:,} x --generations {generations:,}: {population * generations:,} genotypes "
+            f"scored; allowed are up to {MAX_FITNESSES:,} (the default is 12 x 8)"
+        )
+    for name, episodes in (("search_episodes", search_episodes), ("final_episodes", final_episodes),
+                           ("held_out_episodes", held_out_episodes)):  # fmt: skip
+        check_scoring(episodes, max_steps, (name, "max_steps"))
 
 
 def _with(problem: Problem, strengths) -> Problem:
@@ -51,8 +77,7 @@ def search_strengths(
     """Search the strengths of `problem`'s agents for `method` at `seed`; the record of the pick."""
     if method not in SEARCHED:
         raise ProblemError(f"method {method!r}: the strengths are searched for {', '.join(SEARCHED)}")
-    if population < 4 or generations < 1 or search_episodes < 1 or final_episodes < 1:
-        raise ProblemError("search: allowed are a population of 4 or more, and 1 or more generations and episodes")
+    check_search(population, generations, search_episodes, final_episodes, held_out_episodes, max_steps)
     problem.check()
     n = len(problem.agents)
     seq = np.random.SeedSequence([seed, 71])
