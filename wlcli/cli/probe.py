@@ -302,9 +302,10 @@ def ecosystem(
     from wlcli.agents.collection import AGENT_KEYS
     from wlcli.errors import WlError
     from wlcli.experiment.collection import learn
-    from wlcli.experiment.ecosystem import METHODS, run_ecosystem
+    from wlcli.experiment.ecosystem import METHODS, check_schedule, run_ecosystem
     from wlcli.experiment.plan import resolve
 
+    check_schedule(houses, steps, window)  # before the learning
     if method not in METHODS:
         raise WlError(f"--method {method}: the ecosystem probe runs {' or '.join(METHODS)} (no W table to re-learn)")
     if newcomer == "all":

@@ -75,10 +75,32 @@ class CrowdSpec:
         return f"{SENSES[self.sense[j]]}, {REWARDS[self.reward[j]]}"
 
 
+MAX_CROWD = 10_000
+"""The most agents in a crowd: `wl probe crowd --size 10000` takes about 4 minutes and 0.4 GB (2 cores)."""
+
+_HOUSES = 150
+"""The protocol's worlds a crowd is scored in at once (K 5 x 30 houses): each keeps every agent's state."""
+
+
+def crowd_bytes(n: int) -> int:
+    """About the memory a crowd of n takes at its peak: its Q and W tables (each drawn with a
+    temporary as large), and every agent's state and wins in each of the protocol's worlds."""
+    per_sense = [(n + 3 - s) // 4 for s in range(len(SENSES))]  # agent j senses j mod 4
+    states = sum(c * int(m) for c, m in zip(per_sense, SENSE_STATES, strict=True))
+    return states * K.N_ACTIONS * 8 * 3 + states * 8 * 2 + n * _HOUSES * 16
+
+
 def crowd_spec(n: int, rng: np.random.Generator) -> CrowdSpec:
-    """A crowd of n: agent j of kind j mod 8 (sense j mod 4, reward (j // 4) mod 2), strength U[0.2, 1]."""
-    if n < 1:
-        raise WlError(f"crowd size {n}: allowed is 1 or more agents")
+    """A crowd of n: agent j of kind j mod 8 (sense j mod 4, reward (j // 4) mod 2), strength U[0.2, 1].
+    n is checked (1 to MAX_CROWD) before anything is allocated."""
+    if not 1 <= n <= MAX_CROWD:
+        b = crowd_bytes(n)
+        need = f" would take about {b / 1e12:,.1f} TB;" if b >= 1e12 else f" would take about {b / 1e9:.1f} GB;"
+        need = need if n > MAX_CROWD else ":"
+        raise WlError(
+            f"crowd size {n:,}{need} allowed is 1 or more agents, at most {MAX_CROWD:,} (about "
+            f"{crowd_bytes(MAX_CROWD) / 1e9:.1f} GB and 4 minutes)"
+        )
     j = np.arange(n)
     return CrowdSpec((j % 4).astype(np.int64), ((j // 4) % 2).astype(np.int64), rng.uniform(0.2, 1.0, size=n))
 

@@ -188,6 +188,41 @@ def ecosystem_range(
     return -1
 
 
+MAX_HOUSE_STEPS = 100_000_000
+"""The most houses x steps of one probe (each house runs four times): about 6 minutes on 2 cores."""
+
+MAX_POINTS = 10_000_000
+"""The most houses x windows of one probe's curves (each run keeps them: 80 MB a run)."""
+
+
+def check_schedule(houses: int, steps: int, window: int, arrive: int | None = None, leave: int | None = None):
+    """(arrive, leave), the newcomer's schedule (default: a third and two thirds of `steps`), after
+    checking the sizes (before any learning or allocation); one WlError naming them otherwise."""
+    arrive = steps // 3 if arrive is None else arrive
+    leave = 2 * steps // 3 if leave is None else leave
+    allowed = (
+        f"houses {houses}, steps {steps}, window {window}, arrive {arrive}, leave {leave}: allowed are at least "
+        "1 house, 3 steps and a window of 1, 0 < arrive < leave < steps, and arrive and leave multiples of "
+        "the window"
+    )
+    if houses < 1 or steps < 3 or window < 1:
+        raise WlError(allowed)
+    if houses * steps > MAX_HOUSE_STEPS:
+        raise WlError(
+            f"houses {houses:,} x steps {steps:,}: allowed are up to {MAX_HOUSE_STEPS:,} house-steps (about 6 "
+            "minutes on 2 cores; fewer houses or steps)"
+        )
+    windows = -(-steps // window)
+    if houses * windows > MAX_POINTS:
+        raise WlError(
+            f"houses {houses:,} x {windows:,} windows of {window}: the curves would take "
+            f"{houses * windows * 8 * 4 / 1e9:,.1f} GB; allowed are up to {MAX_POINTS:,} points (a longer window)"
+        )
+    if not 0 < arrive < leave < steps or arrive % window or leave % window:
+        raise WlError(allowed)
+    return arrive, leave
+
+
 def run_ecosystem(
     method: str,
     q: np.ndarray,
@@ -206,14 +241,7 @@ def run_ecosystem(
         raise WlError(f"method {method!r}: the ecosystem probe runs {' or '.join(METHODS)} (no W table to re-learn)")
     if not 0 <= newcomer < N_AGENTS:
         raise WlError(f"newcomer {newcomer}: allowed is an agent 0-{N_AGENTS - 1} ({', '.join(AGENT_NAMES)})")
-    arrive = steps // 3 if arrive is None else arrive
-    leave = 2 * steps // 3 if leave is None else leave
-    if houses < 1 or steps < 3 or window < 1 or not 0 < arrive < leave < steps or arrive % window or leave % window:
-        raise WlError(
-            f"houses {houses}, steps {steps}, window {window}, arrive {arrive}, leave {leave}: allowed are at least "
-            "1 house, 3 steps and a window of 1, 0 < arrive < leave < steps, and arrive and leave multiples of "
-            "the window"
-        )
+    arrive, leave = check_schedule(houses, steps, window, arrive, leave)
     q = np.ascontiguousarray(np.asarray(q, dtype=np.float64).reshape(1, -1))
     seq = root(seed)
     house_seeds = [child(seq, 50, h) for h in range(houses)]
