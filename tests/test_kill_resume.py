@@ -311,7 +311,7 @@ def test_a_record_with_nan_is_refused_before_it_is_written_and_null_is_read(tmp_
 
 
 def test_a_world_file_named_by_another_path_resumes_and_another_world_does_not(tmp_path, monkeypatch):
-    # `wl map --out results/map` then `--out` the same folder by its absolute path: the cells' world files, named two ways
+    # `wl map --out results/map`, then `--out` that folder's absolute path: world files named two ways
     from wlcli.experiment import evolve as core
 
     monkeypatch.chdir(tmp_path)

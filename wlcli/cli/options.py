@@ -53,7 +53,7 @@ def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
         if low < 0 or high < low:
             raise WlError(f"{option} {text!r}: {part!r}: allowed are seeds 0 or more, a range as low-high")
         if high - low + 1 + len(out) > MAX_SEEDS:
-            raise WlError(f"{option} {text!r}: more than {MAX_SEEDS} seeds (each is a whole learning); give fewer")
+            raise WlError(f"{option} {text!r}: allowed are at most {MAX_SEEDS:,} seeds (each is a whole learning)")
         out += range(low, high + 1)
     if not out:
         raise WlError(f"{option} {text!r}: no seed given; allowed are seeds 0 or more, as 1,2,3 or 1-5")
