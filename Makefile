@@ -133,7 +133,11 @@ map-fine-run: install
 MAP_RUNS_N ?= 3
 MAP_METHODS = $(shell $(BIN)/python -c "from wlcli.experiment.worldmap import load_grid; \
 	print(','.join(load_grid('recipes/map/grid.toml').methods))")
-MAP_WALLED = $(filter-out %-walls0/world.toml,$(wildcard results/map/cells/*/world.toml))
+# Every landed cell with internal walls, nearest to the paper's table first (results/tables/map_fit.csv's
+# rank: the order only decides which cells finish first when a session ends, not what any run does).
+MAP_WALLED = $(shell $(BIN)/python -c "import pandas as pd, os; t = pd.read_csv('results/tables/map_fit.csv').sort_values('rank'); \
+	print(' '.join(f'results/map/cells/{c}/world.toml' for c, w in zip(t.cell, t.internal_walls) \
+	if w > 0 and os.path.isfile(f'results/map/cells/{c}/world.toml')))")
 FINE_CELLS ?= $(shell $(BIN)/python -c "import pandas as pd; t = pd.read_csv('results/tables/map-fine/map_fit.csv'); \
 	print(' '.join(t.cell[t.within_best.astype(bool)]))" 2>/dev/null)
 map-runs: install
