@@ -207,12 +207,14 @@ LISTED = [
     (["compare", "--workers", "2"], "--workers"),
     (["compare", "--scale", "quick"], "--scale"),
     (["evolve", "--method", "wq", "--ray-address", "127.0.0.1:1"], "--ray-address"),
+    (["evolve", "--resume", "{runs}", "--seed", "3"], "--seed"),
+    (["evolve", "--resume", "{runs}", "--fitness-repeats", "2"], "--fitness-repeats"),
 ]
 
 
 @pytest.mark.parametrize(("argv", "expect"), LISTED, ids=[" ".join(a) for a, _ in LISTED])
 def test_listed(argv, expect, tmp_path, capsys):
-    if argv[0] in ("evaluate", "train", "evolve", "curve", "runs") and "--scale" not in argv:
+    if argv[0] in ("evaluate", "train", "evolve", "curve", "runs") and "--scale" not in argv and "--resume" not in argv:
         argv = argv + ["--scale", "quick"]
     if argv[0] == "compare" and "--runs" not in argv:
         argv = argv + ["--runs", "{runs}"]

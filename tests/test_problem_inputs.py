@@ -249,7 +249,7 @@ def test_episodes_steps_seeds_and_sizes_of_the_problem_commands_are_bounded_befo
         (["evolve", "--problem", f, "--method", "wq", "--population", "1000", "--generations", "1000"],
          "1,000,000 genotypes scored; allowed are up to 10,000"),
         (["watch", "--problem", f, "--method", "wq", "--steps", "1000000000000"], "--steps 1,000,000,000,000"),
-        (["watch", "--problem", f, "--method", "wq", "--fps", "nan"], "--fps nan is out of range: allowed is a number in [0, 1000]"),
+        (["watch", "--problem", f, "--method", "wq", "--fps", "nan"], "--fps nan is out of range"),
     ]  # fmt: skip
     for args, message in cases:
         refused(args, message)

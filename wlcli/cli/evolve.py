@@ -12,12 +12,15 @@ from rich.table import Table
 from wlcli.cli import options
 from wlcli.cli.app import app
 from wlcli.cli.console import console
-from wlcli.errors import WlError
 from wlcli.paths import check_out_dir
+
+RESUME_OPTIONS = {"resume", "workers", "executor", "ray_address", "rescore"}
+"""What `wl evolve --resume` takes: where it runs, and the held-out repetitions of the final score."""
 
 
 @app.command()
 def evolve(
+    ctx: typer.Context,
     method: str = options.METHOD,
     population: int = typer.Option(None, "--population", help="Individuals per generation (paper: 60)."),
     generations: int = typer.Option(None, "--generations", help="Generations (paper: 30)."),
@@ -76,19 +79,14 @@ def evolve(
     from wlcli.experiment.plan import resolve
 
     options.check_executor(executor, workers, ray_address, local_workers=True)
-    if resume is not None:
-        if any(v is not None for v in (method, population, generations, recipe, out, world, finalists, rank)):
-            raise WlError(
-                "--resume continues a run with its own settings; give no --method/--population/"
-                "--generations/--recipe/--out/--world with it"
-            )
+    if resume is not None:  # the run's own settings: any other given would be ignored
+        options.only(ctx, "with --resume (a search continues with its own settings)", RESUME_OPTIONS)
         folder = resume
         state = core.load_state(folder)
     else:
         plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world, defaults=defaults)
         from rich.markup import escape
 
-        console.print(f"[dim]learning settings: {escape(plan.learn_from)}[/]", highlight=False)
         ga = pipeline.search_config(
             plan,
             population=population,
@@ -101,6 +99,7 @@ def evolve(
         folder = out or Path("runs") / f"evolve-{plan.method.name}-{datetime.now():%Y%m%d-%H%M%S}"
         check_out_dir(folder, "--out")
         state = pipeline.start_search(folder, plan, ga)
+        console.print(f"[dim]learning settings: {escape(plan.learn_from)}[/]", highlight=False)
     total = state.ga["generations"]
     pool = core.Executor(workers, executor, ray_address)
     columns = (
