@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results curves map map-fit map-fine-calibrate map-fine-run map-runs probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results check-readme curves map map-fit map-fine-calibrate map-fine-run map-runs probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -79,6 +79,22 @@ check-results: install
 	$(BIN)/wl compare --runs $(CHECK_DIR)/runs --out $(CHECK_DIR)/tables --no-figures
 	for t in $(CHECKED_TABLES); do diff results/tables/$$t.csv $(CHECK_DIR)/tables/$$t.csv || exit 1; done
 	@echo "check-results: the tables match results/tables digit for digit"
+
+# README's commands leave a fresh clone's `git status` clean (issue 34): every `wl ...` line of README's
+# "Using it" block, one after another, in a clone at README_DIR (this checkout's .venv, the clone's code
+# on PYTHONPATH); each must exit 0, and after each nothing tracked may have changed.
+README_DIR ?= /tmp/wl-readme
+check-readme: install
+	rm -rf $(README_DIR) && git clone -q . $(README_DIR)
+	cd $(README_DIR) && awk '/^## Using it/ {f = 1} f && /^```bash/ {b = 1; next} b && /^```/ {exit} b' README.md \
+		| sed 's/ *#.*//' | grep '^wl ' > $(README_DIR).commands && test -s $(README_DIR).commands
+	cd $(README_DIR) && while read -r cmd; do \
+		echo "+ $$cmd"; \
+		PYTHONPATH=$(README_DIR) timeout 1800 $(CURDIR)/$(BIN)/$$cmd > $(README_DIR).log 2>&1 < /dev/null \
+			|| { tail -5 $(README_DIR).log; exit 1; }; \
+		test -z "$$(git status --porcelain)" || { git status --porcelain; exit 1; }; \
+	done < $(README_DIR).commands
+	@echo "check-readme: every command of README's Using it block ran, and git status stayed clean"
 
 # Learning curves of the nets (issue 21): held-out score against experience, CURVE_SEEDS learning
 # seeds each, 20 repetitions a point; results/curves/*.csv and results/figures/learning_curves.png.
