@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml setup.py wlcli/world/_stepper.c
+$(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --upgrade pip >/dev/null
 	$(BIN)/pip install -e '.[test,ray,peers]'
@@ -26,7 +26,7 @@ lint: install
 	$(BIN)/ruff format --check wlcli tests
 
 clean:
-	rm -rf $(VENV) build *.egg-info wlcli/world/_stepper*.so
+	rm -rf $(VENV) build *.egg-info
 
 # The paper-scale comparison from nothing, in one world: scores the fixed programs and the
 # unsearched learners (q, hierarchical, q-table) on 20 repetitions (the searched methods' picks

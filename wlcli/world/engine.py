@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import warnings
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import astuple, dataclass, fields
@@ -28,11 +27,6 @@ from wlcli.errors import ConfigError
 from wlcli.timing import stage
 from wlcli.world import kernels as K
 from wlcli.world.layout import Params, WorldArrays, Worlds
-
-try:  # the step behind one C call (wlcli/world/fast.py); built at install where a C compiler is
-    import wlcli.world._stepper as _stepper
-except ImportError:  # pragma: no cover - a build without it steps through numba's entry
-    _stepper = None
 
 EVENT_NAMES = (
     "picked_up_dirt",
@@ -157,21 +151,6 @@ def compiled_entry(dispatcher, args: tuple):
     return dispatcher.overloads[signature].entry_point
 
 
-def fast_stepper(batch: HouseBatch):
-    """The C entry of `batch`'s step (`wlcli/world/fast.py`), or None where there is none: the
-    extension was not built, WL_C_STEP=0, or it could not be set up (a warning says why)."""
-    if _stepper is None or os.environ.get("WL_C_STEP", "1") == "0":
-        return None
-    try:
-        with stage("compile"):
-            from wlcli.world import fast  # compiles or loads the C-callable step on first use
-
-        return fast.stepper(batch, threads=min(len(batch.ranges), cores()))
-    except Exception as err:  # the numba way still steps: say why the C one does not
-        warnings.warn(f"the world's C step is off for this batch ({err}); stepping through numba", stacklevel=3)
-        return None
-
-
 def reward_points(reward: GlobalReward) -> np.ndarray:
     """The global reward's points as the kernels read them (field order of GlobalReward)."""
     return np.array(astuple(reward), dtype=np.float64)
@@ -269,7 +248,6 @@ class HouseBatch:
             self.reset()
         self._step_args = (self._actions, *self.kernel_args, self.obs, self.events, self.points, self.reward)
         self._step_entry = None
-        self._stepper = None
         self._result = StepResult(self.obs, self.reward, self.events)
 
     # -- the kernels' argument tuple, in their order --
@@ -320,31 +298,11 @@ class HouseBatch:
         return self.obs
 
     def step(self, actions: np.ndarray) -> StepResult:
-        """Step every world once; actions [B] ints in 0..8.
+        """Step every world once; actions [B] ints in 0..8 (any integer array or sequence of B).
 
-        The step goes through one C call (`fast.stepper`, where the extension is built; WL_C_STEP=0
-        turns it off): after the first step, `self.step` is that call (a builtin method), which
-        takes an int64 array [B] as it is, steps `self.ranges` on threads of its own, and hands
-        anything else (lists, other dtypes, bad actions) to `_step_python`, the same step through
-        numba's entry. A subclass that overrides `step` keeps its own.
+        Copies `actions`, checks them (a bad one steps no world and says which) and steps
+        `self.ranges` through numba's compiled entry, one range a thread.
         """
-        if self._stepper is None:
-            self._stepper = fast_stepper(self) or False
-            if self._stepper and type(self).step is HouseBatch.step:
-                self.step = self._stepper.step  # later calls go straight to C
-        if self._stepper:
-            return self._stepper.step(actions)
-        return self._step_python(actions)
-
-    def __getstate__(self) -> dict:
-        """For copy and pickle: without the compiled entries (a copy makes its own at its first step)."""
-        state = dict(self.__dict__)
-        state.pop("step", None)
-        state.update(_stepper=None, _step_entry=None)
-        return state
-
-    def _step_python(self, actions) -> StepResult:
-        """`step` through numba's entry: copies `actions`, checks them and says what is wrong."""
         try:
             self._actions[:] = actions
         except (ValueError, TypeError) as err:
