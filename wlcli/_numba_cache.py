@@ -1,52 +1,140 @@
 """Point numba's on-disk cache at a folder named by a hash of the compiled part of the source.
 
 numba's `cache=True` checks only the file of the function it caches, not the functions it
-inlines from other modules: edit `selection/hand_coded.py` and the cached learning loop would
-keep running the old program. Keying the cache folder on every source file the compiled code
-is made of (`COMPILED`: the world, the agents, the selection programs, the learning loops, the
-full-space kernels, and the world's settings) makes any edit there start a clean cache, while an
-edit to the command line, the experiments or the tables keeps it (a cold start compiles for
-about a minute, docs/engine.md). Must run before numba is imported; a NUMBA_CACHE_DIR set by
-the user wins.
+inlines from other modules nor the module constants it freezes into the code: edit
+`selection/hand_coded.py` and the cached learning loop would keep running the old program.
+Keying the cache folder on every source file the compiled code is made of (`COMPILED`) makes
+any edit there start a clean cache, while an edit anywhere else (the command line, the
+experiments, the configs, the errors, the timers, the Python side of the world) keeps it: a cold
+start compiles for minutes (docs/engine.md). Folders of other keys that nobody has used for a
+week are removed (`prune`). Must run before numba is imported; a NUMBA_CACHE_DIR set by the user
+wins (and then nothing is pruned).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import time
 from pathlib import Path
 
 COMPILED = (
-    "agents",
-    "families",
-    "selection",
-    "world",
-    "config.py",
-    "errors.py",
-    "timing.py",
+    "agents/collection.py",
     "experiment/crowd.py",
     "experiment/ecosystem.py",
+    "families/fullspace/kernels.py",
+    "families/fullspace/lanes.py",
+    "families/fullspace/tanh32.py",
+    "families/loops.py",
     "problems/kernels.py",
+    "selection/agent_hierarchy.py",
+    "selection/collective_happiness.py",
+    "selection/collective_unhappiness.py",
+    "selection/hand_coded.py",
+    "selection/hand_coded_plus.py",
+    "selection/negotiated.py",
+    "selection/random_policy.py",
+    "selection/registry.py",
+    "selection/w_learning.py",
+    "selection/w_values.py",
+    "selection/wq.py",
+    "world/fast.py",
+    "world/kernels.py",
+    "world/layout.py",
 )
-"""The package's folders and files that numba compiles, or that the compiled modules import (the
-two experiments of issue 24 that carry loops of their own included)."""
+"""The package's files that compiled code is made of: each defines a compiled function (or the
+decorator that compiles one), or a module-level value that a compiled function reads and numba
+freezes into the code (`selection/registry.py`'s method ids, `world/layout.py`'s tuples).
+`tests/test_numba_cache.py` walks the compiled functions and checks that this is exactly that set.
+Not here: `config.py` (a WorldConfig reaches the kernels as arguments, `world/engine.py` fills
+them), `errors.py` and `timing.py` (only Python code raises and times), `world/engine.py`."""
+
+KEEP_DAYS = 7
+"""A cache folder of another key is removed only when nothing has been written into it, nor a
+process started with it, for this many days."""
+KEEP_NEWEST = 3
+"""Besides the current one, the folders of this many other keys, the most recently used, stay
+whatever their age (back to a branch after a holiday without recompiling)."""
 
 
 def source_digest(package: Path) -> str:
-    """A hash of every source file under `COMPILED` in `package`, names included."""
+    """A hash of the files `COMPILED` of `package`, names included (a missing one counts as missing)."""
     digest = hashlib.sha256()
     for part in COMPILED:
-        root = package / part
-        for path in sorted(root.rglob("*.py")) if root.is_dir() else [root]:
-            digest.update(path.relative_to(package).as_posix().encode())
-            digest.update(path.read_bytes())
+        digest.update(part.encode())
+        path = package / part
+        digest.update(path.read_bytes() if path.is_file() else b"\0missing")
     return digest.hexdigest()[:16]
 
 
+def _is_key(name: str) -> bool:
+    """Whether `name` is a cache folder's name, numba-<16 hex digits>."""
+    hexes = name[len("numba-") :]
+    return name.startswith("numba-") and len(hexes) == 16 and all(c in "0123456789abcdef" for c in hexes)
+
+
+def _last_used(folder: Path) -> float:
+    """When `folder` was last written or started with: the newest mtime of it and its entries.
+
+    numba writes its files one level down (<folder>/<source dir>_<hash>/), which moves that
+    entry's mtime; `configure` touches the folder itself at every start."""
+    newest = folder.stat().st_mtime
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            newest = max(newest, entry.stat(follow_symlinks=False).st_mtime)
+    return newest
+
+
+def prune(base: Path, current: Path, now: float | None = None) -> list[Path]:
+    """Remove the numba-<hash> folders in `base` (not below, not `current`) that have been unused
+    for `KEEP_DAYS`, except the `KEEP_NEWEST` most recently used; return those removed.
+
+    A folder is first renamed (atomic), then deleted, so that a process that looks for it later
+    finds it absent (numba makes it again) rather than half deleted; a folder another process
+    renames first is left to it. Never raises: a cache that cannot be pruned is only bigger."""
+    import shutil
+
+    now = time.time() if now is None else now
+    found = []
+    try:
+        with os.scandir(base) as entries:
+            for entry in entries:
+                if not entry.is_dir(follow_symlinks=False):
+                    continue
+                if entry.name.startswith(".numba-") and ".pruning-" in entry.name:
+                    shutil.rmtree(entry.path, ignore_errors=True)  # left by a prune that was killed
+                elif _is_key(entry.name) and entry.name != current.name:
+                    try:
+                        found.append((_last_used(Path(entry.path)), entry.name))
+                    except OSError:
+                        continue  # removed meanwhile
+    except OSError:
+        return []
+    removed = []
+    for used, name in sorted(found, reverse=True)[KEEP_NEWEST:]:
+        if now - used < KEEP_DAYS * 86400:
+            continue
+        trash = base / f".{name}.pruning-{os.getpid()}"
+        try:
+            os.rename(base / name, trash)
+        except OSError:
+            continue  # another process pruned it first, or it cannot be moved
+        shutil.rmtree(trash, ignore_errors=True)
+        removed.append(base / name)
+    return removed
+
+
 def configure() -> None:
-    """Set NUMBA_CACHE_DIR to <user cache>/wlcli/numba-<source hash> unless already set."""
+    """Set NUMBA_CACHE_DIR to <user cache>/wlcli/numba-<source hash> unless already set, mark it
+    used now, and prune the folders of other keys."""
     if "NUMBA_CACHE_DIR" in os.environ:
         return
     package = Path(__file__).resolve().parent
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wlcli"
-    os.environ["NUMBA_CACHE_DIR"] = str(base / f"numba-{source_digest(package)}")
+    current = base / f"numba-{source_digest(package)}"
+    os.environ["NUMBA_CACHE_DIR"] = str(current)
+    try:
+        os.utime(current)  # in use: no other process prunes it for KEEP_DAYS
+    except OSError:
+        pass  # not made yet (numba makes it when it first writes), or not ours to touch
+    prune(base, current)
