@@ -42,7 +42,7 @@ def test_an_edit_to_a_compiled_file_changes_the_key_and_one_to_any_other_file_do
         assert source_digest(pkg) != key, edited
         path.write_text(original)
     assert source_digest(pkg) == key
-    (pkg / "world" / "layout.py").unlink()  # a listed file gone changes the key, and hashing still works
+    (pkg / "world" / "kernels.py").unlink()  # a listed file gone changes the key, and hashing still works
     assert source_digest(pkg) != key
 
 

@@ -38,16 +38,15 @@ COMPILED = (
     "selection/w_learning.py",
     "selection/w_values.py",
     "selection/wq.py",
-    "world/fast.py",
     "world/kernels.py",
-    "world/layout.py",
 )
 """The package's files that compiled code is made of: each defines a compiled function (or the
 decorator that compiles one), or a module-level value that a compiled function reads and numba
-freezes into the code (`selection/registry.py`'s method ids, `world/layout.py`'s tuples).
+freezes into the code (`selection/registry.py`'s method ids).
 `tests/test_numba_cache.py` walks the compiled functions and checks that this is exactly that set.
 Not here: `config.py` (a WorldConfig reaches the kernels as arguments, `world/engine.py` fills
-them), `errors.py` and `timing.py` (only Python code raises and times), `world/engine.py`."""
+them), `errors.py` and `timing.py` (only Python code raises and times), `world/engine.py`, and
+`world/layout.py` (its tuples reach the kernels as arguments: a changed tuple is a new signature)."""
 
 KEEP_DAYS = 7
 """A cache folder of another key is removed only when nothing has been written into it, nor a
