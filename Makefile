@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results check-readme curves map map-fit map-fine-calibrate map-fine-run map-runs probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-runs probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -95,6 +95,11 @@ check-readme: install
 		test -z "$$(git status --porcelain)" || { git status --porcelain; exit 1; }; \
 	done < $(README_DIR).commands
 	@echo "check-readme: every command of README's Using it block ran, and git status stayed clean"
+
+# The runs on a real two-node Ray cluster started on this machine (a head and a second node, each
+# with its own CPU) give the records of local runs (issue 37; tests/test_ray_cluster.py, about a minute).
+check-ray-cluster: install
+	WL_RAY_CLUSTER=1 $(BIN)/python -m pytest tests/test_ray_cluster.py -p no:cacheprovider
 
 # Learning curves of the nets (issue 21): held-out score against experience, CURVE_SEEDS learning
 # seeds each, 20 repetitions a point; results/curves/*.csv and results/figures/learning_curves.png.

@@ -31,11 +31,14 @@ OLD_SPEC = re.compile(r"SPEC" + r"\.md")
 OUTSIDE = re.compile(r"\.\./|/work/")
 """A relative path climbing out of its folder, or this machine's absolute work folder."""
 
-REF_SCOPE = ("wlcli/", "tests/", "docs/", "recipes/", ".ci/", "Makefile", "README.md", "pyproject.toml")
+REF_SCOPE = ("wlcli/", "tests/", "docs/", "recipes/", "studies/", ".ci/", "Makefile", "README.md", "pyproject.toml")
 OUTSIDE_EXEMPT = {
     "tests/test_paths.py": "checks that a problem named '../../x' gets the safe folder name 'x'",
     "wlcli/paths.py": "its docstring shows that same example of a name made safe",
     "tests/test_spec_refs.py": "this file: its own patterns and the strings that test them",
+    "tests/test_problem_inputs.py": "a problem named '../../x' must write inside --out",
+    "wlcli/problems/compare.py": "its comment names that case",
+    "docs/own_problem.md": "it says what a problem named '../../x' writes",
 }
 """Files whose '../' is test data about escaping paths, not a path to follow (each reason says why)."""
 

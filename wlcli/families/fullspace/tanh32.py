@@ -4,11 +4,11 @@ AVX-512) and LLVM can vectorise the loops it sits in.
 
     tanh(x) = x * P(x^2) / Q(x^2)   for |x| < 9;   +-1 beyond (tanh(9) rounds to 1 in float32)
 
-P has degree 5 and Q degree 4 in x^2. Their coefficients were fitted by `docs/tanh_fit.py`
+P has degree 5 and Q degree 4 in x^2. Their coefficients were fitted by `studies/speed/tanh_fit.py`
 (weighted least squares on the relative error, iterated; relative error of the rational itself
 4.5e-9 on [0, 9]) and rounded to float32. Every operation is a float32 IEEE operation in a fixed
 order (Horner), so the result depends on nothing but the argument. Its accuracy against tanh
-rounded to float32, measured over every float32 argument in [0, 9.25] (`docs/tanh_fit.py
+rounded to float32, measured over every float32 argument in [0, 9.25] (`studies/speed/tanh_fit.py
 --exhaustive`): at most 6 units in the last place, 0.069 on average; odd by construction.
 """
 
