@@ -190,7 +190,7 @@ probes: install
 	for h in 10 20 80; do $(BIN)/wl probe capacity --seed 1 --set learn.hidden=$$h --set evaluate.repeats=20 \
 		--out $(PROBE_DIR)/capacity-hidden$$h || exit 1; done
 	$(MAKE) probe-q-phase
-	$(BIN)/python docs/probe_table.py
+	$(BIN)/python studies/probes/probe_table.py
 
 probe-q-phase: install
 	$(BIN)/wl probe q-phase --seeds 1-10 --set evaluate.repeats=20 --out $(PROBE_DIR)/q-phase
@@ -201,7 +201,7 @@ probe-q-phase: install
 PEER_SEEDS ?= 1-3
 peers: install
 	$(BIN)/wl peer --algo dqn --seeds $(PEER_SEEDS) --world default --out results/peers
-	$(BIN)/python docs/peer_table.py
+	$(BIN)/python studies/peers/peer_table.py
 
 # Opportunism (issue 24, docs/further.md): how often each method's action also serves an agent other
 # than the one it obeyed, judged by one reference set of agents, seeds 1-3, in the default world.
@@ -211,7 +211,7 @@ opportunism: install
 	for k in 1 2 3; do for m in $(OPPORTUNISM_METHODS); do \
 		$(BIN)/wl probe opportunism --method $$m --seed $$k --out results/probes/opportunism/seed-$$k || exit 1; \
 	done; done
-	$(BIN)/python docs/opportunism_table.py
+	$(BIN)/python studies/further/opportunism_table.py
 
 # Experiment 1 of issue 24 (docs/further.md): the opportunity world calibrated by the plain program
 # (recipes/further/opportunity.toml, as a one-cell map), then 5 independent runs of hand-coded, W=Q,
@@ -221,8 +221,8 @@ further-runs: install
 	$(BIN)/wl map --grid recipes/further/opportunity.toml --out results/further/opportunity --steps calibrate
 	$(BIN)/wl runs --world $(FURTHER_CELL) --n 5 --methods hand-coded,wq,w-learning,negotiated \
 		--out results/further/runs --steps run --executor $(EXECUTOR)
-	$(BIN)/python docs/further_table.py
-	$(BIN)/python docs/further_opportunism.py
+	$(BIN)/python studies/further/further_table.py
+	$(BIN)/python studies/further/further_opportunism.py
 
 # Experiment 2 of issue 24 (docs/further.md): the burn-down world (a fire left large for 20 steps
 # burns the house down) calibrated by the plain program, then 5 independent runs of hand-coded, W=Q,
@@ -236,24 +236,24 @@ further-burn: install
 	$(BIN)/wl runs --world $(BURN_CELL) --n 5 \
 		--methods hand-coded,wq,w-learning,negotiated,collective-happiness,collective-unhappiness \
 		--out results/further/burn-runs --steps run --executor $(BURN_EXECUTOR)
-	$(BIN)/python docs/further_burn.py
+	$(BIN)/python studies/further/further_burn.py
 
 # Experiment 4 of issue 24 (docs/further.md): agents arriving and leaving, nothing re-learnt, for
 # W=Q and negotiated W-learning from runs 1-5 of the default world; results/tables/further_ecosystem.md.
 ecosystem: install
-	$(BIN)/python docs/further_ecosystem.py
+	$(BIN)/python studies/further/further_ecosystem.py
 
 # Experiment 3 of issue 24 (docs/further.md): crowds of 8, 16, 32 agents after putting out fire,
 # arbitrated by W-learning and negotiated W-learning, against one Q-learner; results/tables/further_crowd.md.
 crowd: install
-	$(BIN)/python docs/further_crowd.py
+	$(BIN)/python studies/further/further_crowd.py
 
 # Ant World (issue 25, docs/antworld.md): every method of wlcli.problems on it, 5 learnings each
 # (results/tables/ant_world.{md,csv}, about 3 min on 2 processes), then the arbiters' strengths searched at the
 # same seeds (results/tables/ant_world_searched.{md,csv}, about 4.6 min on 2 cores).
 ant: install
-	$(BIN)/python docs/ant_table.py
-	$(BIN)/python docs/ant_search.py
+	$(BIN)/python studies/antworld/ant_table.py
+	$(BIN)/python studies/antworld/ant_search.py
 
 # Every experiment of issue 24.
 further: further-runs further-burn crowd ecosystem

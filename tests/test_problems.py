@@ -153,7 +153,7 @@ def test_the_command_runs_a_problem_file_and_refuses_broken_ones(tmp_path):
 
 
 def test_the_documented_example_runs_and_its_program_beats_random():
-    sys.path.insert(0, str(ROOT / "docs"))
+    sys.path.insert(0, str(ROOT / "studies" / "own_problem"))
     try:
         from own_problem import PROBLEM
     finally:

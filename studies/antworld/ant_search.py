@@ -3,7 +3,7 @@ W-learning and Max Collective Happiness, `wlcli.problems.search.search_strengths
 (population 10, 6 generations; the pick held out on the 50 episodes `make ant` scores), beside the
 set strengths of results/tables/ant_world.csv and the plain program.
 
-Writes results/tables/ant_world_searched.{md,csv}. Run: .venv/bin/python docs/ant_search.py
+Writes results/tables/ant_world_searched.{md,csv}. Run: .venv/bin/python studies/antworld/ant_search.py
 (two processes; about 4.6 min on 2 cores)
 """
 
@@ -20,7 +20,7 @@ from wlcli.results.compare import to_markdown
 from wlcli.results.stats import improvement_verdict, interval_estimate, probability_of_improvement
 from wlcli.results.store import write_text_atomic
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SEEDS = (1, 2, 3, 4, 5)
 POPULATION, GENERATIONS = 10, 6
 
@@ -67,7 +67,7 @@ if __name__ == "__main__":
             f"Per method and seed k (1-5): the strengths searched (population {POPULATION}, {GENERATIONS} generations, docs in",
             "`wlcli/problems/search.py`), the pick scored on the 50 held-out episodes of seed 1000 + k that",
             f"`make ant` scores. The plain program scores {program.mean():.2f} there. Made by",
-            "`.venv/bin/python docs/ant_search.py` (`make ant`).\n",
+            "`.venv/bin/python studies/antworld/ant_search.py` (`make ant`).\n",
             to_markdown(pd.DataFrame(rows)),
         ]
     )

@@ -3,7 +3,7 @@ learnings (learning k at seed k, its 50 held-out episodes of 500 steps at seed 1
 starting from the same seed for every method), the mean return per episode with a 95% bootstrap
 interval over the learnings, memory and updates counted as for the house robot.
 
-Writes results/tables/ant_world.{md,csv}. Run: .venv/bin/python docs/ant_table.py (2 processes, WORKERS=N
+Writes results/tables/ant_world.{md,csv}. Run: .venv/bin/python studies/antworld/ant_table.py (2 processes, WORKERS=N
 for another number), or `wl compare --problem ant --workers 2`, which runs the same.
 """
 
@@ -16,7 +16,7 @@ from pathlib import Path
 from wlcli.problems.ant import ANT
 from wlcli.problems.compare import write_tables
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 WORKERS = int(os.environ.get("WORKERS", "2"))
 """Processes the 60 jobs spread over (the rows are the same whatever it is)."""
 

@@ -2,7 +2,7 @@
 
 Only `hand-coded` (the plain strict hierarchy) is run. Every candidate of each order is
 measured (30 protocol repetitions: seeds 11, 12, 13 x 10) and printed as a Markdown row; the
-first that lands in 8.6 ± 1.0 is marked taken. Run: .venv/bin/python docs/calibration_runs.py
+first that lands in 8.6 ± 1.0 is marked taken. Run: .venv/bin/python studies/calibration/calibration_runs.py
 """
 
 from dataclasses import replace

@@ -4,7 +4,7 @@ runs (results/further/burn-runs, `make further-burn`) beside the default world's
 P(a collective method burns the house down more often than W-learning / W=Q), with the verdict's
 rule of docs/further.md; and each method's margin over the plain program in both worlds.
 
-Writes results/tables/further_burn.{md,csv}. Run: .venv/bin/python docs/further_burn.py
+Writes results/tables/further_burn.{md,csv}. Run: .venv/bin/python studies/further/further_burn.py
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from wlcli.results.compare import to_markdown
 from wlcli.results.stats import improvement_verdict, interval_estimate, probability_of_improvement
 from wlcli.results.store import write_text_atomic
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 RESULTS = Path(os.environ.get("WL_RESULTS", ROOT / "results"))
 METHODS = ("hand-coded", "wq", "w-learning", "negotiated", "collective-happiness", "collective-unhappiness")
 COLLECTIVE = ("collective-happiness", "collective-unhappiness")

@@ -3,7 +3,7 @@
 Q-learner on the goal; then each crowd with a random quarter of its agents removed. 5 independent
 runs (run k at seed k), the paper's protocol, default world.
 
-Writes results/tables/further_crowd.{md,csv}. Run: .venv/bin/python docs/further_crowd.py (about a
+Writes results/tables/further_crowd.{md,csv}. Run: .venv/bin/python studies/further/further_crowd.py (about a
 minute on 2 cores)
 """
 
@@ -21,7 +21,7 @@ from wlcli.results.compare import to_markdown
 from wlcli.results.stats import improvement_verdict, interval_estimate, probability_of_improvement
 from wlcli.results.store import write_text_atomic
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 RUNS = range(1, 6)
 """The runs the verdict's rule was written for (docs/further.md)."""
 MORE_RUNS = range(1, 21)
@@ -110,7 +110,7 @@ text = "\n".join(
         "alone), across independent runs (run k at seed k), held out by the paper's protocol. *Goal's",
         "score*: the fire's share of the global reward per 100 steps. *Unexpressed*: the share of the",
         f"present agents that decide fewer than {UNEXPRESSED:.0%} of the steps. *A quarter removed*: a random quarter made",
-        "absent after learning, nothing re-learnt. Made by `.venv/bin/python docs/further_crowd.py`",
+        "absent after learning, nothing re-learnt. Made by `.venv/bin/python studies/further/further_crowd.py`",
         "(`make crowd`).\n",
         f"## Runs 1-{max(RUNS)} (the rule's)\n",
         to_markdown(show5),

@@ -4,7 +4,7 @@ afresh at seed k, then every agent in turn arrives at step 500 and leaves at ste
 200 houses of 1,500 steps (`wl probe ecosystem`'s defaults), nothing re-learnt.
 
 Writes results/tables/further_ecosystem.{md,csv} and results/figures/further_ecosystem.png.
-Run: .venv/bin/python docs/further_ecosystem.py   (about a minute on 2 cores)
+Run: .venv/bin/python studies/further/further_ecosystem.py   (about a minute on 2 cores)
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from wlcli.results.compare import to_markdown
 from wlcli.results.stats import interval_estimate
 from wlcli.results.store import write_text_atomic
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 RUNS = range(1, 6)
 METHODS = ("wq", "negotiated")
 HOUSES, STEPS, WINDOW = 200, 1500, 50
@@ -100,7 +100,7 @@ text = "\n".join(
         "negotiated: W_i against the final leader's action); *rose / fell*: shares of those states;",
         "*led first*: the share of its steps the newcomer was drawn to lead first (negotiated; left out",
         "of the bids). Means over runs with 95% bootstrap intervals. Made by",
-        "`.venv/bin/python docs/further_ecosystem.py` (`make ecosystem`).\n",
+        "`.venv/bin/python studies/further/further_ecosystem.py` (`make ecosystem`).\n",
         to_markdown(pd.DataFrame(show)),
         "",
         f"Prediction (negotiated residents' bids rise when a newcomer arrives, W=Q's cannot): **{verdict}**.",

@@ -2,7 +2,7 @@
 negotiated W-learning in the default world (results/independent) and the opportunity world
 (results/further/runs), each run's found strengths learnt afresh at seed k and watched by
 `opportunism_probe` (10 houses x 2,000 steps, one reference set of agents at seed k).
-Writes results/tables/further_opportunism.{md,csv}. Run: .venv/bin/python docs/further_opportunism.py
+Writes results/tables/further_opportunism.{md,csv}. Run: .venv/bin/python studies/further/further_opportunism.py
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from wlcli.results.compare import to_markdown
 from wlcli.results.stats import interval_estimate
 from wlcli.results.store import write_text_atomic
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CELL = "results/further/opportunity/cells/noise0.30-noslide-walls3/world.toml"
 WORLDS = {
     "default": (ROOT / "results" / "independent", "default", "default"),
@@ -60,7 +60,8 @@ text = "\n".join(
         "Per run k (1-5), the run's found strengths learnt afresh at seed k, watched 10 houses x 2,000",
         "steps; shares of steps whose action also serves an agent other than the one obeyed (all of them,",
         "and the goal agents without A_w), and goal switches per 100 steps; mean over runs with a 95%",
-        "bootstrap interval. Made by `.venv/bin/python docs/further_opportunism.py` (`make further-runs`).\n",
+        "bootstrap interval. Made by `.venv/bin/python studies/further/further_opportunism.py`"
+        " (`make further-runs`).\n",
         to_markdown(pd.DataFrame(show)),
     ]
 )

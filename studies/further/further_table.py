@@ -1,7 +1,7 @@
 """Experiment 1 of issue 24 (docs/further.md): W-learning against W=Q in the opportunity world and
 in the default world, across independent runs. Reads results/further/runs (`make further-runs`)
 and results/independent/default (`make runs`); writes results/tables/further_opportunity.md and
-.csv. Run: .venv/bin/python docs/further_table.py
+.csv. Run: .venv/bin/python studies/further/further_table.py
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from wlcli.results.compare import to_markdown
 from wlcli.results.stats import improvement_verdict, interval_estimate, probability_of_improvement
 from wlcli.results.store import write_text_atomic
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 WORLDS = {"default": (ROOT / "results" / "independent", "default")}
 for name in worlds_in(ROOT / "results" / "further" / "runs"):
     WORLDS["opportunity"] = (ROOT / "results" / "further" / "runs", name)

@@ -2,7 +2,7 @@
 results/probes/opportunism/seed-K (`wl probe opportunism`, `make opportunism`), the share of steps
 whose action also serves an agent other than the one obeyed, the share that serves A_w alone
 among the others' stakes, and the goal switches per 100 steps. Writes results/tables/opportunism.md
-and .csv. Run: .venv/bin/python docs/opportunism_table.py
+and .csv. Run: .venv/bin/python studies/further/opportunism_table.py
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from wlcli.results.compare import ROW_ORDER, to_markdown
 from wlcli.results.store import write_text_atomic
 from wlcli.selection.registry import METHODS
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 rows = []
 for path in sorted((ROOT / "results" / "probes" / "opportunism").glob("seed-*/opportunism-*.json")):
     rec = json.loads(path.read_text())

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # `wl evaluate --method M` for every learned method, as a new user types it (issue 20): seed 1, 20
-# repetitions, default world; prints a Markdown row per method. Run: bash docs/method_table.sh
+# repetitions, default world; prints a Markdown row per method. Run: bash studies/methods/method_table.sh
 set -euo pipefail
-cd "$(dirname "$0")/.."
+here=$(cd "$(dirname "$0")" && pwd)
+cd "${here%/studies/*}"  # the repository root, two folders above this script
 ROW='import json, sys
 d = json.loads(sys.stdin.read())
 c = d["config"]
@@ -11,5 +12,5 @@ print("| %s | %.2f [%.2f, %.2f] | %s | %s |" % (d["method"], d["score_per_100"],
 echo "| method | score [95% CI] | strengths from | settings from |"
 echo "| --- | --- | --- | --- |"
 for m in random q hierarchical q-table agent-hierarchy wq negotiated w-learning collective-happiness collective-unhappiness w-learning-full; do
-  .venv/bin/wl evaluate --method "$m" --seed 1 --seeds 20 --json | .venv/bin/python -c "$ROW"
+  .venv/bin/wl evaluate --method "$m" --seed 1 --repeats 20 --json | .venv/bin/python -c "$ROW"
 done

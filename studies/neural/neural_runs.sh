@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The runs behind the table of net settings in docs/neural.md: each method's paper recipe
 # (w-learning-full: the paper's strengths), paper scale, seed 1, the paper's protocol.
-# Usage: bash docs/neural_runs.sh   (about 4 minutes on 2 cores)
+# Usage: bash studies/neural/neural_runs.sh   (about 4 minutes on 2 cores)
 set -euo pipefail
-cd "$(dirname "$0")/.."
+here=$(cd "$(dirname "$0")" && pwd)
+cd "${here%/studies/*}"  # the repository root, two folders above this script
 WL=${WL:-.venv/bin/wl}
 row() {  # method, then --set arguments
   local method=$1; shift

@@ -13,8 +13,8 @@ predator's. Two agents each sense half of it:
 The best arbitration is plain to see: flee when the predator is near, eat otherwise. The plain
 program that does exactly that is `PROGRAM`, the problem's calibrating program.
 
-Run: .venv/bin/python docs/own_problem.py          (about 30 s on one core)
-or:  .venv/bin/wl problem docs/own_problem.py
+Run: .venv/bin/python studies/own_problem/own_problem.py          (about 30 s on one core)
+or:  .venv/bin/wl problem studies/own_problem/own_problem.py
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Seed k of `wl peer` meets the held-out houses of run k of `wl runs` (every method of run k is
 scored with --seed k), so each row compares learners on the same houses. Reads results/peers and
 results/independent/default (run k's q and hand-coded; results/runs for run 1 when the runs are
-not there); writes results/tables/peers.md and peers.csv. Run: .venv/bin/python docs/peer_table.py
+not there); writes results/tables/peers.md and peers.csv. Run: .venv/bin/python studies/peers/peer_table.py
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from wlcli.results.compare import to_markdown
 from wlcli.results.stats import interval_estimate
 from wlcli.results.store import write_text_atomic
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PEERS = ROOT / "results" / "peers" / "sb3-dqn"
 RUNS = ROOT / "results" / "independent" / "default"
 TABLES = ROOT / "results" / "tables"

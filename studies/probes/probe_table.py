@@ -1,12 +1,14 @@
 """The procedure probes' table of docs/neural.md, from results/probes/procedure/*/{q,hierarchical}.csv
 (`make probes`): each variant's learning curves over 5 learning seeds, summarised.
 
-    .venv/bin/python docs/probe_table.py
+    .venv/bin/python studies/probes/probe_table.py
 """
 
 from pathlib import Path
 
 import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[2]
 
 VARIANTS = {
     "paper": "the paper's: 30 sweeps over the last trial",
@@ -25,7 +27,7 @@ def summary(frame: pd.DataFrame) -> list[str]:
 
 
 if __name__ == "__main__":
-    root = Path("results/probes/procedure")
+    root = ROOT / "results" / "probes" / "procedure"
     print("| method | procedure | last point, mean of 5 seeds | lowest | highest | mean of every point | best minus last |")
     print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
     for method in ("hierarchical", "q"):
@@ -34,7 +36,9 @@ if __name__ == "__main__":
             if path.is_file():
                 print(f"| {method} | {label} | " + " | ".join(summary(pd.read_csv(path))) + " |")
     # the switch probe (`wl probe switch`, seeds 1-5): the four switches over the same agents
-    switch = sorted(Path("results/probes/switch").glob("seed-*/switch.json"), key=lambda p: int(p.parent.name[5:]))
+    switch = sorted(
+        (ROOT / "results" / "probes" / "switch").glob("seed-*/switch.json"), key=lambda p: int(p.parent.name[5:])
+    )
     if switch:
         import json
 

@@ -4,7 +4,7 @@ rliable is not a dependency of wl (docs/dependencies.md); this script needs it i
 environment, next to wl's source:
 
     python3 -m venv /tmp/rlvenv && /tmp/rlvenv/bin/pip install rliable 'pandas<3'
-    PYTHONPATH=. /tmp/rlvenv/bin/python docs/rliable_check.py
+    PYTHONPATH=. /tmp/rlvenv/bin/python studies/rliable/rliable_check.py
 
 It draws synthetic scores of two methods (10 runs x 3 tasks, and 10 runs x 1 task, the shape of
 one world's runs), computes the mean, median and IQM with their 95% stratified-bootstrap

@@ -1,6 +1,6 @@
 """The search designs of docs/evolve.md side by side: each run's pick re-scored on the same held-out houses.
 
-    .venv/bin/python docs/search_designs.py LABEL=RUNS_DIR [LABEL=RUNS_DIR ...] [--repeats 20]
+    .venv/bin/python studies/search_designs/search_designs.py LABEL=RUNS_DIR [LABEL=RUNS_DIR ...] [--repeats 20]
 
 RUNS_DIR holds `evolve-<method>/` folders (as `make reproduce` writes them). For every method
 and design: the search's wall time and world steps, what it reported as its best, and its pick

@@ -1,6 +1,6 @@
 """Where a W replay step's time goes (docs/engine.md, fifth round): the whole step, and its parts alone.
 
-    .venv/bin/python docs/replay_profile.py [--repeats 5]
+    .venv/bin/python studies/speed/replay_profile.py [--repeats 5]
 
 One collection of w-learning-full's recipe nets (8 W nets, 20 tanh units: 160 floats a layer, 20
 vectors of 8) on one core, remembered steps with random hot units and targets. `step` is

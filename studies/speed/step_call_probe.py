@@ -1,6 +1,6 @@
 """The cost of one B = 1 step call from Python (docs/engine.md, fourth and sixth rounds).
 
-    .venv/bin/python docs/step_call_probe.py
+    .venv/bin/python studies/speed/step_call_probe.py
 
 Times, best of 5 x 20,000 calls on one world of the default preset: `HouseBatch.step` as it is
 (the C call of `wlcli/world/fast.py` where the extension is built); its numba way

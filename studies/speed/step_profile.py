@@ -1,6 +1,6 @@
 """Where a world step's time goes (docs/engine.md, fourth round): the step, and sensing alone.
 
-    .venv/bin/python docs/step_profile.py [--repeats 3]
+    .venv/bin/python studies/speed/step_profile.py [--repeats 3]
 
 One world of the default preset at B = 1 in compiled loops, on one core. `step` is a step with
 uniform random actions (the `wl bench` world). `sense` is `sense_world` alone, at the state those

@@ -1,7 +1,7 @@
 """The coefficients of wlcli/families/fullspace/tanh32.py, and its accuracy over every float32 argument.
 
-    .venv/bin/python docs/tanh_fit.py               # fit and print the coefficients (a few seconds)
-    .venv/bin/python docs/tanh_fit.py --exhaustive  # every float32 in [0, 9.25] against tanh (about a minute)
+    .venv/bin/python studies/speed/tanh_fit.py               # fit and print the coefficients (a few seconds)
+    .venv/bin/python studies/speed/tanh_fit.py --exhaustive  # every float32 in [0, 9.25] against tanh (about a minute)
 
 The fit: tanh(x) / x as P(s) / Q(s) in s = x^2 on [0, 81], degrees 5 and 4, Q(0) = 1, by
 linearised least squares on the relative error (P(s) - f(s) Q(s) = 0, weighted by 1 / (f Q)),

@@ -1,10 +1,10 @@
 """Hierarchical's settings as tuned on one learning a trial (its recipe) against the pick of a tune
 on 3 learnings a trial (`wl tune --recipe hierarchical --learnings 3`), over independent learnings.
 
-    .venv/bin/python docs/tune_learnings.py [--seeds 1-10]
+    .venv/bin/python studies/tune/tune_learnings.py [--seeds 1-10]
 
 Each seed is one whole learning of each setting, scored on 20 held-out repetitions (the houses of
-`wl evaluate --seed K --seeds 20`, so both settings meet the same houses at a seed). Prints a
+`wl evaluate --seed K --repeats 20`, so both settings meet the same houses at a seed). Prints a
 Markdown table: per seed, then the mean, with a 95% bootstrap interval over the seeds, the paired
 difference, and how many learnings fall below half the plain program's mean on the same houses. Reads the pick from results/tune/hierarchical-learnings3/tune.json.
 """
@@ -22,7 +22,7 @@ from wlcli.experiment.pipeline import score_plan
 from wlcli.experiment.plan import resolve
 from wlcli.results.stats import bootstrap_ci
 
-TUNE = Path(__file__).resolve().parent.parent / "results/tune/hierarchical-learnings3/tune.json"
+TUNE = Path(__file__).resolve().parents[2] / "results/tune/hierarchical-learnings3/tune.json"
 
 
 def main() -> None:

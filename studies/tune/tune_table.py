@@ -1,6 +1,6 @@
 """Print the before -> after table of every tune under results/tune/ (docs/tune.md, README).
 
-.venv/bin/python docs/tune_table.py            # Markdown, from results/tune/*/tune.json
+.venv/bin/python studies/tune/tune_table.py            # Markdown, from results/tune/*/tune.json
 """
 
 from __future__ import annotations
@@ -48,4 +48,4 @@ def main(root: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parent.parent / "results" / "tune")
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "results" / "tune")
