@@ -58,7 +58,7 @@ def test_every_study_and_docs_path_the_makefile_names_exists():
 
 
 def test_every_path_and_link_a_study_readme_names_exists():
-    # the READMEs link the notes from the repository's root (`/docs/X.md`): a '../' would climb out of
+    # the READMEs link the notes from the repository's root (`/docs/X.md`): a link that climbs up a folder
     # a folder, which tests/test_spec_refs.py refuses; a link without a leading '/' is the folder's own
     absent = []
     for readme in (REPO / "studies").glob("*/README.md"):
