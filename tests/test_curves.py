@@ -20,21 +20,21 @@ SMALL = ["learn.trials=4", "learn.trial_steps=150", "learn.sweeps=2", "learn.q_s
 )
 def test_a_curve_point_is_the_score_of_a_run_stopped_there(method, unit, size):
     sets = [*SMALL, "learn.wfull_steps=400", f"learn.wfull_sweeps={size}"]
-    plan = resolve(method, None, None, 5, "paper", steps=600, houses=3, repeats=3, sets=sets)
+    plan = resolve(method, seed=5, scale="paper", steps=600, houses=3, repeats=3, sets=sets)
     points = learning_curve(plan, [5, 6], every=2)
     every_second = [2, 4] if size == 4 else [2, 3]  # every 2nd checkpoint, and the last
     assert [p.checkpoint for p in points] == every_second * 2
     assert {p.seed for p in points} == {5, 6} and all(p.unit == unit for p in points)
     first = [p for p in points if p.seed == 6 and p.checkpoint == 2][0]
     key = "trials" if unit == "trials" else "wfull_sweeps"
-    stopped = resolve(method, None, None, 6, "paper", steps=600, houses=3, repeats=3, sets=[*sets, f"learn.{key}=2"])
+    stopped = resolve(method, seed=6, scale="paper", steps=600, houses=3, repeats=3, sets=[*sets, f"learn.{key}=2"])
     alone = score_plan(stopped)
     assert first.score == alone["score_per_100"] and [first.ci_low, first.ci_high] == alone["ci95"]
     last = [p for p in points if p.seed == 6][-1]
     assert (
         last.checkpoint == size
         and last.score
-        == score_plan(resolve(method, None, None, 6, "paper", steps=600, houses=3, repeats=3, sets=sets))[
+        == score_plan(resolve(method, seed=6, scale="paper", steps=600, houses=3, repeats=3, sets=sets))[
             "score_per_100"
         ]
     )

@@ -36,7 +36,7 @@ def _same_learning(plan, saved: dict) -> bool:
 @pytest.mark.parametrize("name", SEARCHED)
 def test_a_searched_method_resolves_to_its_row_of_make_reproduce(name):
     rec = _record(f"evolve-{name}")
-    plan = resolve(name, None, None, 1, "paper")
+    plan = resolve(name, seed=1, scale="paper")
     weights = np.array(list(rec["summary"]["weights"].values()))
     assert np.array_equal(plan.weights, weights), name
     assert _same_learning(plan, rec["config"]["learn"])
@@ -46,16 +46,16 @@ def test_a_searched_method_resolves_to_its_row_of_make_reproduce(name):
 @pytest.mark.parametrize("name", TRAINED)
 def test_a_trained_method_resolves_to_the_settings_of_its_row(name):
     rec = _record(name)
-    assert _same_learning(resolve(name, None, None, 1, "paper"), rec["config"]["learn"])
+    assert _same_learning(resolve(name, seed=1, scale="paper"), rec["config"]["learn"])
 
 
 def test_the_papers_collection_and_the_defaults_are_one_flag_away():
-    paper = resolve("wq", "paper", None, 1, "paper")
+    paper = resolve("wq", weights="paper", seed=1, scale="paper")
     assert np.array_equal(paper.weights, load_recipe("paper/wq").weights) and "paper's collection" in paper.weights_from
     assert "recipes/paper/wq.toml [weights]" in paper.weights_from
     # the paper's numbers, written here rather than read from the file under test (its §6 table)
     assert np.allclose(paper.weights, [0.93, 0.41, 0.41, 0.80, 0.80, 0.14, 0.08, 1.00])
-    bare = resolve("wq", None, None, 1, "paper", defaults=True)
+    bare = resolve("wq", seed=1, scale="paper", defaults=True)
     assert np.array_equal(bare.weights, np.ones(8)) and bare.learn == LearnConfig()
     assert "untuned" in bare.learn_from
     result = runner.invoke(app, ["evaluate", "-m", "q", "--weights", "paper", "--scale", "quick"])
@@ -63,7 +63,7 @@ def test_the_papers_collection_and_the_defaults_are_one_flag_away():
 
 
 def test_a_world_without_a_committed_search_falls_back_to_the_papers_collection():
-    plan = resolve("negotiated", None, None, 1, "paper", sets=["world.p_dirt=0.5"])
+    plan = resolve("negotiated", seed=1, scale="paper", sets=["world.p_dirt=0.5"])
     assert plan.world_name == "default+changes"
     assert np.array_equal(plan.weights, load_recipe("paper/negotiated").weights)
     assert "no search of negotiated in world default+changes" in plan.weights_from

@@ -65,7 +65,7 @@ def test_the_capacity_probe_runs_small_and_reports_both_policies():
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import capacity_probe
 
-    plan = resolve(None, None, "q", 2, "quick", steps=600, houses=3, repeats=2)
+    plan = resolve(None, recipe="q", seed=2, scale="quick", steps=600, houses=3, repeats=2)
     out = capacity_probe(plan, samples=2_000, sweeps=2)
     assert out["samples"] == 2_000 and 0.0 <= out["greedy_agreement"] <= 1.0
     assert out["fit_rmse"] > 0 and out["value_sd"] > 0
@@ -89,7 +89,7 @@ def test_the_switch_probe_runs_small_and_its_imitation_copies_the_fixed_switch()
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import switch_probe
 
-    plan = resolve(None, None, "hierarchical", 2, "quick")
+    plan = resolve(None, recipe="hierarchical", seed=2, scale="quick")
     out = switch_probe(plan, samples=2000, sweeps=20)
     names = [r["switch"] for r in out["rows"]]
     assert names == [
@@ -102,7 +102,7 @@ def test_the_switch_probe_runs_small_and_its_imitation_copies_the_fixed_switch()
     assert out["agreement"] > out["majority"] + 0.1 and out["agreement"] > 0.75
     assert all(r["ci95"][0] <= r["score"] <= r["ci95"][1] for r in out["rows"])
     with pytest.raises(Exception, match="switch probe is hierarchical's"):
-        switch_probe(resolve(None, None, "q", 2, "quick"), samples=200)
+        switch_probe(resolve(None, recipe="q", seed=2, scale="quick"), samples=200)
 
 
 def test_learning_from_start_nets_goes_on_from_them():
@@ -114,7 +114,7 @@ def test_learning_from_start_nets_goes_on_from_them():
     from wlcli.families.fullspace.nets import NetStack
     from wlcli.learning import child, root
 
-    plan = resolve(None, None, "hierarchical", 3, "quick")
+    plan = resolve(None, recipe="hierarchical", seed=3, scale="quick")
     L = replace(plan.learn, trials=1)
     seeds = [child(root(3), 0, 0)]
     start = NetStack.create(1, 5, L.hidden, 0.05, [np.random.default_rng(9)], L.activation)
@@ -149,12 +149,11 @@ def test_the_opportunism_probe_runs_small():
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import opportunism_probe
 
-    out = opportunism_probe(resolve("wq", None, None, 2, "quick"), houses=2, steps=50)
+    out = opportunism_probe(resolve("wq", seed=2, scale="quick"), houses=2, steps=50)
     assert 0.0 <= out["opportune_share"] <= 1.0 and out["goal_switches_per_100"] is not None
     assert max(out["served_share"].values()) <= out["opportune_share"] + 1e-12
     assert (
-        opportunism_probe(resolve("random", None, None, 2, "quick"), houses=1, steps=20)["goal_switches_per_100"]
-        is None
+        opportunism_probe(resolve("random", seed=2, scale="quick"), houses=1, steps=20)["goal_switches_per_100"] is None
     )
 
 
@@ -172,7 +171,7 @@ def test_the_q_phase_probe_changes_one_setting_and_its_recipe_row_is_a_separate_
     s = both[both.seed == 2].set_index(["method", "variant"])
     assert len(s) == 2 * len(Q_PHASE_VARIANTS) and len(both) == 2 * len(s)
     for method in ("agent-hierarchy", "wq"):
-        base = resolve(method, None, None, 2, "quick", sets=sets)
+        base = resolve(method, seed=2, scale="quick", sets=sets)
         recipe = s.loc[(method, "the recipe's")]
         # the recipe's row is `wl evaluate`'s score of the same plan
         assert recipe.score == pytest.approx(score_plan(base)["score_per_100"], abs=1e-12)

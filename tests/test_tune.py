@@ -250,7 +250,7 @@ def test_a_trial_of_several_learnings_scores_their_mean_and_its_first_is_the_one
     from wlcli.experiment.collection import child, evaluate, learn
     from wlcli.experiment.plan import resolve
 
-    plan = resolve("wq", None, None, 3, "quick", sets=["evaluate.steps=500", "evaluate.houses=3"])
+    plan = resolve("wq", seed=3, scale="quick", sets=["evaluate.steps=500", "evaluate.houses=3"])
     records = {}
     for L in (1, 2):
         config = core.TuneConfig(trials=2, repeats=2, held_out=2, startup=2, learnings=L)

@@ -332,24 +332,28 @@ def run_kernel(kernel, batch: HouseBatch, args: tuple) -> None:
         raise WlError(f"world {failed}: no connected house found; use fewer or shorter internal walls")
 
 
-def gather(
-    method: Method, protocol: Protocol, C: int, totals, steps, wins, switches, comp, updates, tw, ta, event_totals
-):
-    """Per-world counters of C x K x H protocol worlds -> one Evaluation (sums per collection)."""
+def gather(method: Method, protocol: Protocol, C: int, steps: np.ndarray, scores) -> Evaluation:
+    """Per-world counters of C x K x H protocol worlds -> one Evaluation (sums per collection).
+
+    `steps` [B]: steps each world ran; `scores`: a `wlcli.families.loops.Scores` of per-world
+    counters, B = C x K x H (totals [B], wins [B, n], switches [B], comp_hist [B, rounds], updates
+    [B], trace_winner and trace_action [B, T], event_totals [B, events]).
+    """
     K_, H = protocol.repeats, protocol.houses
-    per_rep = totals.reshape(C, K_, H).sum(axis=2) / steps.reshape(C, K_, H).sum(axis=2) * 100.0
+    per_rep = scores.totals.reshape(C, K_, H).sum(axis=2) / steps.reshape(C, K_, H).sum(axis=2) * 100.0
     by_c = lambda a: a.reshape((C, K_ * H) + a.shape[1:]).sum(axis=1)  # noqa: E731
+    tw, ta = scores.trace_winner, scores.trace_action
     traced = tw.shape[1] > 0
     return Evaluation(
         method=method.name,
         protocol=protocol,
         scores=per_rep,
-        wins=by_c(wins),
-        switches=by_c(switches),
+        wins=by_c(scores.wins),
+        switches=by_c(scores.switches),
         steps_run=by_c(steps),
-        comp_hist=by_c(comp),
-        updates=by_c(updates),
-        events=by_c(event_totals),
+        comp_hist=by_c(scores.comp_hist),
+        updates=by_c(scores.updates),
+        events=by_c(scores.event_totals),
         trace={"winner": tw[:: K_ * H] if traced else None, "action": ta[:: K_ * H] if traced else None},
     )
 

@@ -30,8 +30,8 @@ experiment takes seconds); reported beside the 5-run verdict, not in its place."
 SIZES = (8, 16, 32)
 UNEXPRESSED = 0.01
 
-learning = resolve("w-learning", None, None, 1, "paper").learn  # the recipe's [learn]; the seed is set below
-world = resolve("w-learning", None, None, 1, "paper").world
+learning = resolve("w-learning", seed=1, scale="paper").learn  # the recipe's [learn]; the seed is set below
+world = resolve("w-learning", seed=1, scale="paper").world
 protocol = Protocol()
 rows = []
 for k in MORE_RUNS:

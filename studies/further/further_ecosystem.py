@@ -36,7 +36,7 @@ for name in METHODS:
     for k in RUNS:
         rec = runs[name][k]
         weights = ",".join(f"{key}={v:.2f}" for key, v in rec["summary"]["weights"].items())
-        plan = resolve(name, weights, None, k, "paper")
+        plan = resolve(name, weights=weights, seed=k, scale="paper")
         q = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed).q[0]
         for n in range(len(AGENT_NAMES)):
             r = run_ecosystem(name, q, plan.world, k, n, HOUSES, STEPS, window=WINDOW)

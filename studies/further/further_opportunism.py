@@ -34,7 +34,7 @@ for label, (out, folder, world) in WORLDS.items():
             if rec is None:
                 continue
             weights = ",".join(f"{key}={v:.2f}" for key, v in rec["summary"]["weights"].items())
-            plan = resolve(name, weights, None, k, "paper", world=world)
+            plan = resolve(name, weights=weights, seed=k, scale="paper", world=world)
             r = opportunism_probe(plan)
             served = r["served_share"]
             others = sum(v for key, v in served.items() if key != "A_w")

@@ -23,12 +23,20 @@ VARIANTS = {
 def summary(frame: pd.DataFrame) -> list[str]:
     last = frame[frame.checkpoint == frame.checkpoint.max()].set_index("seed").score
     best = frame.groupby("seed").score.max()
-    return [f"{last.mean():.2f}", f"{last.min():.2f}", f"{last.max():.2f}", f"{frame.score.mean():.2f}", f"{(best - last).mean():.2f}"]
+    return [
+        f"{last.mean():.2f}",
+        f"{last.min():.2f}",
+        f"{last.max():.2f}",
+        f"{frame.score.mean():.2f}",
+        f"{(best - last).mean():.2f}",
+    ]
 
 
 if __name__ == "__main__":
     root = ROOT / "results" / "probes" / "procedure"
-    print("| method | procedure | last point, mean of 5 seeds | lowest | highest | mean of every point | best minus last |")
+    print(
+        "| method | procedure | last point, mean of 5 seeds | lowest | highest | mean of every point | best minus last |"
+    )
     print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
     for method in ("hierarchical", "q"):
         for name, label in VARIANTS.items():

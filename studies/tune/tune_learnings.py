@@ -36,9 +36,9 @@ def main() -> None:
     hand = []
     for seed in seeds:
         for name, sets in (("recipe", []), ("pick", pick)):
-            plan = resolve(None, None, "hierarchical", seed, "paper", repeats=20, sets=sets)
+            plan = resolve(None, recipe="hierarchical", seed=seed, scale="paper", repeats=20, sets=sets)
             rows[name].append(score_plan(plan)["score_per_100"])
-        hand.append(score_plan(resolve("hand-coded", None, None, seed, "paper", repeats=20))["score_per_100"])
+        hand.append(score_plan(resolve("hand-coded", seed=seed, scale="paper", repeats=20))["score_per_100"])
     a, b = np.array(rows["recipe"]), np.array(rows["pick"])
     rng = np.random.default_rng(0)
     print("| seed | the recipe (1 learning a trial) | the pick of 3 learnings a trial | difference |")

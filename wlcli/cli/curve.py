@@ -52,7 +52,15 @@ def curve(
     if repeats < 2:
         raise WlError(f"--repeats {repeats} is out of range: allowed is at least 2 (an interval needs two)")
     plan = resolve(
-        method, weights, recipe, seed_list[0], scale, repeats=repeats, sets=sets, world=world, defaults=defaults
+        method,
+        weights=weights,
+        recipe=recipe,
+        seed=seed_list[0],
+        scale=scale,
+        repeats=repeats,
+        sets=sets,
+        world=world,
+        defaults=defaults,
     )
     if strengths_from is not None:
         from wlcli.experiment.tune import strengths_from as saved

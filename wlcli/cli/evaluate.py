@@ -74,12 +74,34 @@ def evaluate(
         learnt, saved = load_run(run)
         if method and method != saved["method"]:
             raise WlError(f"--method {method} contradicts the run's method {saved['method']}")
-        plan = resolve(saved["method"], None, None, seed, scale, steps, houses, repeats, sets, device)
+        plan = resolve(
+            saved["method"],
+            seed=seed,
+            scale=scale,
+            steps=steps,
+            houses=houses,
+            repeats=repeats,
+            sets=sets,
+            device=device,
+        )
         plan.world = WorldConfig.from_dict(saved["world"], f"{run}/config.json world")
         plan.world_name = saved.get("world_name", "default")
         plan.weights = np.asarray(saved["weights"])
     else:
-        plan = resolve(method, weights, recipe, seed, scale, steps, houses, repeats, sets, device, world, defaults)
+        plan = resolve(
+            method,
+            weights=weights,
+            recipe=recipe,
+            seed=seed,
+            scale=scale,
+            steps=steps,
+            houses=houses,
+            repeats=repeats,
+            sets=sets,
+            device=device,
+            world=world,
+            defaults=defaults,
+        )
         if not json_out:
             _sources(plan)
         with console.status(f"learning {plan.method.name} ({describe(plan)})"):

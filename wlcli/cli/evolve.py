@@ -84,7 +84,7 @@ def evolve(
         folder = resume
         state = core.load_state(folder)
     else:
-        plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world, defaults=defaults)
+        plan = resolve(method, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world, defaults=defaults)
         from rich.markup import escape
 
         ga = pipeline.search_config(

@@ -58,7 +58,7 @@ def agents(
     from wlcli.experiment.plan import resolve
     from wlcli.experiment.probes import agents_probe
 
-    plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world)
+    plan = resolve(method, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world)
     rows = agents_probe(plan)
     table = Table(title=f"{plan.method.name}'s agents (seed {seed}): greedy action against the straight move")
     for col in ("agent", "goal's direction", "states", "straight", "within 45°"):
@@ -98,7 +98,7 @@ def capacity(
     from wlcli.experiment.probes import capacity_probe
 
     _check_fit(samples, sweeps)
-    plan = resolve(None, None, recipe, seed, scale, sets=sets, world=world)
+    plan = resolve(None, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world)
     with console.status("learning the table, fitting the nets, scoring both"):
         record = capacity_probe(plan, samples, sweeps, lr)
     table = Table(title=f"capacity: {plan.learn.hidden}-unit nets fitted to q-table's values (seed {seed})")
@@ -138,7 +138,7 @@ def switch(
     from wlcli.experiment.probes import switch_probe
 
     _check_fit(samples, sweeps)
-    plan = resolve(None, None, recipe, seed, scale, sets=sets, world=world)
+    plan = resolve(None, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world)
     with console.status("learning the agents and the switch, imitating the fixed switch, learning on, scoring"):
         record = switch_probe(plan, samples, sweeps, lr)
     table = Table(title=f"hierarchical's switch over the same agents (seed {seed})")
@@ -262,7 +262,7 @@ def opportunism(
 
     if houses < 1 or steps < 1 or not 0.0 <= margin <= 1.0:
         raise WlError(f"--houses {houses} / --steps {steps} / --margin {margin}: allowed are 1 or more, and 0 to 1")
-    plan = resolve(method, None, recipe, seed, scale, sets=sets, world=world)
+    plan = resolve(method, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world)
     with console.status(f"learning {plan.method.name} and the reference agents, watching {houses} houses"):
         record = opportunism_probe(plan, houses, steps, margin)
     switches = record["goal_switches_per_100"]
@@ -314,7 +314,7 @@ def ecosystem(
         chosen = [AGENT_KEYS.index(newcomer)]
     else:
         raise WlError(f"--newcomer {newcomer!r}: allowed are {', '.join(AGENT_KEYS)} or all")
-    plan = resolve(method, weights, recipe, seed, scale, sets=sets, world=world)
+    plan = resolve(method, weights=weights, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world)
     with console.status(f"learning {plan.method.name}, then {len(chosen)} newcomer(s) x {houses} houses"):
         learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
         records = [
@@ -365,7 +365,7 @@ def crowd(
 
         raise WlError(f"--method {method}: a crowd is arbitrated by {' or '.join(C.METHODS)}")
     C.crowd_spec(size, np.random.default_rng(0))  # the size's own check
-    plan = resolve("w-learning", None, None, seed, "paper", world=world)
+    plan = resolve("w-learning", seed=seed, scale="paper", world=world)
     seq = root(seed)
     g = np.random.default_rng(child(seq, 60, size))
     spec = C.crowd_spec(size, g)

@@ -32,7 +32,17 @@ def train(
     from wlcli.experiment.plan import describe, resolve
     from wlcli.results.store import save_run
 
-    plan = resolve(method, weights, recipe, seed, scale, sets=sets, device=device, world=world, defaults=defaults)
+    plan = resolve(
+        method,
+        weights=weights,
+        recipe=recipe,
+        seed=seed,
+        scale=scale,
+        sets=sets,
+        device=device,
+        world=world,
+        defaults=defaults,
+    )
     from wlcli.cli.evaluate import _sources
 
     _sources(plan)

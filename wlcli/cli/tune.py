@@ -64,7 +64,7 @@ def tune(
     if recipe is None and method is not None and weights is None:
         own = method_recipe(method)  # the method's own recipe: its strengths, learning and budget
         recipe = own.path if own is not None else None
-    plan = resolve(method, weights, recipe, seed, scale, sets=sets, world=world)
+    plan = resolve(method, weights=weights, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world)
     cfg = _config(plan, budget, repeats, held_out, learnings)
     if apply and (plan.recipe is None or plan.recipe.path is None):
         raise WlError("--apply: no recipe to write into; give --recipe")

@@ -98,7 +98,7 @@ def watch(
             raise WlError(f"--method {method} contradicts the run's method {saved['method']}")
         m, world = get_method(saved["method"]), WorldConfig.from_dict(saved["world"], f"{run}/config.json world")
     else:
-        plan = resolve(method, weights, recipe, seed, scale, sets=sets, world=world_opt)
+        plan = resolve(method, weights=weights, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world_opt)
         m, world = plan.method, plan.world
         with console.status(f"learning {m.name} ({describe(plan)})"):
             learnt = learn(m, plan.weights, world, plan.learn, plan.seed)

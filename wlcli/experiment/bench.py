@@ -214,7 +214,7 @@ def bench_generation(recipe: str, population: int = 60, seed: int = 0) -> Genera
     from wlcli.experiment.evolve import Executor, GAConfig, initial_state
     from wlcli.experiment.plan import resolve
 
-    plan = resolve(None, None, recipe, seed, "paper")
+    plan = resolve(None, recipe=recipe, seed=seed, scale="paper")
     ga = GAConfig(**{**(plan.recipe.search if plan.recipe else {}), "population": population})
     state = initial_state(plan.method.name, seed, ga, plan.world, plan.learn, plan.protocol)
     warm = replace(plan.learn, q_steps=100, wfull_steps=50, wfull_sweeps=1, trials=1, trial_steps=50)

@@ -63,7 +63,13 @@ class Job:
             recipe = own.path if own is not None else None
         method = None if recipe else self.method
         return resolve(
-            method, None, recipe, self.seed, self.scale, repeats=self.repeats, sets=list(self.sets), world=self.world
+            method,
+            recipe=recipe,
+            seed=self.seed,
+            scale=self.scale,
+            repeats=self.repeats,
+            sets=list(self.sets),
+            world=self.world,
         )
 
 

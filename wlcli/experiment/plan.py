@@ -56,11 +56,12 @@ class Plan:
 
 
 def resolve(
-    method: str | None,
-    weights: str | None,
-    recipe_path: str | None,
-    seed: int,
-    scale: str,
+    method: str | None = None,
+    *,
+    weights: str | None = None,
+    recipe: str | None = None,
+    seed: int = 0,
+    scale: str = "paper",
     steps: int | None = None,
     houses: int | None = None,
     repeats: int | None = None,
@@ -84,7 +85,7 @@ def resolve(
     """
     if scale not in SCALES:
         raise WlError(f"--scale {scale!r}: allowed are {', '.join(SCALES)}")
-    recipe = load_recipe(recipe_path) if recipe_path else None
+    recipe = load_recipe(recipe) if recipe else None
     name = method or (recipe.method if recipe else None)
     if name is None:
         raise WlError("no method: give --method or a --recipe that names one")

@@ -287,7 +287,7 @@ def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, world: str | 
     scores, agents = [], []
     for name in methods:
         for seed in seeds:
-            base = resolve(name, None, None, seed, scale, sets=list(sets or []), world=world)
+            base = resolve(name, seed=seed, scale=scale, sets=list(sets or []), world=world)
             for variant, change in Q_PHASE_VARIANTS:
                 plan = replace(base, learn=replace(base.learn, **change(base.learn)))
                 learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)

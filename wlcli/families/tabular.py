@@ -112,7 +112,7 @@ def evaluate(
     scores = loops.Scores(totals, wins, switches, comp, updates, tw, ta, event_totals)
     args = (method.id, steps, batch.worlds, q, w, cid, rng, xs, scores)
     run_kernel(loops.exploit_range, batch, args)
-    return gather(method, protocol, C, totals, steps, wins, switches, comp, updates, tw, ta, event_totals)
+    return gather(method, protocol, C, steps, scores)
 
 
 def _check_finite(method: Method, q: np.ndarray, w: np.ndarray, learning: LearnConfig) -> None:

@@ -123,20 +123,12 @@ def score_dqn(model, world: WorldConfig, protocol: Protocol, seed: int) -> dict:
         totals += np.where(live, batch.reward, 0.0)
         events += np.where(live[:, None], batch.events, 0)
     zeros = np.zeros((B, 1), np.int64)
-    ev = gather(
-        SimpleNamespace(name=NAME),
-        protocol,
-        1,
-        totals,
-        steps,
-        zeros,
-        zeros[:, 0],
-        zeros,
-        zeros[:, 0],
-        np.zeros((B, 0), np.int64),
-        np.zeros((B, 0), np.int64),
-        events,
-    )
+    none = np.zeros((B, 0), np.int64)  # no agents, no competition, no trace: a peer has none of them
+    counters = SimpleNamespace(
+        totals=totals, wins=zeros, switches=zeros[:, 0], comp_hist=zeros, updates=zeros[:, 0],
+        trace_winner=none, trace_action=none, event_totals=events,
+    )  # fmt: skip
+    ev = gather(SimpleNamespace(name=NAME), protocol, 1, steps, counters)
     scores = ev.scores[0]
     low, high = bootstrap_ci(scores, np.random.default_rng(child(seq, 2)))
     n_params = int(sum(p.numel() for p in model.q_net.parameters()))

@@ -83,7 +83,7 @@ def house_problem(strengths=None, world=None) -> Problem:
     from wlcli.agents.collection import HIERARCHICAL_AGENTS
     from wlcli.experiment.plan import resolve
 
-    plan, nets = resolve("w-learning", None, None, 0, "paper"), resolve("q", None, None, 0, "paper").learn
+    plan, nets = resolve("w-learning", seed=0, scale="paper"), resolve("q", seed=0, scale="paper").learn
     r = plan.weights if strengths is None else np.asarray(strengths, dtype=float)
     index = {name: j for j, name in enumerate(COMPONENT_NAMES)}
     agents = tuple(

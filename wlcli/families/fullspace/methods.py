@@ -398,7 +398,7 @@ def _evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: i
             run_split(entry, batch.ranges, args)
     else:
         _exploit_in_torch(method, policy, batch, cid, C, steps, scores)
-    return gather(method, protocol, C, *scores[:1], steps, *scores[1:])
+    return gather(method, protocol, C, steps, scores)
 
 
 def _exploit_in_torch(method, policy, batch, cid, C, steps, scores) -> None:
