@@ -110,8 +110,8 @@ def test_search_and_compare_have_help(command):
     assert result.exit_code == 0 and "Usage" in result.output
 
 
-RECIPES = sorted(  # worlds: test_worlds; the map grid: test_map; issue 24's world and grid: below
-    str(p) for p in Path("recipes").rglob("*.toml") if p.parent.name not in ("worlds", "map", "further")
+RECIPES = sorted(  # worlds: test_worlds; map grids: test_map; issue 24's: below; found strengths: test_method_lookup
+    str(p) for p in Path("recipes").rglob("*.toml") if p.parent.name not in ("worlds", "map", "further", "strengths")
 )
 
 

@@ -171,8 +171,8 @@ def test_bad_steps_cells_and_methods_exit_2(tmp_path):
     path = grid_file(tmp_path)
     for args, message in (
         (["--steps", "calibrate,dance"], "--steps"),
-        (["--cells", "noise9-x"], "unknown cell"),
-        (["--methods", "negotiated"], "is not run by"),
+        (["--cells", "noise9-x"], "is not a cell"),
+        (["--methods", "negotiated"], "is not a method run by"),
     ):
         result = runner.invoke(app, ["map", "--grid", str(path), "--out", str(tmp_path / "m"), *args])
         assert result.exit_code == 2 and message in result.output
@@ -226,7 +226,7 @@ def test_the_map_end_to_end_at_quick_scale(tmp_path):
     assert rec["config"]["world_name"] == str(out / "cells/noise0.30-noslide-walls1/world.toml")
     claims = (tables / "map_claims.csv").read_text()
     assert "every W-method > hand-coded" in claims and "not run" in claims  # negotiated is not in this grid
-    again = runner.invoke(app, [*args, "--cells", "noise0.30-noslide-walls1", "--steps", "run"])
+    again = runner.invoke(app, [*args[:5], "--cells", "noise0.30-noslide-walls1", "--steps", "run"])  # no tables
     assert again.exit_code == 0 and "0 to run" in again.output
 
 

@@ -61,7 +61,6 @@ class GAConfig:
             raise WlError(f"elites {self.elites} is out of range: allowed is 0 to population - 1")
         # population and generations: wlcli.experiment.evolve.check_size, with the memory and time they take
         for name, flag, most, why in (
-            ("fitness_repeats", "--fitness-repeats", 1_000, "each is a whole protocol per collection"),
             ("final_repeats", "search.final_repeats", 10_000, "each is a whole protocol per finalist"),
             ("finalists", "--finalists", 10_000, "each is re-scored"),
         ):

@@ -76,7 +76,7 @@ def parse_methods(text: str | None, allowed, option: str = "--methods", what: st
         raise WlError(f"{option} {text!r}: an empty name between commas; give names, comma-separated")
     unknown = [m for m in names if m not in allowed]
     if unknown:
-        raise WlError(f"{option} {text!r}: unknown {what} {unknown[0]!r}; allowed: {', '.join(allowed)}")
+        raise WlError(f"{option} {text!r}: {unknown[0]!r} is not a {what}; allowed: {', '.join(allowed)}")
     twice = [m for m in names if names.count(m) > 1]
     if twice:
         raise WlError(f"{option} {text!r}: {twice[0]} is given twice; give each {what} once")

@@ -64,7 +64,7 @@ def map_(
     g = core.load_grid(grid)
     every = [core.cell_id(c) for c in g.cells()]
     only = options.parse_methods(cells, every, "--cells", "cell")
-    names = options.parse_methods(methods, g.methods)
+    names = options.parse_methods(methods, g.methods, what=f"method run by {grid}")
     options.check_executor(executor, workers, ray_address)
     if "run" not in chosen and (executor != "local" or workers or ray_address):
         raise WlError("--executor, --workers and --ray-address spread the runs: give them with --steps run")
