@@ -186,7 +186,7 @@ LISTED = [
     (["train", "--method", "q", "--set", f"learn.trials={HUGE}"], "learn.trials"),
     (["evolve", "--method", "wq", "--population", HUGE], "--population"),
     (["evolve", "--method", "wq", "--generations", HUGE], "--generations"),
-    (["evolve", "--method", "wq", "--fitness-repeats", HUGE], "--fitness-repeats"),
+    (["evolve", "--method", "wq", "--fitness-repeats", HUGE], "world steps"),
     (["runs", "--n", HUGE, "--steps", "status"], "--n"),
     (["curve", "--method", "q", "--seeds", "1-1000000000"], "--seeds"),
     (["peer", "--seeds", "1-1000000000"], "--seeds"),

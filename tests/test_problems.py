@@ -416,7 +416,10 @@ def test_the_problem_benchmark_times_the_env_and_both_loops():
     assert r.exit_code == 2 and "--problem chess" in r.output
 
 
-def test_wl_methods_lists_a_problems_methods_and_what_each_needs(tmp_path):
+def test_wl_methods_lists_a_problems_methods_and_what_each_needs(tmp_path, monkeypatch):
+    from wlcli.cli.console import console
+
+    monkeypatch.setattr(console, "_width", 200)  # one line a row, whatever width an earlier test left it
     good = tmp_path / "corr.py"
     good.write_text(
         f"import sys\nsys.path.insert(0, {str(ROOT / 'tests')!r})\n"
