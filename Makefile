@@ -15,10 +15,10 @@ $(STAMP): pyproject.toml setup.py
 	$(BIN)/pip install -e '.[test,ray,peers]'
 	touch $(STAMP)
 
-# The suite on every core (pytest-xdist, a test file a worker: numba compiles each file's kernels once,
-# and the two cores compile side by side, which a single process cannot; docs/dependencies.md).
+# The suite on every core (pytest-xdist; a worker that runs out of tests takes some of the other.s),
+# so the two cores compile kernels side by side, which a single process cannot (docs/dependencies.md).
 test: install
-	$(BIN)/python -m pytest -n auto --dist loadfile
+	$(BIN)/python -m pytest -n auto --dist worksteal
 
 bench: install
 	$(BIN)/wl bench
