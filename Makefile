@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml setup.py
 	$(BIN)/pip install -e '.[test,ray,peers]'
 	touch $(STAMP)
 
-# The suite on every core (pytest-xdist; a worker that runs out of tests takes some of the other.s),
+# The suite on every core (pytest-xdist; a worker that runs out of tests takes some of the other's),
 # so the two cores compile kernels side by side, which a single process cannot (docs/dependencies.md).
 test: install
 	$(BIN)/python -m pytest -n auto --dist worksteal
