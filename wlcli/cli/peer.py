@@ -37,7 +37,7 @@ def peer(
 
     if algo not in ALGOS:
         raise WlError(f"--algo {algo!r}: allowed are {', '.join(ALGOS)}")
-    from wlcli.cli.curve import parse_seeds
+    from wlcli.cli.options import parse_seeds
     from wlcli.peers import sb3
 
     chosen = parse_seeds(seeds)

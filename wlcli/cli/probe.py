@@ -168,20 +168,14 @@ def q_phase(
     check_out_dir(out, "--out")
     import pandas as pd
 
-    from wlcli.cli.curve import parse_seeds
+    from wlcli.cli.options import parse_seeds
     from wlcli.cli.progress import job_progress
-    from wlcli.errors import WlError
     from wlcli.experiment.probes import Q_PHASE_VARIANTS, q_phase_probe, q_phase_summary
     from wlcli.results.store import write_text_atomic
     from wlcli.selection.registry import METHODS
 
-    names = [m.strip() for m in methods.split(",") if m.strip()]
-    unknown = [m for m in names if m not in METHODS]
-    if not names or unknown:
-        raise WlError(f"--methods {methods!r}: unknown {', '.join(unknown) or 'none given'}; see `wl methods`")
+    names = options.parse_methods(methods, METHODS)
     seed_list = parse_seeds(seeds)
-    if len(set(names)) < len(names) or len(set(seed_list)) < len(seed_list):
-        raise WlError(f"--methods {methods!r} / --seeds {seeds!r}: a method or a seed is given twice; give each once")
     with job_progress() as progress:
         task = progress.add_task("q-phase probe", total=len(names) * len(seed_list) * len(Q_PHASE_VARIANTS), info="")
         record = q_phase_probe(names, seed_list, scale, sets, world, tick=lambda: progress.advance(task))

@@ -24,7 +24,7 @@ def problem(
     """Learn and score every method of the house robot's table (`wl methods`) on a problem you define:
     the paper's arbiters, Q-learning in a table and in nets, Hierarchical Q-learning, the problem's own
     program and random actions (docs/own_problem.md)."""
-    from wlcli.cli.curve import parse_seeds
+    from wlcli.cli.options import parse_seeds
     from wlcli.paths import check_out_file
     from wlcli.problems import METHODS, ProblemError
     from wlcli.problems.compare import compare, markdown
