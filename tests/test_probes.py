@@ -218,6 +218,7 @@ def test_wl_probe_q_phase_writes_its_tables_and_refuses_unknown_methods(tmp_path
     assert set(scores.method) == {"wq"} and set(scores.seed) == {3} and len(scores) == 6
     md = (tmp_path / "q_phase.md").read_text()
     assert md.count("\n| wq |") == 6 and "2 repetitions of 300 steps over 2 houses" in md
-    for bad, says in (("nope", "'nope' is not a method"), ("hand-coded", "no agents' tables"), ("wq,wq", "given twice")):
+    cases = (("nope", "'nope' is not a method"), ("hand-coded", "no agents' tables"), ("wq,wq", "given twice"))
+    for bad, says in cases:
         out = runner.invoke(app, [*base, "--methods", bad])
         assert out.exit_code == 2 and says in out.output and "Traceback" not in out.output
