@@ -57,6 +57,9 @@ def test_training_writes_nothing_to_the_temp_dir(tmp_path, monkeypatch):
     scratch = tmp_path / "tmp"
     scratch.mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    # torch keeps its compile cache under the temp dir too, made by whichever test first touches it:
+    # give it its own, so this test sees SB3's writes alone, in any order the suite runs in
+    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", str(tmp_path / "inductor"))
     assert tempfile.gettempdir() == str(scratch)
     sb3.train_dqn(WorldConfig(), 100, seed=1, learning_starts=50)
     assert list(scratch.iterdir()) == []  # SB3's default logger would leave an SB3-<time> folder
