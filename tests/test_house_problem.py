@@ -10,7 +10,7 @@ import pytest
 
 from wlcli.agents.collection import N_AGENTS, N_STATES, Q_OFFSET, Q_SIZE, agent_signal, agent_state, q_update
 from wlcli.problems import learn
-from wlcli.problems.core import _index, _learn_agents
+from wlcli.problems.core import _index
 from wlcli.problems.house import hand_coded, house_problem
 from wlcli.world.engine import EVENT_NAMES, N_ACTIONS
 
@@ -68,7 +68,8 @@ def test_the_python_q_update_is_the_compiled_one(trajectory):
         xs = [_index(agent.senses, comps, x) for agent in p.agents]
         ys = [_index(agent.senses, comps, y) for agent in p.agents]
         signals = [float(agent.reward(s)) for agent in p.agents]
-        _learn_agents(tables, r, xs, ys, signals, a, gamma, alpha)
+        for i, t in enumerate(tables):  # the update as the paper writes it, in numpy (the reference)
+            t[xs[i], a] += alpha * (r[i] * signals[i] + gamma * t[ys[i]].max() - t[xs[i], a])
         for i in range(N_AGENTS):
             q_update(flat, 0, i, xs[i], a, r[i] * signals[i], ys[i], alpha, gamma)
     for i in range(N_AGENTS):

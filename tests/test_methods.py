@@ -9,39 +9,46 @@ import pytest
 from numba import njit
 from typer.testing import CliRunner
 
-from wlcli.agents.collection import N_ACTIONS, N_AGENTS, Q_OFFSET, Q_SIZE, W_OFFSET, W_SIZE, q_update
+from wlcli.agents.collection import ALL_PRESENT, N_ACTIONS, N_AGENTS, Q_OFFSET, Q_SIZE, W_OFFSET, W_SIZE, q_update
 from wlcli.cli import app
 from wlcli.config import WorldConfig
 from wlcli.experiment.collection import SCALES, LearnConfig, evaluate, learn, summary
-from wlcli.selection import collective_happiness, collective_unhappiness, negotiated, w_learning, wq
-from wlcli.selection.registry import METHODS, get_method
+from wlcli.selection import arbiters
+from wlcli.selection.registry import COLLECTIVE_UNHAPPINESS, METHODS, W_LEARNING, get_method
+from wlcli.world import kernels as K
 
 runner = CliRunner()
 
 
 @njit
 def _wq(q, xs):
-    return wq.choose(q, 0, xs, 0)
+    a, k, _ = arbiters.wq(q, 0, Q_OFFSET, N_ACTIONS, xs, 0, ALL_PRESENT)
+    return a, k
 
 
 @njit
 def _neg(q, xs, rng):
-    return negotiated.choose(q, 0, xs, 0, rng)
+    leader = K.rand_int(rng, 0, N_AGENTS)
+    a, k, _, rounds = arbiters.negotiate(q, 0, Q_OFFSET, N_ACTIONS, xs, 0, ALL_PRESENT, leader)
+    return a, k, rounds
 
 
 @njit
 def _ch(q, xs):
-    return collective_happiness.choose(q, 0, xs, 0)
+    return arbiters.happiness(q, 0, Q_OFFSET, N_ACTIONS, xs, 0, ALL_PRESENT)
 
 
 @njit
 def _cu(q, wt, xs):
-    return collective_unhappiness.choose(q, wt, 0, xs, 0)
+    a, k, _ = arbiters.decide(COLLECTIVE_UNHAPPINESS, q, wt, 0, Q_OFFSET, W_OFFSET, N_ACTIONS, xs, 0, ALL_PRESENT, 0)
+    return a, k
 
 
 @njit
 def _wl_update(q, wt, xs, ys, k, r, signals):
-    return w_learning.update(q, wt, 0, xs, ys, 0, k, r, signals, 0.5, 0.6)
+    return arbiters.learn_step(
+        W_LEARNING, q, wt, 0, Q_OFFSET, W_OFFSET, N_ACTIONS, xs, ys, 0, k, 0, r, signals, 0.5, 0.5, 0.6
+    )
 
 
 def two_action_example() -> tuple[np.ndarray, np.ndarray]:
@@ -111,9 +118,9 @@ def test_w_learning_never_updates_the_winner():
     signals = np.zeros((1, N_AGENTS))
     for k in range(N_AGENTS):
         before = wt.copy()
-        n = _wl_update(q, wt, xs, ys, k, r, signals)
+        made = _wl_update(q, wt, xs, ys, k, r, signals)
         changed = np.flatnonzero(before[0, W_OFFSET] != wt[0, W_OFFSET])
-        assert n == N_AGENTS - 1
+        assert made == 2  # the losers' W write, then every agent's Q (the paper's updates per step)
         assert k not in changed and len(changed) == N_AGENTS - 1
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 COMPILED = (
     "agents/collection.py",
+    "agents/tables.py",
     "experiment/crowd.py",
     "experiment/ecosystem.py",
     "families/fullspace/kernels.py",
@@ -28,16 +29,11 @@ COMPILED = (
     "families/loops.py",
     "problems/kernels.py",
     "selection/agent_hierarchy.py",
-    "selection/collective_happiness.py",
-    "selection/collective_unhappiness.py",
+    "selection/arbiters.py",
     "selection/hand_coded.py",
     "selection/hand_coded_plus.py",
-    "selection/negotiated.py",
     "selection/random_policy.py",
     "selection/registry.py",
-    "selection/w_learning.py",
-    "selection/w_values.py",
-    "selection/wq.py",
     "world/kernels.py",
 )
 """The package's files that compiled code is made of: each defines a compiled function (or the

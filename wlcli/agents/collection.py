@@ -8,7 +8,8 @@ its own reward, r_i times an indicator. A collection's tables for a batch of C c
     r[C, N_AGENTS] the strengths r_i in (0, 1]
 
 `agent_state` and `agent_signal` are numba functions the learning loops call inside their
-compiled code; they are written as one switch so that a loop can run over agents.
+compiled code; they are written as one switch so that a loop can run over agents. The tables'
+arithmetic is `wlcli.agents.tables`', for every problem; this module gives it the house's layout.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from wlcli.agents import tables
 from wlcli.world import kernels as K
 
 AGENT_NAMES = ("A_d", "A_p", "A_c", "A_w", "A_u", "A_s", "A_m", "A_f")
@@ -78,17 +80,14 @@ def agent_signal(i, events, b):
     return 1.0 if events[b, K.E_PUT_OUT_FIRE] > 0 else 0.0
 
 
+ALL_PRESENT = np.ones(N_AGENTS, dtype=np.bool_)
+"""Every agent takes part (the arbiters' `present`, `wlcli.selection.arbiters`)."""
+
+
 @njit(cache=True, inline="always")
 def best_action(q, c, i, x):
     """argmax_a Q_i(x, a) of collection c (ties: lowest action) and its value."""
-    base = Q_OFFSET[i] + x * N_ACTIONS
-    best = 0
-    value = q[c, base]
-    for a in range(1, N_ACTIONS):
-        if q[c, base + a] > value:
-            value = q[c, base + a]
-            best = a
-    return best, value
+    return tables.best(q, c, Q_OFFSET[i] + x * N_ACTIONS, N_ACTIONS)
 
 
 @njit(cache=True, inline="always")
@@ -99,10 +98,8 @@ def q_value(q, c, i, x, a):
 
 @njit(cache=True, inline="always")
 def q_update(q, c, i, x, a, reward, y, alpha, gamma):
-    """One-step Q-learning: Q_i(x, a) moves by alpha toward reward + gamma max_b Q_i(y, b)."""
-    _, next_best = best_action(q, c, i, y)
-    k = Q_OFFSET[i] + x * N_ACTIONS + a
-    q[c, k] += alpha * (reward + gamma * next_best - q[c, k])
+    """Agent i's one-step Q update (`wlcli.agents.tables.update`, in the house robot's layout)."""
+    tables.update(q, c, Q_OFFSET[i] + x * N_ACTIONS, a, reward, Q_OFFSET[i] + y * N_ACTIONS, alpha, gamma, N_ACTIONS)
 
 
 def init_tables(r: np.ndarray, rngs: list[np.random.Generator], q_init: float, w_init: float):

@@ -198,7 +198,7 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
     from rich.text import Text
 
     from wlcli.problems import METHODS, ProblemError, learn
-    from wlcli.problems.core import MAX_STEPS, _choose, _Env
+    from wlcli.problems.core import MAX_STEPS, _Chooser, _Env
 
     method = _check_method(method, METHODS, problem)
     if not 1 <= steps <= MAX_STEPS:
@@ -210,10 +210,11 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
     rng = np.random.default_rng(act_seq)
     names = [a.name for a in problem.agents]
     total = 0.0
+    chooser = _Chooser(problem, learnt, env.n_actions)
     with Live(console=console, auto_refresh=False, transient=False) as live:
         for t in range(steps):
             x = env.x
-            action, k, rounds = _choose(problem, learnt, x, rng, env.n_actions)
+            action, k, rounds = chooser(x, rng)
             s = env.step(action)
             total += s.env_reward
             try:

@@ -31,6 +31,8 @@ from numba import njit
 from wlcli.errors import WlError
 from wlcli.learning import LearnConfig, Protocol, child, root, run_kernel, threads
 from wlcli.results.stats import split_steps
+from wlcli.selection import arbiters
+from wlcli.selection.registry import NEGOTIATED, W_LEARNING
 from wlcli.world import kernels as K
 from wlcli.world.engine import HouseBatch
 
@@ -39,7 +41,6 @@ SENSE_STATES = np.array([20, 10, 200, 200], dtype=np.int64)
 REWARDS = ("put out fire", "no large fire")
 KINDS = len(SENSES) * len(REWARDS)
 METHODS = ("w-learning", "negotiated")
-_W_LEARNING, _NEGOTIATED = 0, 1
 
 
 @dataclass(frozen=True)
@@ -130,62 +131,6 @@ def crowd_signal(reward, events, b):
     return 1.0 if events[b, K.E_FIRE_LARGE] == 0 else 0.0
 
 
-@njit(cache=True, inline="always")
-def _best(q, c, off, x):
-    base = off + x * K.N_ACTIONS
-    best = 0
-    value = q[c, base]
-    for a in range(1, K.N_ACTIONS):
-        if q[c, base + a] > value:
-            value = q[c, base + a]
-            best = a
-    return best, value
-
-
-@njit(cache=True, inline="always")
-def _w_winner(wt, c, w_off, xs, b, present):
-    k = -1
-    top = -1e300
-    for i in range(xs.shape[1]):
-        if present[i]:
-            v = wt[c, w_off[i] + xs[b, i]]
-            if k < 0 or v > top:
-                top = v
-                k = i
-    return k
-
-
-@njit(cache=True, inline="always")
-def _negotiated(q, c, q_off, xs, b, rng, present, n_present):
-    j = K.rand_int(rng, b, n_present)
-    k = -1
-    for i in range(xs.shape[1]):
-        if present[i]:
-            if j == 0:
-                k = i
-                break
-            j -= 1
-    w_k = 0.0
-    a_k, _ = _best(q, c, q_off[k], xs[b, k])
-    while True:
-        top = -1e300
-        top_i = -1
-        for i in range(xs.shape[1]):
-            if i == k or not present[i]:
-                continue
-            _, best = _best(q, c, q_off[i], xs[b, i])
-            w_i = best - q[c, q_off[i] + xs[b, i] * K.N_ACTIONS + a_k]
-            if w_i > top:
-                top = w_i
-                top_i = i
-        if top_i >= 0 and top > w_k:
-            k = top_i
-            w_k = top
-            a_k, _ = _best(q, c, q_off[k], xs[b, k])
-        else:
-            return a_k, k
-
-
 @K.hot
 def crowd_learn_range(lo, hi, learns_w, phases, world, q, wt, spec, rates, rng, xs, ys, sig):
     """World b learns collection b: a Q phase of uniform random actions (every agent updates its Q),
@@ -208,24 +153,14 @@ def crowd_learn_range(lo, hi, learns_w, phases, world, q, wt, spec, rates, rng, 
             if t < q_steps:
                 action = K.rand_int(rng, b, K.N_ACTIONS)
             else:
-                k = _w_winner(wt, b, w_off, xs, b, present)
-                action, _ = _best(q, b, q_off[k], xs[b, k])
+                action, k, _ = arbiters.decide(W_LEARNING, q, wt, b, q_off, w_off, K.N_ACTIONS, xs, b, present, 0)
             K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
             for i in range(n):
                 ys[b, i] = crowd_state(sense[i], obs, b)
                 sig[b, i] = crowd_signal(reward[i], events, b)
-            if k >= 0:  # W first: it reads Q as it stood when x was seen
-                for i in range(n):
-                    if i == k:
-                        continue
-                    _, predicted = _best(q, b, q_off[i], xs[b, i])
-                    _, nxt = _best(q, b, q_off[i], ys[b, i])
-                    j = w_off[i] + xs[b, i]
-                    wt[b, j] += beta * (predicted - (r[i] * sig[b, i] + gamma * nxt) - wt[b, j])
-            for i in range(n):
-                _, nxt = _best(q, b, q_off[i], ys[b, i])
-                j = q_off[i] + xs[b, i] * K.N_ACTIONS + action
-                q[b, j] += alpha * (r[i] * sig[b, i] + gamma * nxt - q[b, j])
+            arbiters.learn_step(
+                W_LEARNING, q, wt, b, q_off, w_off, K.N_ACTIONS, xs, ys, b, k, action, r, sig, alpha, beta, gamma
+            )
     return -1
 
 
@@ -245,11 +180,10 @@ def crowd_exploit_range(lo, hi, method, steps, world, q, wt, cid, spec, rng, xs,
         for _t in range(steps[b]):
             for i in range(n):
                 xs[b, i] = crowd_state(sense[i], obs, b)
-            if method == _W_LEARNING:
-                k = _w_winner(wt, c, w_off, xs, b, present)
-                action, _ = _best(q, c, q_off[k], xs[b, k])
-            else:
-                action, k = _negotiated(q, c, q_off, xs, b, rng, present, n_present)
+            leader = -1
+            if method == NEGOTIATED:
+                leader = arbiters.nth_present(present, K.rand_int(rng, b, n_present))
+            action, k, _ = arbiters.decide(method, q, wt, c, q_off, w_off, K.N_ACTIONS, xs, b, present, leader)
             wins[b, k] += 1
             totals[b] += K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
             fire[b] += gr[2] * events[b, K.E_PUT_OUT_FIRE] + gr[5] * events[b, K.E_FIRE_EXISTS]
@@ -261,7 +195,7 @@ def _spec_tuple(spec: CrowdSpec, present: np.ndarray | None = None):
     mask = np.ones(spec.n, np.bool_) if present is None else np.asarray(present, np.bool_)
     if mask.shape != (spec.n,) or not mask.any():
         raise WlError(f"present: a mask of {spec.n} agents with at least one present is needed")
-    return (spec.sense, spec.reward, spec.r.astype(np.float64), spec.q_off, spec.w_off, mask)
+    return (spec.sense, spec.reward, spec.r.astype(np.float64)[None].copy(), spec.q_off, spec.w_off, mask)
 
 
 @dataclass
@@ -317,7 +251,7 @@ def evaluate_crowd(method: str, spec: CrowdSpec, learnt: CrowdLearnt, world, pro
     xs = np.zeros((B, spec.n), np.int64)
     totals, fire = np.zeros(B), np.zeros(B)
     wins = np.zeros((B, spec.n), np.int64)
-    mid = _W_LEARNING if method == "w-learning" else _NEGOTIATED
+    mid = W_LEARNING if method == "w-learning" else NEGOTIATED
     args = (mid, steps, batch.worlds, learnt.q, learnt.w, np.zeros(B, np.int64), _spec_tuple(spec, present),
             rng, xs, totals, fire, wins)  # fmt: skip
     run_kernel(crowd_exploit_range, batch, args)

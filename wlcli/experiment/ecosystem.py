@@ -30,9 +30,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from wlcli.agents.collection import AGENT_NAMES, N_AGENTS, agent_state, best_action, q_value
+from wlcli.agents import tables
+from wlcli.agents.collection import AGENT_NAMES, N_ACTIONS, N_AGENTS, Q_OFFSET, agent_state, best_action
 from wlcli.errors import WlError
 from wlcli.learning import child, root, run_kernel, threads
+from wlcli.selection import arbiters
 from wlcli.selection.registry import NEGOTIATED, WQ
 from wlcli.world import kernels as K
 from wlcli.world.engine import HouseBatch
@@ -49,63 +51,12 @@ are compared (those the same resident led first with and without the newcomer)."
 
 
 @njit(cache=True, inline="always")
-def _wq(q, c, xs, b, present):
-    """W=Q over the present agents: (action, winner, its W)."""
-    k = -1
-    a_k = K.STAY
-    top = -1e300
-    for i in range(N_AGENTS):
-        if not present[b, i]:
-            continue
-        a, v = best_action(q, c, i, xs[b, i])
-        if k < 0 or v > top:
-            top = v
-            k = i
-            a_k = a
-    return a_k, k, top
-
-
-@njit(cache=True, inline="always")
-def _nth_present(present, b, j):
-    """The j-th present agent of world b (0-based, in index order)."""
-    for i in range(N_AGENTS):
-        if present[b, i]:
-            if j == 0:
-                return i
-            j -= 1
-    return -1
-
-
-@njit(cache=True, inline="always")
-def _negotiated(q, c, xs, b, k, present):
-    """Negotiated W-learning's competition over the present agents from first leader k: (action,
-    final leader, its W)."""
-    w_k = 0.0
-    a_k, _ = best_action(q, c, k, xs[b, k])
-    while True:
-        top = -1e300
-        top_i = -1
-        for i in range(N_AGENTS):
-            if i == k or not present[b, i]:
-                continue
-            _, best = best_action(q, c, i, xs[b, i])
-            w_i = best - q_value(q, c, i, xs[b, i], a_k)
-            if w_i > top:
-                top = w_i
-                top_i = i
-        if top_i >= 0 and top > w_k:
-            k = top_i
-            w_k = top
-            a_k, _ = best_action(q, c, k, xs[b, k])
-        else:
-            return a_k, k, w_k
-
-
-@njit(cache=True, inline="always")
 def _choose(method, q, c, xs, b, first, present):
+    """(action, winner, its W) of W=Q or negotiated (from first leader `first`) over world b's present agents."""
     if method == WQ:
-        return _wq(q, c, xs, b, present)
-    return _negotiated(q, c, xs, b, first, present)
+        return arbiters.wq(q, c, Q_OFFSET, N_ACTIONS, xs, b, present[b])
+    a, k, w_k, _ = arbiters.negotiate(q, c, Q_OFFSET, N_ACTIONS, xs, b, present[b], first)
+    return a, k, w_k
 
 
 @njit(cache=True, inline="always")
@@ -116,13 +67,12 @@ def residents_bid(method, q, c, xs, b, k, w_k, a_k, present, newcomer):
     for i in range(N_AGENTS):
         if i == newcomer or not present[b, i]:
             continue
-        a_i, best = best_action(q, c, i, xs[b, i])
         if method == WQ:
-            bid = best
+            _, bid = best_action(q, c, i, xs[b, i])
         elif i == k:
             bid = w_k
         else:
-            bid = best - q_value(q, c, i, xs[b, i], a_k)
+            bid = tables.bid(q, c, Q_OFFSET[i] + xs[b, i] * N_ACTIONS, a_k, N_ACTIONS)
         if bid > top:
             top = bid
     return top
@@ -151,13 +101,13 @@ def ecosystem_range(
             n_present = N_AGENTS if inside else N_AGENTS - 1
             first = -1
             if method == NEGOTIATED:
-                first = _nth_present(present, b, K.rand_int(rng, b, n_present))
+                first = arbiters.nth_present(present[b], K.rand_int(rng, b, n_present))
             if inside:
                 present[b, newcomer] = False
                 cf_first = first
                 led = method == NEGOTIATED and first == newcomer
                 if led:
-                    cf_first = _nth_present(present, b, K.rand_int(cf_rng, b, N_AGENTS - 1))
+                    cf_first = arbiters.nth_present(present[b], K.rand_int(cf_rng, b, N_AGENTS - 1))
                     stats[b, 8] += 1
                 a_r, k_r, w_r = _choose(method, q, 0, xs, b, cf_first, present)
                 present[b, newcomer] = True

@@ -1,8 +1,9 @@
 """The compiled loops that learn and exploit collections, batched over worlds.
 
-Roles (STYLE.md): the agents own values and updates (`wlcli.agents.collection`), a selection
-method turns values into one action (`wlcli.selection.*`), and these loops step the world and
-own neither. World b of the batch runs collection `cid[b]` (learning: collection b).
+Roles (STYLE.md): the agents own values and updates (`wlcli.agents.tables`, in the house's layout
+`wlcli.agents.collection`), an arbiter turns values into one action and learns its W
+(`wlcli.selection.arbiters`, the same kernels every problem calls), and these loops step the world
+and own neither. World b of the batch runs collection `cid[b]` (learning: collection b).
 
 Counters, per world (int64 unless said):
     counts[b, 0]  steps of the Q phase        counts[b, 1]  per-agent updates in it
@@ -17,20 +18,24 @@ from collections import namedtuple
 
 from numba import njit
 
-from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
-from wlcli.selection import agent_hierarchy, hand_coded, hand_coded_plus, negotiated, random_policy, w_learning, wq
-from wlcli.selection import collective_happiness as ch
-from wlcli.selection import collective_unhappiness as cu
+from wlcli.agents.collection import (
+    ALL_PRESENT,
+    N_ACTIONS,
+    N_AGENTS,
+    Q_OFFSET,
+    W_OFFSET,
+    agent_signal,
+    agent_state,
+)
+from wlcli.selection import agent_hierarchy, arbiters, hand_coded, hand_coded_plus, random_policy
 from wlcli.selection.registry import (
     AGENT_HIERARCHY,
-    COLLECTIVE_HAPPINESS,
     COLLECTIVE_UNHAPPINESS,
     HAND_CODED,
     HAND_CODED_PLUS,
     NEGOTIATED,
     RANDOM,
     W_LEARNING,
-    WQ,
 )
 from wlcli.world import kernels as K
 
@@ -76,32 +81,20 @@ def learn_range(lo, hi, method, phases, world, tables, rates, scratch, counts):
             if not in_w_phase:
                 action = K.rand_int(rng, b, K.N_ACTIONS)
             else:
-                if method == W_LEARNING:
-                    k = w_learning.winner(wt, b, xs, b)
-                else:
-                    k = cu.winner(wt, b, xs, b)
-                action, _ = best_action(q, b, k, xs[b, k])
+                action, k, _ = arbiters.decide(method, q, wt, b, Q_OFFSET, W_OFFSET, N_ACTIONS, xs, b, ALL_PRESENT, 0)
             K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
             for i in range(N_AGENTS):
                 ys[b, i] = agent_state(i, obs, b)
                 signals[b, i] = agent_signal(i, events, b)
-            n_w = 0
-            if in_w_phase:  # W first: it reads Q as it stood when x was seen
-                if method == W_LEARNING:
-                    n_w = w_learning.update(q, wt, b, xs, ys, b, k, r, signals, beta, gamma)
-                else:
-                    n_w = cu.update(q, wt, b, xs, ys, b, k, r, signals, beta, gamma)
-            for i in range(N_AGENTS):
-                q_update(q, b, i, xs[b, i], action, r[b, i] * signals[b, i], ys[b, i], alpha, gamma)
+            made = arbiters.learn_step(
+                method, q, wt, b, Q_OFFSET, W_OFFSET, N_ACTIONS, xs, ys, b, k, action, r, signals, alpha, beta, gamma
+            )
             if not in_w_phase:
                 counts[b, 0] += 1
-                counts[b, 1] += 1
+                counts[b, 1] += made
             else:
                 counts[b, 2] += 1
-                if method == W_LEARNING:
-                    counts[b, 3] += 2 if n_w > 0 else 1  # a loser writes its Q and its W
-                else:
-                    counts[b, 3] += 1 + n_w  # the winner's Q and the others' n - 1 additions to W_k
+                counts[b, 3] += made
     return -1
 
 
@@ -150,21 +143,15 @@ def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
                 action, k = hand_coded.choose(obs, b, rng)
             elif method == HAND_CODED_PLUS:
                 action, k = hand_coded_plus.choose(obs, b, rng)
-            elif method == W_LEARNING:
-                action, k = w_learning.choose(q, wt, c, xs, b)
-            elif method == WQ:
-                action, k = wq.choose(q, c, xs, b)
-                upd = 1
-            elif method == NEGOTIATED:
-                action, k, rounds = negotiated.choose(q, c, xs, b, rng)
-                comp_hist[b, rounds] += 1
-                upd = rounds
-            elif method == COLLECTIVE_HAPPINESS:
-                action, k = ch.choose(q, c, xs, b)
             elif method == AGENT_HIERARCHY:
                 action, k = agent_hierarchy.choose(q, c, xs, obs, b)
-            else:
-                action, k = cu.choose(q, wt, c, xs, b)
+            else:  # the tabular arbiters; negotiated's first leader from the world's stream
+                leader = K.rand_int(rng, b, N_AGENTS) if method == NEGOTIATED else 0
+                action, k, upd = arbiters.decide(
+                    method, q, wt, c, Q_OFFSET, W_OFFSET, N_ACTIONS, xs, b, ALL_PRESENT, leader
+                )
+                if method == NEGOTIATED:
+                    comp_hist[b, upd] += 1
             updates[b] += upd
             total += exploited_step(b, t, k, prev, action, world, scores)
             prev = k

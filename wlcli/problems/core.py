@@ -12,7 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from wlcli.agents import tables as agent_tables
 from wlcli.errors import WlError
+from wlcli.selection import arbiters
 
 METHODS = (
     "random",
@@ -535,103 +537,132 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
     if method == "q":
         nets, steps = _learn_nets(problem, env, rng, init, A)
         return Learnt(method, [], [], None, steps, steps, nets)
-    states = problem.states
-    full = tuple(range(len(comps)))
+    lay = Layout.of(problem, A)
+    Q, W = Layout.flat(q), Layout.flat(w)  # one row each: the arbiters' kernels read q_off, w_off
+    q, w = _views(Q, lay.q_off, sizes, A), _views(W, lay.w_off, sizes, 1)  # Learnt's tables: views of the rows
     g, alpha, beta = problem.gamma, problem.alpha, problem.beta
+    mid = _method_id(method)
     table = None
-    if method == "q-table":
-        table, q_steps = np.zeros((states, A)), problem.full
+    if method == "q-table":  # one table over the whole observation, on the env's reward
+        table, q_steps = np.zeros((1, problem.states * A)), problem.full
     elif method == "w-learning-full":
-        w = [-init.uniform(0.0, problem.w_init, size=states) for _ in agents]
+        W = -np.stack([init.uniform(0.0, problem.w_init, size=problem.states) for _ in agents])
     phase = {"w-learning": problem.w_steps, "collective-unhappiness": problem.w_steps,
              "w-learning-full": problem.full}.get(method, 0)  # fmt: skip
-    on_full = method in ("q-table", "w-learning-full")
+    full = tuple(range(len(comps)))
+    xs, ys, sig = np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)))
+    R = r[None].astype(np.float64)
     updates = 0
     remembered = []  # w-learning-full's steps, replayed once its phase is over
     for t in range(q_steps + phase):
-        xs = [_index(a.senses, comps, env.x) for a in agents]
-        fx = _index(full, comps, env.x) if on_full else 0
+        xs[0] = [_index(a.senses, comps, env.x) for a in agents]
         k = -1
         if t < q_steps:
             action = int(rng.integers(A))
-        else:
-            if method == "w-learning-full":  # uniform random winners, as the paper's §7 collects
-                k = int(rng.integers(len(agents)))
-            elif method == "collective-unhappiness":
-                k = int(np.argmin([w[i][xs[i]] for i in range(len(agents))]))
-            else:
-                k = int(np.argmax([w[i][xs[i]] for i in range(len(agents))]))
-            action = int(np.argmax(q[k][xs[k]]))
+        elif method == "w-learning-full":  # uniform random winners, as the paper's §7 collects
+            k = int(rng.integers(len(agents)))
+            action = int(np.argmax(q[k][xs[0, k]]))
+        else:  # the W methods' winner, by the arbiters' kernel
+            action, k, _ = arbiters.decide(mid, Q, W, 0, lay.q_off, lay.w_off, A, xs, 0, lay.present, 0)
+        fx = _index(full, comps, env.x) if method in ("q-table", "w-learning-full") else 0
         s = env.step(action)
         cont = 0.0 if s.terminated else g
-        updates += 1
-        if method == "q-table":  # one table on the env's reward; the agents play no part
+        if method == "q-table":  # the agents play no part
             fy = _index(full, comps, s.y)
-            table[fx, action] += alpha * (s.env_reward + cont * table[fy].max() - table[fx, action])
+            agent_tables.update(table, 0, fx * A, action, s.env_reward, fy * A, alpha, cont, A)
+            updates += 1
             continue
-        ys = [_index(a.senses, comps, s.y) for a in agents]
-        signals = env.signals(s)
-        if k >= 0 and method == "w-learning-full":
-            remembered.append((fx, k, xs, ys, signals, cont))
+        ys[0] = [_index(a.senses, comps, s.y) for a in agents]
+        sig[0] = env.signals(s)
+        if k >= 0 and method == "w-learning-full":  # its W learns in the replays below; the agents' Q now
+            remembered.append((fx, k, xs[0].copy(), ys[0].copy(), sig[0].copy(), cont))
+            k = -1
             updates += 1 if len(agents) > 1 else 0  # a loser writes its W, in the replays below
-        elif k >= 0:  # W first: it reads Q as it stood when x was seen (as the house robot's loop does)
-            lost = [q[i][xs[i]].max() - (r[i] * signals[i] + cont * q[i][ys[i]].max()) if i != k else 0.0
-                    for i in range(len(agents))]  # fmt: skip
-            if method == "collective-unhappiness":  # the winner's W learns the suffering it caused (§10)
-                w[k][xs[k]] += beta * (sum(lost) - w[k][xs[k]])
-                updates += len(agents) - 1
-            else:
-                for i in range(len(agents)):
-                    if i != k:
-                        w[i][xs[i]] += beta * (lost[i] - w[i][xs[i]])
-                updates += 1 if len(agents) > 1 else 0
-        _learn_agents(q, r, xs, ys, signals, action, cont, alpha)
-    for _ in range(problem.sweeps if remembered else 0):  # w-learning-full: backward over what it saw
-        for fx, k, xs, ys, signals, cont in reversed(remembered):  # with the tables as they ended
-            for i in range(len(agents)):
-                if i != k:
-                    lost = q[i][xs[i]].max() - (r[i] * signals[i] + cont * q[i][ys[i]].max())
-                    w[i][fx] += beta * (lost - w[i][fx])
+        updates += arbiters.learn_step(mid, Q, W, 0, lay.q_off, lay.w_off, A, xs, ys, 0, k, action, R, sig,
+                                       alpha, beta, cont)  # fmt: skip
+    if remembered:  # w-learning-full: backward over what it saw, with the tables as they ended
+        from wlcli.problems import kernels
+
+        FX, KS, XS, YS, SIG, CONT = (np.array(v) for v in zip(*remembered, strict=True))
+        kernels.w_full_replay(Q, lay.q_off, A, W, FX, KS, XS, YS, SIG, CONT, R[0], beta, problem.sweeps)
+    w = list(W) if method == "w-learning-full" else w
     if method == "hierarchical":  # the switch, in nets over the whole observation (§4), learnt as q's
-        nets, steps = _learn_nets(problem, env, rng, init, len(problem.switch), q=q, r=r)
+        nets, steps = _learn_nets(problem, env, rng, init, len(problem.switch), tabs=(lay, Q, W, R, A))
         return Learnt(method, q, w, None, q_steps + steps, updates + 2 * steps, nets)
+    table = None if table is None else table.reshape(problem.states, A)
     return Learnt(method, q, w, table, q_steps + phase, updates)
 
 
-def _learn_agents(q, r, xs, ys, signals, action, cont, alpha) -> None:
-    """Every agent's one-step Q update from its own reward, whoever was obeyed."""
-    for i in range(len(q)):
-        target = r[i] * signals[i] + cont * q[i][ys[i]].max()
-        q[i][xs[i], action] += alpha * (target - q[i][xs[i], action])
+@dataclass(frozen=True)
+class Layout:
+    """Where each agent's tables lie in one flat row, for the arbiters' kernels (`wlcli.selection.arbiters`):
+    agent i's Q_i(x, a) at q_off[i] + x * actions + a, its W_i(x) at w_off[i] + x."""
+
+    q_off: np.ndarray
+    w_off: np.ndarray
+    present: np.ndarray
+
+    @staticmethod
+    def of(problem: Problem, n_actions: int) -> Layout:
+        sizes = problem.subspace_sizes()
+        w_off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        q_off = np.concatenate([[0], np.cumsum(sizes * n_actions)[:-1]]).astype(np.int64)
+        return Layout(q_off, w_off, np.ones(len(sizes), np.bool_))
+
+    @staticmethod
+    def flat(tables: list[np.ndarray]) -> np.ndarray:
+        """The agents' tables as one row [1, total] (copied), `Learnt.q` or `Learnt.w`'s layout."""
+        return np.concatenate([t.ravel() for t in tables])[None, :].copy()
 
 
-def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, q=None, r=None) -> tuple[_Nets, int]:
+def _method_id(method: str) -> int:
+    from wlcli.selection.registry import get_method
+
+    return get_method({"w-learning-full": "w-learning"}.get(method, method)).id if method in ARBITERS else -1
+
+
+ARBITERS = ("wq", "w-learning", "w-learning-full", "negotiated", "collective-happiness", "collective-unhappiness")
+"""The methods whose choice and W learning are the arbiters' kernels' (`wlcli.selection.arbiters`)."""
+
+
+def _views(flat: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, n_actions: int) -> list[np.ndarray]:
+    """Each agent's table [states_i, actions] (W's: [states_i], n_actions 1) as a view of the flat row."""
+    shape = (lambda n: (n, n_actions)) if n_actions > 1 else (lambda n: (n,))
+    return [flat[0, o : o + n * n_actions].reshape(shape(n)) for o, n in zip(offsets, sizes, strict=True)]
+
+
+def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, tabs=None) -> tuple[_Nets, int]:
     """Nets over the whole observation from the env's own reward, as the paper's §3.2 has them learn:
     full_steps of acting in trials of trial_steps (epsilon-greedy on the nets), each trial
     remembered and replayed backward `sweeps` times, every target from the nets as they stand (Lin's
     backward replay). `q`'s nets have an output per action; hierarchical's switch (given the agents'
     tables `q` and strengths `r`) an output per agent: the obeyed agent's best action is taken, and
-    every agent keeps learning its table from what happens (§4). Returns (nets, steps)."""
+    every agent keeps learning its table from what happens (§4); `tabs` is the agents' (Layout, Q, W,
+    strengths, actions), their tables as the arbiters' kernels hold them. Returns (nets, steps)."""
     comps, g, lr, agents = tuple(problem.components), problem.gamma, problem.net_lr, problem.agents
     nets = _Nets(comps, outputs, problem.net_hidden, init)
+    if tabs is not None:
+        lay, Q, W, R, A = tabs
+        xs, ys, sig = (np.zeros((1, len(agents)), dt) for dt in (np.int64, np.int64, np.float64))
     steps, done = problem.full, 0
     while done < steps:
         memory = []
         for _ in range(min(problem.trial_steps, steps - done)):
             x = env.x
             o = int(rng.integers(outputs)) if rng.random() < problem.epsilon else int(np.argmax(nets.values(x)))
-            if q is None:
+            if tabs is None:
                 action = o
             else:
-                xs = [_index(a.senses, comps, x) for a in agents]
+                xs[0] = [_index(a.senses, comps, x) for a in agents]
                 k = problem.switch[o]
-                action = int(np.argmax(q[k][xs[k]]))
+                action, _ = agent_tables.best(Q, 0, lay.q_off[k] + xs[0, k] * A, A)
             s = env.step(action)
             cont = 0.0 if s.terminated else g
-            if q is not None:
-                ys = [_index(a.senses, comps, s.y) for a in agents]
-                signals = env.signals(s)
-                _learn_agents(q, r, xs, ys, signals, action, cont, problem.alpha)
+            if tabs is not None:  # every agent learns its table, whoever was obeyed
+                ys[0] = [_index(a.senses, comps, s.y) for a in agents]
+                sig[0] = env.signals(s)
+                arbiters.learn_step(-1, Q, W, 0, lay.q_off, lay.w_off, A, xs, ys, 0, -1, action, R, sig,
+                                    problem.alpha, problem.beta, cont)  # fmt: skip
             memory.append((x, o, s.env_reward, s.y, cont))
         done += len(memory)
         if not nets.replay(memory, problem.sweeps, lr):
@@ -641,60 +672,60 @@ def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, q=None, r=
 
 def choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random.Generator, n_actions: int):
     """(action, the obeyed agent's index or -1) of the learnt method in components x; nothing learns."""
-    action, k, _rounds = _choose(problem, learnt, x, rng, n_actions)
+    action, k, _rounds = _Chooser(problem, learnt, n_actions)(x, rng)
     return action, k
 
 
-def _choose(problem: Problem, learnt: Learnt, x: tuple[int, ...], rng: np.random.Generator, n_actions: int):
-    """(action, obeyed agent or -1, the competition's rounds: negotiated's, else 0)."""
-    comps, agents, q, m = tuple(problem.components), problem.agents, learnt.q, learnt.method
-    if m == "random":
-        return int(rng.integers(n_actions)), -1, 0
-    if m == "program":
-        args = (tuple(x), rng) if learnt.program_rng else (tuple(x),)
-        action = _call(problem.name, "its program", problem.program, *args)
-        if not isinstance(action, int | np.integer) or not 0 <= action < n_actions:
-            raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{n_actions - 1}")
-        return int(action), -1, 0
-    full = tuple(range(len(comps)))
-    if m == "q-table":
-        return int(np.argmax(learnt.table[_index(full, comps, x)])), -1, 0
-    if m == "q":
-        return int(np.argmax(learnt.nets.values(x))), -1, 0
-    xs = [_index(a.senses, comps, x) for a in agents]
-    rows = [q[i][xs[i]] for i in range(len(agents))]
-    rounds = 0
-    if m == "collective-happiness":
-        return int(np.argmax(np.sum(rows, axis=0))), -1, 0
-    if m == "agent-hierarchy":
-        k = _call(problem.name, "its hierarchy", problem.hierarchy, tuple(x))
-        if not isinstance(k, int | np.integer) or not 0 <= k < len(agents):
-            raise ProblemError(
-                f"problem {problem.name}: its hierarchy chose agent {k}; allowed are 0-{len(agents) - 1}"
-            )
-    elif m == "hierarchical":
-        k = problem.switch[int(np.argmax(learnt.nets.values(x)))]
-    elif m == "wq":
-        k = int(np.argmax([row.max() for row in rows]))
-    elif m == "w-learning":
-        k = int(np.argmax([learnt.w[i][xs[i]] for i in range(len(agents))]))
-    elif m == "w-learning-full":
-        fx = _index(full, comps, x)
-        k = int(np.argmax([learnt.w[i][fx] for i in range(len(agents))]))
-    elif m == "collective-unhappiness":
-        k = int(np.argmin([learnt.w[i][xs[i]] for i in range(len(agents))]))
-    else:  # negotiated: the instant competition of §8, from a random leader
-        k, w_k = int(rng.integers(len(agents))), 0.0
-        while True:
-            rounds += 1
-            a_k = int(np.argmax(rows[k]))
-            bids = [rows[i].max() - rows[i][a_k] if i != k else -np.inf for i in range(len(agents))]
-            top = int(np.argmax(bids))
-            if bids[top] > w_k:
-                k, w_k = top, bids[top]
-            else:
-                break
-    return int(np.argmax(rows[k])), int(k), rounds
+class _Chooser:
+    """The learnt method's choice in components x, step after step: (action, obeyed agent or -1, the
+    competition's rounds: negotiated's, else 0). The arbiters choose by their kernels
+    (`wlcli.selection.arbiters.decide`) over the agents' tables as one row each."""
+
+    def __init__(self, problem: Problem, learnt: Learnt, n_actions: int) -> None:
+        self.problem, self.learnt, self.A, m = problem, learnt, n_actions, learnt.method
+        self.comps, n = tuple(problem.components), len(problem.agents)
+        self.full = tuple(range(len(self.comps)))
+        self.xs = np.zeros((1, n), np.int64)
+        if m in ARBITERS and m != "w-learning-full":
+            self.lay, self.mid = Layout.of(problem, n_actions), _method_id(m)
+            self.Q = Layout.flat(learnt.q)
+            self.W = Layout.flat(learnt.w) if m in ("w-learning", "collective-unhappiness") else np.zeros((1, 1))
+
+    def __call__(self, x: tuple[int, ...], rng: np.random.Generator):
+        problem, learnt, m, A = self.problem, self.learnt, self.learnt.method, self.A
+        agents, comps, q = problem.agents, self.comps, learnt.q
+        if m == "random":
+            return int(rng.integers(A)), -1, 0
+        if m == "program":
+            args = (tuple(x), rng) if learnt.program_rng else (tuple(x),)
+            action = _call(problem.name, "its program", problem.program, *args)
+            if not isinstance(action, int | np.integer) or not 0 <= action < A:
+                raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{A - 1}")
+            return int(action), -1, 0
+        if m == "q-table":
+            return int(np.argmax(learnt.table[_index(self.full, comps, x)])), -1, 0
+        if m == "q":
+            return int(np.argmax(learnt.nets.values(x))), -1, 0
+        xs = self.xs
+        xs[0] = [_index(a.senses, comps, x) for a in agents]
+        if m in ARBITERS and m != "w-learning-full":  # negotiated's first leader from the evaluation's stream
+            leader = int(rng.integers(len(agents))) if m == "negotiated" else 0
+            lay = self.lay
+            action, k, rounds = arbiters.decide(self.mid, self.Q, self.W, 0, lay.q_off, lay.w_off, A, xs, 0,
+                                                lay.present, leader)  # fmt: skip
+            return int(action), int(k), int(rounds) if m == "negotiated" else 0
+        if m == "agent-hierarchy":
+            k = _call(problem.name, "its hierarchy", problem.hierarchy, tuple(x))
+            if not isinstance(k, int | np.integer) or not 0 <= k < len(agents):
+                raise ProblemError(
+                    f"problem {problem.name}: its hierarchy chose agent {k}; allowed are 0-{len(agents) - 1}"
+                )
+        elif m == "hierarchical":
+            k = problem.switch[int(np.argmax(learnt.nets.values(x)))]
+        else:  # w-learning-full: the highest W_i over the whole observation
+            fx = _index(self.full, comps, x)
+            k = int(np.argmax([learnt.w[i][fx] for i in range(len(agents))]))
+        return int(np.argmax(q[k][xs[0, k]])), int(k), 0
 
 
 def learning_bytes(problem: Problem, method: str, n_actions: int) -> int:
@@ -753,11 +784,12 @@ def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 10
     env = _Env(problem, episode_seeds[0])
     rng = np.random.default_rng(act_seq)
     returns, wins, steps, rounds = [], np.zeros(len(problem.agents)), 0, 0
+    chooser = _Chooser(problem, learnt, env.n_actions)
     for e in range(episodes):
         env.reset(episode_seeds[e])
         total = 0.0
         for _t in range(max_steps):
-            action, k, n = _choose(problem, learnt, env.x, rng, env.n_actions)
+            action, k, n = chooser(env.x, rng)
             rounds += n
             if k >= 0:
                 wins[k] += 1
