@@ -13,26 +13,39 @@ cell, the ant is caught: -10, the food it carried is lost, and it is back on the
 It senses (the observation, 5 components): the nearest food within Chebyshev distance 5 (its
 direction 0-7, 8 on it, 9 none), whether it carries, the nest's direction (0-7, 8 on it; always
 known), the predator within distance 4 (0-7, 8, 9 none), and whether the predator is within 2.
+
+The rules run compiled (`ant_kernels.py`, issue 36), on a state array that compiled loops can step
+too; this env is their Gymnasium face, drawing from `self.np_random` as before, number for number.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import gymnasium as gym
 import numpy as np
 
+from wlcli.problems import ant_kernels as kernels
+from wlcli.problems.ant_kernels import (  # noqa: F401  (the rules' numbers, here for the problem's users)
+    CARRYING,
+    CAUGHT,
+    CHASE,
+    COMPONENTS,
+    DELIVERY,
+    FOOD_DIR,
+    FOOD_SIGHT,
+    MOVES,
+    N_FOOD,
+    NEAR,
+    NEST,
+    NEST_DIR,
+    PREDATOR_DIR,
+    PREDATOR_NEAR,
+    PREDATOR_SIGHT,
+    SIZE,
+)
+from wlcli.problems.ant_kernels import compass_direction as _direction  # noqa: F401  (the table's arithmetic)
 from wlcli.problems.core import Agent, Problem
-
-SIZE = 12
-NEST = (6, 6)
-N_FOOD = 3
-FOOD_SIGHT = 5
-PREDATOR_SIGHT = 4
-NEAR = 2
-CHASE = 0.7
-DELIVERY, CAUGHT = 1.0, -10.0
-MOVES = ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1), (0, 0))  # N, NE, ..., stay
-FOOD_DIR, CARRYING, NEST_DIR, PREDATOR_DIR, PREDATOR_NEAR = range(5)
-COMPONENTS = (10, 2, 9, 10, 2)
 
 
 def offset(a, b) -> tuple[int, int]:
@@ -40,29 +53,61 @@ def offset(a, b) -> tuple[int, int]:
     return ((b[0] - a[0] + SIZE // 2) % SIZE - SIZE // 2, (b[1] - a[1] + SIZE // 2) % SIZE - SIZE // 2)
 
 
-def _direction(d: tuple[int, int]) -> int:
-    if d == (0, 0):
-        return 8
-    cos = [(d[0] * m[0] + d[1] * m[1]) / (np.hypot(*d) * np.hypot(*m)) for m in MOVES[:8]]
-    return int(np.argmax(cos))
-
-
 _HALF = SIZE // 2
-_DIRECTIONS = [[_direction((dr, dc)) for dc in range(-_HALF, _HALF)] for dr in range(-_HALF, _HALF)]
-"""Every torus offset's direction, worked out once (the same arithmetic, looked up per step)."""
 
 
 def direction(d: tuple[int, int]) -> int:
     """0-7 the compass direction nearest an offset's (45° sectors, N first, rows grow south), 8 on the cell."""
-    return _DIRECTIONS[d[0] + _HALF][d[1] + _HALF]
+    return int(kernels.DIRECTIONS[d[0] + _HALF, d[1] + _HALF])
 
 
 def chebyshev(d) -> int:
     return max(abs(d[0]), abs(d[1]))
 
 
+def _cell(value, what: str) -> int:
+    """A (row, col) pair as the kernels' cell number, checked."""
+    r, c = (int(v) for v in value)
+    if not (0 <= r < SIZE and 0 <= c < SIZE):
+        raise ValueError(f"{what} {tuple(value)!r}: allowed are (row, col) with both in 0-{SIZE - 1}")
+    return r * SIZE + c
+
+
+def _pair(cell) -> tuple[int, int]:
+    return int(cell) // SIZE, int(cell) % SIZE
+
+
+class _Food(Sequence):
+    """The food cells of a world, read and written in place in its state array (`env.food[0] = (0, 5)`)."""
+
+    def __init__(self, state: np.ndarray) -> None:
+        self._state = state
+
+    def __len__(self) -> int:
+        return N_FOOD
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(N_FOOD)[i]]
+        return _pair(self._state[kernels.FOOD + range(N_FOOD)[i]])
+
+    def __setitem__(self, i: int, cell) -> None:
+        self._state[kernels.FOOD + range(N_FOOD)[i]] = _cell(cell, "food")
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        return repr(list(self))
+
+
 class AntWorldEnv(gym.Env):
-    """Ant World as a Gymnasium env (`wl/AntWorld-v0`): Discrete(9) actions, MultiDiscrete observations."""
+    """Ant World as a Gymnasium env (`wl/AntWorld-v0`): Discrete(9) actions, MultiDiscrete observations.
+
+    The rules run compiled (`ant_kernels`) on the world's state array and `self.np_random`; `ant`,
+    `predator` ((row, col)), `carrying` and `food` (3 cells, written in place) read and set it."""
 
     metadata = {"render_modes": ["ansi"]}
 
@@ -71,71 +116,68 @@ class AntWorldEnv(gym.Env):
         self.action_space = gym.spaces.Discrete(9)
         self.observation_space = gym.spaces.MultiDiscrete(COMPONENTS)
         self.render_mode = render_mode
+        self._state = kernels.new_state()
 
     # -- state ---------------------------------------------------------------------------------
-    def _free_cell(self) -> tuple[int, int]:
-        while True:
-            cell = (int(self.np_random.integers(SIZE)), int(self.np_random.integers(SIZE)))
-            if cell != NEST and cell not in self.food and cell != self.ant and cell != self.predator:
-                return cell
+    @property
+    def ant(self) -> tuple[int, int]:
+        return _pair(self._state[kernels.ANT])
+
+    @ant.setter
+    def ant(self, value) -> None:
+        self._state[kernels.ANT] = _cell(value, "ant")
+
+    @property
+    def predator(self) -> tuple[int, int]:
+        return _pair(self._state[kernels.PREDATOR])
+
+    @predator.setter
+    def predator(self, value) -> None:
+        self._state[kernels.PREDATOR] = _cell(value, "predator")
+
+    @property
+    def carrying(self) -> bool:
+        return bool(self._state[kernels.CARRY])
+
+    @carrying.setter
+    def carrying(self, value) -> None:
+        self._state[kernels.CARRY] = int(bool(value))
+
+    @property
+    def food(self) -> _Food:
+        return _Food(self._state)
+
+    @food.setter
+    def food(self, cells) -> None:
+        cells = [_cell(c, "food") for c in cells]
+        if len(cells) != N_FOOD:
+            raise ValueError(f"food: {len(cells)} cells given, allowed is exactly {N_FOOD}")
+        self._state[kernels.FOOD : kernels.FOOD + N_FOOD] = cells
 
     def observe(self) -> np.ndarray:
-        seen = [offset(self.ant, f) for f in self.food if chebyshev(offset(self.ant, f)) <= FOOD_SIGHT]
-        food = direction(min(seen, key=lambda d: (d[0] ** 2 + d[1] ** 2, d))) if seen else 9
-        p = offset(self.ant, self.predator)
-        pred = direction(p) if chebyshev(p) <= PREDATOR_SIGHT else 9
-        return np.array([food, int(self.carrying), direction(offset(self.ant, NEST)), pred, int(chebyshev(p) <= NEAR)])
+        obs = np.empty(kernels.N_COMPONENTS, np.int64)
+        kernels.observe(self._state, obs)
+        return obs
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        self.ant, self.carrying, self.food, self.predator = NEST, False, [], NEST
-        for _ in range(N_FOOD):  # one by one, so that no two pieces share a cell
-            self.food.append(self._free_cell())
-        while chebyshev(offset(self.ant, self.predator)) < PREDATOR_SIGHT or self.predator in self.food:
-            self.predator = (int(self.np_random.integers(SIZE)), int(self.np_random.integers(SIZE)))
+        kernels.reset(self._state, self.np_random)
         return self.observe(), {}
 
     def step(self, action):
         if not 0 <= int(action) < 9:
             raise ValueError(f"action {action!r}: allowed are 0-8")
-        g = self.np_random
-        events = {"picked_up": False, "delivered": False, "caught": False}
-        dr, dc = MOVES[int(action)]
-        self.ant = ((self.ant[0] + dr) % SIZE, (self.ant[1] + dc) % SIZE)
-        reward = 0.0
-        if not self.carrying and self.ant in self.food:
-            self.food.remove(self.ant)
-            self.carrying = True
-            events["picked_up"] = True
-            self.food.append(self._free_cell())
-        if self.carrying and self.ant == NEST:
-            self.carrying = False
-            events["delivered"] = True
-            reward += DELIVERY
-        if self.predator != self.ant:  # an ant that walked onto the predator is caught below
-            if g.random() < self.chase:
-                d = offset(self.predator, self.ant)
-                step = (int(np.sign(d[0])), int(np.sign(d[1])))
-            else:
-                step = MOVES[int(g.integers(9))]
-            self.predator = ((self.predator[0] + step[0]) % SIZE, (self.predator[1] + step[1]) % SIZE)
-        if self.predator == self.ant:
-            events["caught"] = True
-            reward += CAUGHT
-            self.carrying = False
-            self.ant = NEST
-            if self.predator == NEST:  # it does not wait on the nest
-                self.predator = self._free_cell()
-        return self.observe(), reward, False, False, events
+        reward, picked_up, delivered, caught = kernels.step(self._state, self.np_random, int(action), float(self.chase))
+        return self.observe(), reward, False, False, {"picked_up": picked_up, "delivered": delivered, "caught": caught}
 
     def render(self):
-        rows = []
+        food, rows = set(self.food), []
         for r in range(SIZE):
             row = ""
             for c in range(SIZE):
                 cell = (r, c)
                 row += ("A" if cell == self.ant else "X" if cell == self.predator else "N" if cell == NEST
-                        else "o" if cell in self.food else ".")  # fmt: skip
+                        else "o" if cell in food else ".")  # fmt: skip
             rows.append(row)
         return "\n".join(rows)
 
