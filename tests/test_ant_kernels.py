@@ -6,7 +6,6 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from numba import njit
 
 from wlcli.problems import ant_kernels as kernels
 from wlcli.problems.ant import (
@@ -109,34 +108,36 @@ class ReferenceAntWorld(gym.Env):
         return "\n".join(rows)
 
 
-# --- numba's Generator draws numpy's stream ------------------------------------------------------
-@njit
-def _draws(g, kinds, out):
-    for i in range(kinds.size):
-        if kinds[i] == 0:
-            out[i] = g.integers(0, SIZE)
-        elif kinds[i] == 1:
-            out[i] = g.random()
-        else:
-            out[i] = g.integers(0, 9)
-
-
-def test_numbas_generator_draws_numpys_numbers_and_moves_the_same_state():
-    kinds = np.random.default_rng(0).integers(3, size=5000)  # the env's three draws, in any order
-    for seed in range(5):
-        ours, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
-        got = np.empty(kinds.size)
-        _draws(ours, kinds, got)
-        want = [theirs.integers(SIZE) if k == 0 else theirs.random() if k == 1 else theirs.integers(9) for k in kinds]
-        assert got.tolist() == want
-        assert ours.bit_generator.state == theirs.bit_generator.state  # the Python side goes on from there
-        assert ours.random() == theirs.random()
+# --- numpy's draws on an array ------------------------------------------------------------------
+def test_the_array_draws_numpys_numbers_and_hands_back_its_state():
+    bounds = (SIZE, 9, 1, 2, 3_000_000_000, 2**32 - 1)  # the env's, and ones that reject often
+    for seed in range(6):
+        plan = np.random.default_rng(100 + seed).integers(len(bounds) + 2, size=3000)
+        g = np.random.default_rng(seed)
+        rng = kernels.new_rng(seed)
+        for k in plan:
+            if k == len(bounds):
+                assert kernels.random(rng) == g.random()
+            elif k == len(bounds) + 1:
+                assert kernels.next_uint64(rng) == g.bit_generator.random_raw()
+            else:
+                assert kernels.integers(rng, bounds[k]) == g.integers(bounds[k])
+        assert kernels.rng_from(g).tolist() == rng.tolist()
+        back = np.random.default_rng()
+        kernels.rng_into(rng, back)  # mid-way, a 32-bit half waiting or not
+        assert (
+            back.bit_generator.state == g.bit_generator.state
+            and back.integers(9, size=9).tolist() == g.integers(9, size=9).tolist()
+        )
+    with pytest.raises(ValueError, match="PCG64"):
+        kernels.rng_from(np.random.Generator(np.random.MT19937(0)))
 
 
 # --- the env against the reference ---------------------------------------------------------------
-def _same_world(env: AntWorldEnv, ref: ReferenceAntWorld) -> None:
+def _same_world(env: AntWorldEnv, ref: ReferenceAntWorld, rng: bool = True) -> None:
     assert (env.ant, env.carrying, list(env.food), env.predator) == (ref.ant, ref.carrying, ref.food, ref.predator)
-    assert env.np_random.bit_generator.state == ref.np_random.bit_generator.state
+    if rng:  # reading np_random hands the Generator out (copied back, and in again at the next step)
+        assert env.np_random.bit_generator.state == ref.np_random.bit_generator.state
 
 
 def test_the_compiled_env_is_the_python_one_step_for_step():
@@ -149,7 +150,7 @@ def test_the_compiled_env_is_the_python_one_step_for_step():
         assert obs.dtype == want.dtype and obs.tolist() == want.tolist()
         _same_world(env, ref)
         acting = np.random.default_rng(1000 + seed)
-        for _t in range(400):
+        for t in range(400):
             # half the time the strict hierarchy (it delivers), else a random action (it gets caught)
             a = program(tuple(obs)) if acting.random() < 0.5 else int(acting.integers(9))
             before = ref.ant
@@ -157,12 +158,12 @@ def test_the_compiled_env_is_the_python_one_step_for_step():
             want, want_reward, *_, want_info = ref.step(a)
             assert (obs.tolist(), reward, term, trunc, info) == (want.tolist(), want_reward, False, False, want_info)
             assert type(reward) is float and all(type(v) is bool for v in info.values())
-            _same_world(env, ref)
+            _same_world(env, ref, rng=t % 50 == 0)
             for k in ("picked_up", "delivered", "caught"):
                 seen[k] += info[k]
             landed = ((before[0] + MOVES[a][0]) % SIZE, (before[1] + MOVES[a][1]) % SIZE)
             seen["moved_off_the_nest"] += info["caught"] and landed == NEST  # caught on the nest: moved off
-            if _t % 200 == 0:
+            if t % 200 == 0:
                 assert env.render() == ref.render()
     assert min(seen.values()) >= 5, seen  # every rule ran (a piece of food is drawn at each pick-up)
 

@@ -106,8 +106,11 @@ class _Food(Sequence):
 class AntWorldEnv(gym.Env):
     """Ant World as a Gymnasium env (`wl/AntWorld-v0`): Discrete(9) actions, MultiDiscrete observations.
 
-    The rules run compiled (`ant_kernels`) on the world's state array and `self.np_random`; `ant`,
-    `predator` ((row, col)), `carrying` and `food` (3 cells, written in place) read and set it."""
+    The rules run compiled (`ant_kernels`) on the world's state array; `ant`, `predator` ((row,
+    col)), `carrying` and `food` (3 cells, written in place) read and set it. They draw from a copy
+    of `np_random`'s state, copied in when the Generator is new or was handed out, and back when
+    `np_random` is read and after every reset: reading `np_random` gives the Generator as the
+    Python env left it (only the private `_np_random` lags behind between resets)."""
 
     metadata = {"render_modes": ["ansi"]}
 
@@ -117,6 +120,29 @@ class AntWorldEnv(gym.Env):
         self.observation_space = gym.spaces.MultiDiscrete(COMPONENTS)
         self.render_mode = render_mode
         self._state = kernels.new_state()
+        self._rng = np.empty(kernels.RNG_SIZE, np.uint64)
+        self._rng_of: np.random.Generator | None = None  # the Generator _rng is ahead of, if any
+
+    # -- randomness ----------------------------------------------------------------------------
+    @property
+    def np_random(self) -> np.random.Generator:
+        if self._rng_of is not None:
+            kernels.rng_into(self._rng, self._rng_of)
+            self._rng_of = None  # it may draw now: copied in again at the next step
+        return gym.Env.np_random.fget(self)
+
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        gym.Env.np_random.fset(self, value)
+        self._rng_of = None
+
+    def _draws(self) -> np.ndarray:
+        """The random state the kernels draw from, copied from the Generator if it was not already."""
+        g = self._np_random if self._np_random is not None else gym.Env.np_random.fget(self)
+        if self._rng_of is not g:
+            kernels.rng_from(g, self._rng)
+            self._rng_of = g
+        return self._rng
 
     # -- state ---------------------------------------------------------------------------------
     @property
@@ -161,13 +187,14 @@ class AntWorldEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        kernels.reset(self._state, self.np_random)
+        kernels.reset(self._state, self._draws())
+        kernels.rng_into(self._rng, self._rng_of)  # the Generator in step again (env checkers read it)
         return self.observe(), {}
 
     def step(self, action):
         if not 0 <= int(action) < 9:
             raise ValueError(f"action {action!r}: allowed are 0-8")
-        reward, picked_up, delivered, caught = kernels.step(self._state, self.np_random, int(action), float(self.chase))
+        reward, picked_up, delivered, caught = kernels.step(self._state, self._draws(), int(action), float(self.chase))
         return self.observe(), reward, False, False, {"picked_up": picked_up, "delivered": delivered, "caught": caught}
 
     def render(self):

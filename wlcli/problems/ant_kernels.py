@@ -3,15 +3,16 @@ functions that other compiled code can call in its own loop (docs/antworld.md; `
 is the Gymnasium env over them).
 
 A world is `state`, an int64 array of `STATE_SIZE`: the ant's cell, whether it carries (0/1), the 3
-food cells in order, the predator's cell; a cell is row * SIZE + col. Its randomness is a numpy
-Generator passed in (Gymnasium's `env.np_random`): numba's Generator methods run NumPy's own
-algorithms on the Generator's bit generator, so `g.integers(0, n)` and `g.random()` here draw the
-very numbers `g.integers(n)` and `g.random()` draw in Python and move the same state
-(tests/test_ant_kernels.py checks the stream and the env against the Python reference, bit for bit).
+food cells in order, the predator's cell; a cell is row * SIZE + col. Its randomness is `rng`, a
+uint64 array of `RNG_SIZE`: numpy's PCG64 state, drawn from as numpy's Generator draws
+(`integers(rng, n)` is `g.integers(n)`, `random(rng)` is `g.random()`), so that the env, which
+copies `env.np_random` in and out (`rng_from`, `rng_into`), draws Gymnasium's numbers as before
+(tests/test_ant_kernels.py checks the draws and the env against the Python reference, bit for bit).
+A compiled loop over many worlds holds them as rows of two 2-d arrays.
 
-    state = new_state(); obs = np.empty(N_COMPONENTS, np.int64)
-    reset(state, g); observe(state, obs)
-    reward, picked_up, delivered, caught = step(state, g, action, CHASE)
+    state, rng = new_state(), new_rng(seed); obs = np.empty(N_COMPONENTS, np.int64)
+    reset(state, rng); observe(state, obs)
+    reward, picked_up, delivered, caught = step(state, rng, action, CHASE)
 """
 
 from __future__ import annotations
@@ -55,6 +56,108 @@ DIRECTIONS = np.array(
 _MOVES = np.array(MOVES, np.int64)
 
 
+# --- numpy's PCG64 and the two draws Ant World makes, on a plain uint64 array ---------------------
+# numba can take a numpy Generator as an argument and draws numpy's numbers from it, but unboxing one
+# costs about 20 microseconds a call (ctypes casts), more than a Python step of Ant World; and a
+# Generator is no array, so a compiled loop cannot hold one per world. So a world's randomness is
+# PCG64's state copied into an array (`rng_from`), stepped here as numpy's C code steps it
+# (pcg64.h: the 128-bit LCG, the XSL-RR output, the buffered 32-bit half) and copied back
+# (`rng_into`): the same numbers as `Generator.integers(n)` (Lemire's rejection on 32 bits) and
+# `Generator.random()` (53 bits), and the same state after them.
+RNG_SIZE = 6
+"""A world's random state: the PCG64 state (high, low 64 bits), its increment (high, low), whether a
+32-bit half is waiting, and that half."""
+_ST_HI, _ST_LO, _INC_HI, _INC_LO, _HAS32, _HALF32 = range(RNG_SIZE)
+_MULT_HI, _MULT_LO = np.uint64(2549297995355413924), np.uint64(4865540595714422341)
+_U32, _U64_0, _U64_1 = np.uint64(0xFFFFFFFF), np.uint64(0), np.uint64(1)
+_S11, _S32, _S58, _S63, _S64 = (np.uint64(k) for k in (11, 32, 58, 63, 64))
+_TO_DOUBLE = 1.0 / 9007199254740992.0
+_M64 = (1 << 64) - 1
+
+
+def rng_from(g: np.random.Generator, rng: np.ndarray | None = None) -> np.ndarray:
+    """A PCG64 Generator's state as a world's random state (into `rng` if given)."""
+    s = g.bit_generator.state
+    if s["bit_generator"] != "PCG64":
+        raise ValueError(f"a {s['bit_generator']} generator: allowed is PCG64 (numpy's default_rng)")
+    rng = np.empty(RNG_SIZE, np.uint64) if rng is None else rng
+    st, inc = s["state"]["state"], s["state"]["inc"]
+    rng[:] = (st >> 64, st & _M64, inc >> 64, inc & _M64, s["has_uint32"], s["uinteger"])
+    return rng
+
+
+def rng_into(rng: np.ndarray, g: np.random.Generator) -> None:
+    """Set a PCG64 Generator to a world's random state (it goes on drawing where the world stopped)."""
+    r = [int(v) for v in rng]
+    g.bit_generator.state = {
+        "bit_generator": "PCG64",
+        "state": {"state": (r[_ST_HI] << 64) | r[_ST_LO], "inc": (r[_INC_HI] << 64) | r[_INC_LO]},
+        "has_uint32": r[_HAS32],
+        "uinteger": r[_HALF32],
+    }
+
+
+def new_rng(seed) -> np.ndarray:
+    """The random state of `np.random.default_rng(seed)`."""
+    return rng_from(np.random.default_rng(seed))
+
+
+@njit(cache=True)
+def _mulhi(a, b):
+    """The high 64 bits of the 128-bit product of two uint64."""
+    a_lo, a_hi, b_lo, b_hi = a & _U32, a >> _S32, b & _U32, b >> _S32
+    lo_lo, hi_lo, lo_hi = a_lo * b_lo, a_hi * b_lo, a_lo * b_hi
+    cross = (lo_lo >> _S32) + (hi_lo & _U32) + lo_hi
+    return a_hi * b_hi + (hi_lo >> _S32) + (cross >> _S32)
+
+
+@njit(cache=True)
+def next_uint64(rng):
+    """PCG64's next 64 bits: state = state * MULT + inc (mod 2**128), then XSL-RR of the new state."""
+    hi, lo = rng[_ST_HI], rng[_ST_LO]
+    new_hi = _mulhi(lo, _MULT_LO) + hi * _MULT_LO + lo * _MULT_HI
+    new_lo = lo * _MULT_LO
+    lo = new_lo + rng[_INC_LO]
+    hi = new_hi + rng[_INC_HI] + (_U64_1 if lo < new_lo else _U64_0)
+    rng[_ST_HI], rng[_ST_LO] = hi, lo
+    x, rot = hi ^ lo, hi >> _S58
+    return (x >> rot) | (x << ((_S64 - rot) & _S63))
+
+
+@njit(cache=True)
+def next_uint32(rng):
+    """numpy's 32-bit draw: the high half of a 64-bit draw is kept for the next one."""
+    if rng[_HAS32] != _U64_0:
+        rng[_HAS32] = _U64_0
+        return rng[_HALF32]
+    x = next_uint64(rng)
+    rng[_HAS32], rng[_HALF32] = _U64_1, x >> _S32
+    return x & _U32
+
+
+@njit(cache=True)
+def random(rng):
+    """`Generator.random()`: 53 random bits as a float in [0, 1)."""
+    return np.float64(next_uint64(rng) >> _S11) * _TO_DOUBLE
+
+
+@njit(cache=True)
+def integers(rng, n):
+    """`Generator.integers(n)` for 1 <= n < 2**32: Lemire's multiply-shift with rejection on 32 bits."""
+    if n == 1:
+        return 0
+    excl = np.uint64(n)
+    m = next_uint32(rng) * excl
+    leftover = m & _U32
+    if leftover < excl:
+        threshold = (_U32 - (excl - _U64_1)) % excl
+        while leftover < threshold:
+            m = next_uint32(rng) * excl
+            leftover = m & _U32
+    return np.int64(m >> _S32)
+
+
+# --- the world -------------------------------------------------------------------------------------
 def new_state() -> np.ndarray:
     """An empty world's state array (`reset` fills it)."""
     return np.zeros(STATE_SIZE, np.int64)
@@ -77,12 +180,12 @@ def _moved(cell, dr, dc):
 
 
 @njit(cache=True)
-def _free_cell(state, g, n_food):
+def _free_cell(state, rng, n_food):
     """A random cell, row drawn first then column, drawn again while it is the nest, one of the
     first `n_food` food cells, the ant's or the predator's."""
     while True:
-        cell = g.integers(0, SIZE) * SIZE
-        cell += g.integers(0, SIZE)
+        cell = integers(rng, SIZE) * SIZE
+        cell += integers(rng, SIZE)
         if cell == NEST_CELL or cell == state[ANT] or cell == state[PREDATOR]:
             continue
         taken = False
@@ -94,14 +197,14 @@ def _free_cell(state, g, n_food):
 
 
 @njit(cache=True)
-def reset(state, g):
+def reset(state, rng):
     """A fresh world: the ant on the nest carrying nothing, the food placed one piece at a time on free
     cells, then the predator drawn until it is at least PREDATOR_SIGHT from the ant and off the food."""
     state[ANT] = NEST_CELL
     state[CARRY] = 0
     state[PREDATOR] = NEST_CELL
     for i in range(N_FOOD):
-        state[FOOD + i] = _free_cell(state, g, i)
+        state[FOOD + i] = _free_cell(state, rng, i)
     while True:
         p = state[PREDATOR]
         a = state[ANT]
@@ -112,12 +215,12 @@ def reset(state, g):
                 on_food = True
         if far and not on_food:
             return
-        row = g.integers(0, SIZE)
-        state[PREDATOR] = row * SIZE + g.integers(0, SIZE)
+        row = integers(rng, SIZE)
+        state[PREDATOR] = row * SIZE + integers(rng, SIZE)
 
 
 @njit(cache=True)
-def step(state, g, action, chase):
+def step(state, rng, action, chase):
     """The ant takes `action` (0-8, unchecked here); returns (reward, picked_up, delivered, caught).
 
     It moves; onto food while empty-handed it picks it up (the piece leaves the list, a new one is
@@ -136,7 +239,7 @@ def step(state, g, action, chase):
                     state[FOOD + j] = state[FOOD + j + 1]
                 state[CARRY] = 1
                 picked_up = True
-                state[FOOD + N_FOOD - 1] = _free_cell(state, g, N_FOOD - 1)
+                state[FOOD + N_FOOD - 1] = _free_cell(state, rng, N_FOOD - 1)
                 break
     if state[CARRY] == 1 and ant == NEST_CELL:
         state[CARRY] = 0
@@ -144,11 +247,11 @@ def step(state, g, action, chase):
         reward += DELIVERY
     p = state[PREDATOR]
     if p != ant:
-        if g.random() < chase:
+        if random(rng) < chase:
             dr = np.sign(_wrap(ant // SIZE - p // SIZE))
             dc = np.sign(_wrap(ant % SIZE - p % SIZE))
         else:
-            move = g.integers(0, 9)
+            move = integers(rng, 9)
             dr, dc = _MOVES[move, 0], _MOVES[move, 1]
         p = _moved(p, dr, dc)
         state[PREDATOR] = p
@@ -158,7 +261,7 @@ def step(state, g, action, chase):
         state[CARRY] = 0
         state[ANT] = NEST_CELL
         if p == NEST_CELL:
-            state[PREDATOR] = _free_cell(state, g, N_FOOD)
+            state[PREDATOR] = _free_cell(state, rng, N_FOOD)
     return reward, picked_up, delivered, caught
 
 
@@ -189,15 +292,15 @@ def observe(state, obs):
 
 
 @njit(cache=True)
-def _run_random(state, g, actions, n_steps, episode_steps, chase):
+def _run_random(state, rng, actions, n_steps, episode_steps, chase):
     obs = np.empty(N_COMPONENTS, np.int64)
     totals = np.zeros(4)  # reward, picked up, delivered, caught
     checksum = 0
     for t in range(n_steps):
         if t % episode_steps == 0:
-            reset(state, g)
+            reset(state, rng)
             observe(state, obs)
-        reward, picked_up, delivered, caught = step(state, g, actions.integers(0, 9), chase)
+        reward, picked_up, delivered, caught = step(state, rng, integers(actions, 9), chase)
         observe(state, obs)
         totals[0] += reward
         totals[1] += picked_up
@@ -208,11 +311,11 @@ def _run_random(state, g, actions, n_steps, episode_steps, chase):
 
 
 def run_random(n_steps: int, seed: int = 0, episode_steps: int = 500, chase: float = CHASE):
-    """`n_steps` of uniformly random actions in one compiled loop, a fresh world every `episode_steps`
-    (the world's draws from default_rng(seed), the actions' from a second Generator spawned from the
-    same seed), observing after every step. Returns the totals {reward, picked_up, delivered, caught}
-    and a checksum of the observations (so that nothing is optimised away)."""
-    world, acting = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    """`n_steps` of uniformly random actions in one compiled loop, a fresh world every `episode_steps`,
+    observing after every step; the world draws from default_rng of the first of two seeds spawned
+    from `seed`, the actions from the second. Returns the totals {reward, picked_up, delivered,
+    caught} and a checksum of the observations (so that nothing is optimised away)."""
+    world, acting = (new_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     totals, checksum = _run_random(new_state(), world, acting, n_steps, episode_steps, chase)
     names = ("reward", "picked_up", "delivered", "caught")
     return {k: float(v) if k == "reward" else int(v) for k, v in zip(names, totals, strict=True)}, int(checksum)
