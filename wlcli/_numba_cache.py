@@ -26,6 +26,7 @@ COMPILED = (
     "families/fullspace/lanes.py",
     "families/fullspace/tanh32.py",
     "families/loops.py",
+    "problems/ant_kernels.py",
     "problems/kernels.py",
     "selection/agent_hierarchy.py",
     "selection/collective_happiness.py",
