@@ -112,16 +112,81 @@ def _mulhi(a, b):
 
 
 @njit(cache=True)
-def next_uint64(rng):
-    """PCG64's next 64 bits: state = state * MULT + inc (mod 2**128), then XSL-RR of the new state."""
+def _advance(rng):
+    """PCG64's LCG step: state = state * MULT + inc (mod 2**128); returns the new (high, low)."""
     hi, lo = rng[_ST_HI], rng[_ST_LO]
     new_hi = _mulhi(lo, _MULT_LO) + hi * _MULT_LO + lo * _MULT_HI
     new_lo = lo * _MULT_LO
     lo = new_lo + rng[_INC_LO]
     hi = new_hi + rng[_INC_HI] + (_U64_1 if lo < new_lo else _U64_0)
     rng[_ST_HI], rng[_ST_LO] = hi, lo
+    return hi, lo
+
+
+@njit(cache=True)
+def next_uint64(rng):
+    """PCG64's next 64 bits: the LCG step, then XSL-RR of the new state."""
+    hi, lo = _advance(rng)
     x, rot = hi ^ lo, hi >> _S58
     return (x >> rot) | (x << ((_S64 - rot) & _S63))
+
+
+# numpy's SeedSequence (bit_generator.pyx) for one 32-bit word of entropy and no spawn key, and
+# PCG64's seeding from it (pcg64.h's pcg64_set_seed): what `np.random.default_rng(word)` and
+# Gymnasium's `reset(seed=word)` (seeding.np_random) start from, made in compiled code.
+_INIT_A, _MULT_A = np.uint64(0x43B0D7E5), np.uint64(0x931E8875)
+_INIT_B, _MULT_B = np.uint64(0x8B51F9DD), np.uint64(0x58F38DED)
+_MIX_L, _MIX_R = np.uint64(0xCA01F9DD), np.uint64(0x4973F715)
+_S16 = np.uint64(16)
+
+
+@njit(cache=True)
+def _hashmix(value, hash_const):
+    """SeedSequence's hashmix on 32-bit words held in uint64: (value, the next hash constant)."""
+    value = value ^ hash_const
+    hash_const = (hash_const * _MULT_A) & _U32
+    value = (value * hash_const) & _U32
+    return value ^ (value >> _S16), hash_const
+
+
+@njit(cache=True)
+def _mix(x, y):
+    result = (_MIX_L * x - _MIX_R * y) & _U32
+    return result ^ (result >> _S16)
+
+
+@njit(cache=True)
+def seed_into(rng, word):
+    """Set `rng` to the random state of `np.random.default_rng(word)`, 0 <= word < 2**32: the pool
+    of 4 words SeedSequence mixes from it, 8 words drawn from the pool, and PCG64 seeded with the
+    first two 64-bit words as its state and the last two as its stream."""
+    pool = np.zeros(4, np.uint64)
+    h = _INIT_A
+    for i in range(4):
+        pool[i], h = _hashmix(np.uint64(word) if i == 0 else _U64_0, h)
+    for src in range(4):
+        for dst in range(4):
+            if src != dst:
+                v, h = _hashmix(pool[src], h)
+                pool[dst] = _mix(pool[dst], v)
+    words = np.zeros(8, np.uint64)
+    h = _INIT_B
+    for i in range(8):
+        v = pool[i % 4] ^ h
+        h = (h * _MULT_B) & _U32
+        v = (v * h) & _U32
+        words[i] = v ^ (v >> _S16)
+    seed_hi, seed_lo = words[0] | (words[1] << _S32), words[2] | (words[3] << _S32)
+    inc_hi, inc_lo = words[4] | (words[5] << _S32), words[6] | (words[7] << _S32)
+    rng[_ST_HI], rng[_ST_LO] = _U64_0, _U64_0
+    rng[_INC_HI] = (inc_hi << _U64_1) | (inc_lo >> _S63)
+    rng[_INC_LO] = (inc_lo << _U64_1) | _U64_1
+    _advance(rng)
+    lo = rng[_ST_LO] + seed_lo
+    rng[_ST_HI] = rng[_ST_HI] + seed_hi + (_U64_1 if lo < seed_lo else _U64_0)
+    rng[_ST_LO] = lo
+    _advance(rng)
+    rng[_HAS32], rng[_HALF32] = _U64_0, _U64_0
 
 
 @njit(cache=True)
@@ -289,6 +354,56 @@ def observe(state, obs):
     far = _chebyshev(pr, pc)
     obs[PREDATOR_DIR] = DIRECTIONS[pr + _HALF, pc + _HALF] if far <= PREDATOR_SIGHT else 9
     obs[PREDATOR_NEAR] = 1 if far <= NEAR else 0
+
+
+# --- Ant World for the compiled driver (`wlcli.problems.compiled`, `wlcli.problems.ant`'s KERNELS) ---
+PICKED_UP, DELIVERED, CAUGHT_EVENT = range(3)
+"""Where a step's events lie in the driver's events array (1.0 where it happened)."""
+N_EVENTS = 3
+A_FOOD, A_HOME, A_PREDATOR = range(3)
+"""The agents, in `ant.ANT`'s order."""
+
+
+@njit(cache=True)
+def step_events(state, rng, action, events):
+    """`step` at the env's chase (CHASE), its events written into `events`: (reward, terminated),
+    Ant World never terminating (its TimeLimit ends an episode)."""
+    reward, picked_up, delivered, caught = step(state, rng, action, CHASE)
+    events[PICKED_UP] = 1.0 if picked_up else 0.0
+    events[DELIVERED] = 1.0 if delivered else 0.0
+    events[CAUGHT_EVENT] = 1.0 if caught else 0.0
+    return reward, False
+
+
+@njit(cache=True)
+def signals(events, x, y, out):
+    """Each agent's reward condition in a step, as `ant.ANT`'s agents read the env's info: A_food
+    picked up, A_home delivered, A_predator was not caught."""
+    out[A_FOOD] = events[PICKED_UP]
+    out[A_HOME] = events[DELIVERED]
+    out[A_PREDATOR] = 1.0 - events[CAUGHT_EVENT]
+
+
+@njit(cache=True)
+def program(x, rng):
+    """`ant.program` compiled (it draws nothing): away from a near predator; else home when
+    carrying; else toward the food seen; else north."""
+    if x[PREDATOR_NEAR] and x[PREDATOR_DIR] < 8:
+        return (x[PREDATOR_DIR] + 4) % 8
+    if x[CARRYING]:
+        return x[NEST_DIR]
+    if x[FOOD_DIR] < 9:
+        return x[FOOD_DIR]
+    return 0
+
+
+@njit(cache=True)
+def hierarchy(x):
+    """`ant.hierarchy` compiled: A_predator when the predator is near, else A_home when carrying,
+    else A_food."""
+    if x[PREDATOR_NEAR] and x[PREDATOR_DIR] < 8:
+        return A_PREDATOR
+    return A_HOME if x[CARRYING] else A_FOOD
 
 
 @njit(cache=True)
