@@ -28,6 +28,7 @@ COMPILED = (
     "families/fullspace/tanh32.py",
     "families/loops.py",
     "problems/ant_kernels.py",
+    "problems/compiled.py",
     "problems/kernels.py",
     "selection/agent_hierarchy.py",
     "selection/arbiters.py",

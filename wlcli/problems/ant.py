@@ -16,6 +16,8 @@ known), the predator within distance 4 (0-7, 8, 9 none), and whether the predato
 
 The rules run compiled (`ant_kernels.py`, issue 36), on a state array that compiled loops can step
 too; this env is their Gymnasium face, drawing from `self.np_random` as before, number for number.
+`ANT.kernels` gives them to the compiled driver (`wlcli.problems.compiled`): its tabular methods
+learn and score there, to the bit what the Python loops over this env give.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ from wlcli.problems.ant_kernels import (  # noqa: F401  (the rules' numbers, her
     SIZE,
 )
 from wlcli.problems.ant_kernels import compass_direction as _direction  # noqa: F401  (the table's arithmetic)
-from wlcli.problems.core import Agent, Problem
+from wlcli.problems.core import Agent, Problem, StepKernels
 
 
 def offset(a, b) -> tuple[int, int]:
@@ -251,6 +253,19 @@ ANT = Problem(
     full_steps=100_000,
     program=program,
     hierarchy=hierarchy,
+    # The same rules compiled: the tabular methods learn and score in the compiled driver
+    # (wlcli.problems.compiled), to the bit what the loops over the env above give.
+    kernels=StepKernels(
+        reset=kernels.reset,
+        step=kernels.step_events,
+        observe=kernels.observe,
+        signals=kernels.signals,
+        state_size=kernels.STATE_SIZE,
+        events=kernels.N_EVENTS,
+        episode_limit=500,
+        program=kernels.program,
+        hierarchy=kernels.hierarchy,
+    ),
 )
 """Ant World behind the problem interface: its three agents, its program, the house robot's gamma."""
 

@@ -168,6 +168,44 @@ class Agent:
 
 
 @dataclass(frozen=True)
+class StepKernels:
+    """A problem's rules as numba njit functions, for the compiled driver (`wlcli.problems.compiled`,
+    its signatures): the same world as `make_env`'s env, number for number, so that its tabular
+    methods learn and score in one compiled loop, to the bit what the Python loops give (Ant World's:
+    `wlcli.problems.ant_kernels`). A world is an int64 `state` array, its randomness a PCG64 state
+    (`ant_kernels.rng_from`), drawn from as the env draws from its `np_random`.
+
+    A problem made from another (dataclasses.replace) with another env, observe, components or
+    agents' rewards must give its own kernels or none (kernels=None): nothing can check that two
+    pieces of code compute the same world."""
+
+    reset: Any
+    """reset(state, rng): a fresh episode, as the env's reset."""
+    step: Any
+    """step(state, rng, action, events) -> (the env's reward, terminated): the step's events into `events`."""
+    observe: Any
+    """observe(state, x): the components' values into the int64 array x, as the problem's `observe`."""
+    signals: Any
+    """signals(events, x, y, out): each agent's reward condition (its `reward`'s value) into out, from
+    the step's events and the components before (x) and after (y)."""
+    state_size: int
+    """The length of a world's state array."""
+    events: int = 0
+    """The length of a step's events array."""
+    episode_limit: int | None = None
+    """The steps after which the env truncates an episode (its TimeLimit's max_episode_steps), or None."""
+    program: Any = None
+    """program(x, rng) -> action: the problem's fixed program compiled (it draws from rng if it draws)."""
+    hierarchy: Any = None
+    """hierarchy(x) -> agent index: the problem's fixed switch compiled."""
+
+
+DRIVERS = ("auto", "compiled", "python")
+"""`learn` and `evaluate`'s loops: the compiled one where the problem has kernels and the method is
+one it covers (`wlcli.problems.compiled.COVERED`), else the Python one (auto); either, forced."""
+
+
+@dataclass(frozen=True)
 class Problem:
     """An env with discrete observations, split into components, and the agents over them."""
 
@@ -211,6 +249,9 @@ class Problem:
     """The nets' full_steps come in trials of this many steps, each replayed backward `sweeps` times (Lin)."""
     sweeps: int = 10
     extra: dict = field(default_factory=dict)
+    kernels: StepKernels | None = None
+    """The problem's rules compiled, if it gives them: its tabular methods then learn and score in the
+    compiled driver (`wlcli.problems.compiled`), to the bit what the Python loops give."""
 
     @property
     def full(self) -> int:
@@ -276,6 +317,8 @@ class Problem:
                     f"problem {self.name}: switch_agents {sw!r}; allowed are distinct agent indices "
                     f"0-{len(self.agents) - 1}"
                 )
+        if self.kernels is not None:
+            self._check_kernels()
         for name, low, high in (("gamma", 0.0, 1.0), ("alpha", 0.0, 1.0), ("beta", 0.0, 1.0),
                                 ("epsilon", 0.0, 1.0), ("net_lr", 0.0, math.inf), ("q_init", 0.0, math.inf),
                                 ("w_init", 0.0, math.inf)):  # fmt: skip
@@ -291,6 +334,27 @@ class Problem:
                 raise ProblemError(
                     f"problem {self.name}: {name} {v!r}: allowed is a whole number from {low:,} to {high:,}"
                     + (" (about 10 minutes of the Python loops)" if high == MAX_STEPS else "")
+                )
+
+    def _check_kernels(self) -> None:
+        from numba.core.registry import CPUDispatcher
+
+        k = self.kernels
+        if not isinstance(k, StepKernels):
+            raise ProblemError(f"problem {self.name}: kernels is {_shown(k)}; allowed is a StepKernels or None")
+        for name in ("reset", "step", "observe", "signals", "program", "hierarchy"):
+            fn = getattr(k, name)
+            if not isinstance(fn, CPUDispatcher) and not (fn is None and name in ("program", "hierarchy")):
+                raise ProblemError(
+                    f"problem {self.name}: kernels.{name} is {_shown(fn)}; allowed is a numba njit function"
+                )
+        for name, low in (("state_size", 1), ("events", 0), ("episode_limit", 1)):
+            v = getattr(k, name)
+            if name == "episode_limit" and v is None:
+                continue
+            if not isinstance(v, int | np.integer) or isinstance(v, bool) or v < low:
+                raise ProblemError(
+                    f"problem {self.name}: kernels.{name} {v!r}: allowed is a whole number, {low} or more"
                 )
 
     def subspace_sizes(self) -> np.ndarray:
@@ -494,22 +558,54 @@ class Learnt:
     """`program`: whether the problem's program takes the evaluation's rng (`_takes_rng`)."""
 
 
-def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray] | None = None) -> Learnt:
+def _compiled(problem: Problem, method: str, driver: str) -> bool:
+    """Whether `method` runs in the compiled driver (`DRIVERS`); driver "compiled" where it cannot is
+    a ProblemError."""
+    if driver not in DRIVERS:
+        raise ProblemError(f"driver {driver!r}: allowed are {', '.join(DRIVERS)}")
+    if driver == "python":
+        return False
+    covered = False
+    if problem.kernels is not None:
+        from wlcli.problems import compiled
+
+        covered = compiled.covers(problem, method)
+    if driver == "compiled" and not covered:
+        why = "it gives no kernels" if problem.kernels is None else f"its kernels cover {', '.join(compiled.COVERED)}"
+        raise ProblemError(
+            f"problem {problem.name}: method {method} has no compiled loop ({why}, less a program or switch they "
+            "lack); allowed with driver 'compiled' are those, else driver 'auto' or 'python'"
+        )
+    return covered
+
+
+def learn(
+    problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray] | None = None, driver: str = "auto"
+) -> Learnt:
     """The Q phase, then the method's own learning, from `seed`.
 
     With `start_q` (one table per agent, as `Learnt.q`) the Q phase is skipped and learning starts
     from copies of those tables: the W or switch phase alone, nothing for the arbiters that read the
     tables as they stand (the strength search, `wlcli.problems.search`, scales one Q phase by each
-    candidate's strengths)."""
+    candidate's strengths). `driver` (`DRIVERS`): the compiled loop where the problem's kernels
+    cover the method (the same tables to the bit), else the Python loop over its env."""
     problem.check()
     if method not in METHODS:
         raise ProblemError(f"method {method!r}: allowed are {', '.join(METHODS)}")
+    fast = _compiled(problem, method, driver)
     seq = np.random.SeedSequence(seed)
     env_seq, act_seq, init_seq = seq.spawn(3)
-    env = _Env(problem, int(env_seq.generate_state(1)[0]))
+    env_seed = int(env_seq.generate_state(1)[0])
+    if fast:  # the world is the kernels', seeded as the env would be
+        from wlcli.problems import compiled
+
+        env, (A, limit) = None, compiled.prepare(problem)
+    else:
+        env = _Env(problem, env_seed)
+        A = env.n_actions
     rng = np.random.default_rng(act_seq)
     init = np.random.default_rng(init_seq)
-    A, comps, agents = env.n_actions, tuple(problem.components), problem.agents
+    comps, agents = tuple(problem.components), problem.agents
     check_memory(problem, method, A)
     sizes = problem.subspace_sizes()
     # Hierarchical Q-learning's agents learn at reward 1 (§4); its switch weighs them.
@@ -549,9 +645,12 @@ def learn(problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray
         W = -np.stack([init.uniform(0.0, problem.w_init, size=problem.states) for _ in agents])
     phase = {"w-learning": problem.w_steps, "collective-unhappiness": problem.w_steps,
              "w-learning-full": problem.full}.get(method, 0)  # fmt: skip
+    R = r[None].astype(np.float64)
+    if fast:
+        updates = compiled.learn(problem, mid, Q, W, lay, A, limit, q_steps, phase, R, env_seed, rng)
+        return Learnt(method, q, w, None, q_steps + phase, updates)
     full = tuple(range(len(comps)))
     xs, ys, sig = np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)))
-    R = r[None].astype(np.float64)
     updates = 0
     remembered = []  # w-learning-full's steps, replayed once its phase is over
     for t in range(q_steps + phase):
@@ -770,35 +869,16 @@ def memory(problem: Problem, method: str, n_actions: int) -> int:
             "collective-unhappiness": q + wsub}[method]  # fmt: skip
 
 
-def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 100, max_steps: int = 200) -> dict:
+def evaluate(
+    problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 100, max_steps: int = 200, driver: str = "auto"
+) -> dict:
     """Greedy episodes (nothing learns): the return per episode, its mean and 95% bootstrap interval,
     and each agent's share of the steps it decided. Episode e starts from its own seed, drawn from
-    `seed`, so every method's episode e starts alike (what follows depends on the actions)."""
+    `seed`, so every method's episode e starts alike (what follows depends on the actions).
+    `driver` as `learn`'s (the compiled loop gives the same episodes to the bit)."""
     from wlcli.results.stats import interval_estimate
 
-    problem.check()
-    check_scoring(episodes, max_steps, ("episodes", "max_steps"))
-    seq = np.random.SeedSequence(seed)
-    env_seq, act_seq = seq.spawn(2)
-    episode_seeds = [int(v) for v in env_seq.generate_state(episodes)]
-    env = _Env(problem, episode_seeds[0])
-    rng = np.random.default_rng(act_seq)
-    returns, wins, steps, rounds = [], np.zeros(len(problem.agents)), 0, 0
-    chooser = _Chooser(problem, learnt, env.n_actions)
-    for e in range(episodes):
-        env.reset(episode_seeds[e])
-        total = 0.0
-        for _t in range(max_steps):
-            action, k, n = chooser(env.x, rng)
-            rounds += n
-            if k >= 0:
-                wins[k] += 1
-            s = env.step(action)
-            total += s.env_reward
-            steps += 1
-            if s.terminated or s.truncated:
-                break
-        returns.append(total)
+    returns, wins, steps, rounds = play(problem, learnt, seed, episodes, max_steps, driver)
     x = np.array(returns)
     m, lo, hi = interval_estimate(x, "mean", np.random.default_rng(0), resamples=5000)
     return {
@@ -811,3 +891,43 @@ def evaluate(problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 10
         "rounds_per_step": rounds / max(1, steps),
         "steps": steps,
     }
+
+
+def play(problem: Problem, learnt: Learnt, seed: int, episodes: int, max_steps: int, driver: str = "auto"):
+    """`evaluate`'s episodes, by the compiled driver or the Python loop (`DRIVERS`): (the return of
+    each episode, the steps each agent was obeyed, steps, negotiated's rounds)."""
+    problem.check()
+    check_scoring(episodes, max_steps, ("episodes", "max_steps"))
+    fast = _compiled(problem, learnt.method, driver)
+    seq = np.random.SeedSequence(seed)
+    env_seq, act_seq = seq.spawn(2)
+    episode_seeds = [int(v) for v in env_seq.generate_state(episodes)]
+    rng = np.random.default_rng(act_seq)
+    if not fast:
+        return _episodes(problem, learnt, episode_seeds, rng, max_steps)
+    from wlcli.problems import compiled
+
+    A, limit = compiled.prepare(problem)
+    return compiled.evaluate(problem, learnt, episode_seeds, rng, max_steps, A, limit)
+
+
+def _episodes(problem: Problem, learnt: Learnt, episode_seeds: list[int], rng, max_steps: int):
+    """`evaluate`'s Python loop over the env: (returns, wins per agent, steps, negotiated's rounds)."""
+    env = _Env(problem, episode_seeds[0])
+    returns, wins, steps, rounds = [], np.zeros(len(problem.agents)), 0, 0
+    chooser = _Chooser(problem, learnt, env.n_actions)
+    for seed in episode_seeds:
+        env.reset(seed)
+        total = 0.0
+        for _t in range(max_steps):
+            action, k, n = chooser(env.x, rng)
+            rounds += n
+            if k >= 0:
+                wins[k] += 1
+            s = env.step(action)
+            total += s.env_reward
+            steps += 1
+            if s.terminated or s.truncated:
+                break
+        returns.append(total)
+    return returns, wins, steps, rounds
