@@ -44,8 +44,9 @@ def bench(
     problem: str = typer.Option(
         None,
         "--problem",
-        help="Instead, time the problem interface's Python loops on this problem (ant, house, or a problem "
-        "file): its env's step, the Q phase and held-out greedy steps (wlcli/problems/bench.py).",
+        help="Instead, time the problem interface's loops on this problem (ant, house, or a problem "
+        "file): its env's step, the Q phase and held-out greedy steps, in Python and, where the problem gives "
+        "kernels, compiled (wlcli/problems/bench.py).",
     ),
 ) -> None:
     """World-steps per second with random actions, full sensing and rewards, at several batch sizes."""
@@ -190,7 +191,7 @@ def _problem(core, name: str, repeats: int, json_out: bool) -> None:
     from wlcli.problems.registry import resolve
 
     found = house_problem() if name == "house" else resolve(name)  # house: its Python problem
-    with console.status(f"timing {found.name}'s Python loops ({repeats} repeats)"):
+    with console.status(f"timing {found.name}'s loops ({repeats} repeats)"):
         out = bench_problem(found, repeats=repeats)
     out["machine"] = core.machine()
     if json_out:
@@ -203,4 +204,12 @@ def _problem(core, name: str, repeats: int, json_out: bool) -> None:
                   f"{out['held_out_steps_per_s']:,.0f}", f"{out['q_phase_over_env']:.2f}",
                   f"{out['held_out_over_env']:.2f}")  # fmt: skip
     console.print(table)
+    if out["compiled_steps"] is not None:
+        title = f"{found.name}: the compiled driver over its kernels, steps per second"
+        fast = Table(title=f"{title} (median of {repeats}, {out['compiled_steps']:,} steps each)")
+        for col in ("Q phase", "held-out greedy", "Q phase / Python's", "held out / Python's"):
+            fast.add_column(col, justify="right")
+        keys = ("q_phase_steps_per_s", "held_out_steps_per_s", "q_phase_over_python", "held_out_over_python")
+        fast.add_row(*(f"{out['compiled_' + k]:,.0f}" for k in keys))
+        console.print(fast)
     console.print(f"[dim]{out['machine']}[/]")
