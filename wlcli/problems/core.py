@@ -345,9 +345,8 @@ class Problem:
         for name in ("reset", "step", "observe", "signals", "program", "hierarchy"):
             fn = getattr(k, name)
             if not isinstance(fn, CPUDispatcher) and not (fn is None and name in ("program", "hierarchy")):
-                raise ProblemError(
-                    f"problem {self.name}: kernels.{name} is {_shown(fn)}; allowed is a numba njit function"
-                )
+                shown = "a Python function, not compiled" if callable(fn) else _shown(fn)
+                raise ProblemError(f"problem {self.name}: kernels.{name} is {shown}; allowed is a numba njit function")
         for name, low in (("state_size", 1), ("events", 0), ("episode_limit", 1)):
             v = getattr(k, name)
             if name == "episode_limit" and v is None:
