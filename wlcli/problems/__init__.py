@@ -24,8 +24,10 @@ arbitrate from those tables as they stand; W-learning (on subspaces or the whole
 Collective Unhappiness learn their W in a phase of their own; Hierarchical Q-learning learns a switch
 among the agents in nets; Q-learning learns one table, or nets, over the whole observation. These
 loops are plain Python over the env's own `step` (the nets' backward replay compiled,
-`wlcli.problems.kernels`), the fallback for a world with no compiled step; the house robot's own
-methods run compiled (`wlcli.families`). Ant World (`wlcli.problems.ant`) and the house robot
+`wlcli.problems.kernels`), the fallback for a world with no compiled step; a problem that gives its
+rules as numba functions (`StepKernels`, `Problem.kernels`) has its tabular methods learnt and
+scored in a compiled driver instead (`wlcli.problems.compiled`), to the bit the same; the house
+robot's own methods run compiled (`wlcli.families`). Ant World (`wlcli.problems.ant`) and the house robot
 (`wlcli.problems.house`) are problems behind this interface; `--problem` on the commands picks one
 (`wlcli.problems.registry`).
 
@@ -42,8 +44,9 @@ from wlcli.problems.core import (
     Problem,
     ProblemError,
     Step,
+    StepKernels,
     evaluate,
     learn,
 )
 
-__all__ = ["METHODS", "Agent", "Learnt", "Problem", "ProblemError", "Step", "evaluate", "learn"]
+__all__ = ["METHODS", "Agent", "Learnt", "Problem", "ProblemError", "Step", "StepKernels", "evaluate", "learn"]

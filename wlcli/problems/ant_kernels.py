@@ -8,7 +8,10 @@ uint64 array of `RNG_SIZE`: numpy's PCG64 state, drawn from as numpy's Generator
 (`integers(rng, n)` is `g.integers(n)`, `random(rng)` is `g.random()`), so that the env, which
 copies `env.np_random` in and out (`rng_from`, `rng_into`), draws Gymnasium's numbers as before
 (tests/test_ant_kernels.py checks the draws and the env against the Python reference, bit for bit).
-A compiled loop over many worlds holds them as rows of two 2-d arrays.
+A compiled loop over many worlds holds them as rows of two 2-d arrays. `seed_into(rng, word)` makes
+in compiled code the state `default_rng(word)` starts from (Gymnasium's `reset(seed=word)`), and
+`step_events`, `signals`, `program` and `hierarchy` are Ant World's part of the compiled driver
+(`wlcli.problems.compiled`; `ant.ANT.kernels`).
 
     state, rng = new_state(), new_rng(seed); obs = np.empty(N_COMPONENTS, np.int64)
     reset(state, rng); observe(state, obs)
