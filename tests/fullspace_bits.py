@@ -23,10 +23,14 @@ def digest() -> str:
     C, T = 2, 500
     X, Y = (hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))) for _ in range(2))
     for activation in ("tanh", "relu"):
-        q = NetStack.create(C, 9, 20, 0.2, [np.random.default_rng(c) for c in range(C)], activation)
-        q.replay_q(X, rng.integers(0, 9, (C, T)), rng.normal(size=(C, T)), Y, 3, 0.01, 0.6, threads=2)
-        w = NetStack.create(C, 8, 20, 0.2, [np.random.default_rng(9 + c) for c in range(C)], activation)
-        w.replay_w(X, rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8)), 3, 0.01, threads=2)
+        q = NetStack.create(
+            C, 9, 20, init=0.2, rngs=[np.random.default_rng(c) for c in range(C)], activation=activation
+        )
+        q.replay_q(X, rng.integers(0, 9, (C, T)), rng.normal(size=(C, T)), Y, sweeps=3, lr=0.01, gamma=0.6, threads=2)
+        w = NetStack.create(
+            C, 8, 20, init=0.2, rngs=[np.random.default_rng(9 + c) for c in range(C)], activation=activation
+        )
+        w.replay_w(X, rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8)), sweeps=3, lr=0.01, threads=2)
         for nets in (q, w):
             for t in (nets.W1, nets.b1, nets.w2, nets.b2):
                 h.update(t.numpy().tobytes())

@@ -30,7 +30,9 @@ def _states(rng, shape):
 
 
 def _nets(C, M, seed=0, activation="tanh"):
-    return NetStack.create(C, M, 10, 0.1, [np.random.default_rng(seed + c) for c in range(C)], activation)
+    return NetStack.create(
+        C, M, 10, init=0.1, rngs=[np.random.default_rng(seed + c) for c in range(C)], activation=activation
+    )
 
 
 def test_one_hot_has_57_units_one_hot_per_component():
@@ -77,7 +79,9 @@ def test_values_of_hot_indices_are_those_of_the_one_hot_code_and_build_no_graph(
     leaf = NetStack(*(t.clone().requires_grad_(True) for t in (nets.W1, nets.b1, nets.w2, nets.b2)), nets.activation)
     out = leaf.values_obs(obs)
     assert not out.requires_grad and torch.equal(out, got)
-    leaf.replay_q(hot_indices(obs), np.zeros((3, 7), np.int64), np.ones((3, 7)), hot_indices(obs), 1, 0.01, 0.9)
+    leaf.replay_q(
+        hot_indices(obs), np.zeros((3, 7), np.int64), np.ones((3, 7)), hot_indices(obs), sweeps=1, lr=0.01, gamma=0.9
+    )
     assert not torch.equal(leaf.values_obs(obs), got)
 
 
@@ -87,7 +91,7 @@ def test_a_net_learns_a_known_mapping():
     target = (obs[..., 0] == 8) * 1.0 - (obs[..., 6] < 4) * 0.5  # dirt here, fire in the north
     nets = _nets(1, 1)
     A = np.zeros((1, 3000), np.int64)
-    nets.replay_q(hot_indices(obs), A, target, hot_indices(obs), 40, 0.05, 0.0)  # gamma 0: regression
+    nets.replay_q(hot_indices(obs), A, target, hot_indices(obs), sweeps=40, lr=0.05, gamma=0.0)  # gamma 0: regression
     test = _states(rng, (1, 1000))
     want = (test[..., 0] == 8) * 1.0 - (test[..., 6] < 4) * 0.5
     got = nets.values_obs(test)[0, :, 0].numpy()
@@ -122,7 +126,7 @@ def test_backward_replay_visits_experiences_last_to_first():
     nets = _nets(1, 9, seed=3)
     backward = _reference_sweep(nets, X, A, R, Y, 0.3, 0.6, reversed(range(T)))
     forward = _reference_sweep(nets, X, A, R, Y, 0.3, 0.6, range(T))
-    writes, status = nets.replay_q(X, A, R, Y, 1, 0.3, 0.6)
+    writes, status = nets.replay_q(X, A, R, Y, sweeps=1, lr=0.3, gamma=0.6)
     assert writes[0] == T and status[0] == -1
     got = nets.W1[0].numpy()
     assert np.abs(got - backward).max() < 1e-4 < np.abs(got - forward).max()
@@ -141,15 +145,21 @@ def test_compiled_replay_equals_the_torch_reference(activation):
     X, Y = hot_indices(_states(rng, (C, T))), hot_indices(_states(rng, (C, T)))
     A, R = rng.integers(0, 9, (C, T)), rng.normal(size=(C, T))
     a, b = _nets(C, 9, activation=activation), _nets(C, 9, activation=activation)
-    a.replay_q(X, A, R, Y, 2, 0.05, 0.6, threads=2)
-    b._replay_q_torch(X, A, R, Y, 2, 0.05, 0.6, np.zeros(C, np.int64), np.full(C, -1))
+    a.replay_q(X, A, R, Y, sweeps=2, lr=0.05, gamma=0.6, threads=2)
+    b._replay_q_torch(X, A, R, Y, sweeps=2, lr=0.05, gamma=0.6, writes=np.zeros(C, np.int64), status=np.full(C, -1))
     for p, q in zip((a.W1, a.b1, a.w2, a.b2), (b.W1, b.b1, b.w2, b.b2)):
         assert (p - q).abs().max() < REPLAY_TOL and not torch.equal(p, _nets(C, 9).W1 if p.dim() == 4 else p * 0)
     KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8))
     a, b = _nets(C, 8, activation=activation), _nets(C, 8, activation=activation)
-    wa, _ = a.replay_w(X.astype(np.uint8), KW, D, 2, 0.05)
+    wa, _ = a.replay_w(X.astype(np.uint8), KW, D, sweeps=2, lr=0.05)
     wb, _ = b._replay_w_torch(
-        X.astype(np.uint8), KW, D.astype(np.float32), 2, 0.05, np.zeros(C, np.int64), np.full(C, -1)
+        X.astype(np.uint8),
+        KW,
+        D.astype(np.float32),
+        sweeps=2,
+        lr=0.05,
+        writes=np.zeros(C, np.int64),
+        status=np.full(C, -1),
     )
     assert (wa == wb).all() and (wa == 2 * T * 7).all()  # every agent but the winner, each step
     for p, q in zip((a.W1, a.b1, a.w2, a.b2), (b.W1, b.b1, b.w2, b.b2)):
@@ -161,7 +171,7 @@ def test_the_winners_net_is_left_as_it_was():
     X = hot_indices(_states(rng, (1, 40)))
     nets = _nets(1, 8)
     before = [t.clone() for t in (nets.W1, nets.b1, nets.w2, nets.b2)]
-    nets.replay_w(X, np.full((1, 40), 3), rng.normal(size=(1, 40, 8)), 2, 0.1)
+    nets.replay_w(X, np.full((1, 40), 3), rng.normal(size=(1, 40, 8)), sweeps=2, lr=0.1)
     after = (nets.W1, nets.b1, nets.w2, nets.b2)
     assert all(torch.equal(x[..., 3], y[..., 3]) for x, y in zip(before, after))
     assert not torch.equal(before[0][..., 2], after[0][..., 2])
@@ -267,12 +277,12 @@ def test_nan_status_is_reported_by_the_kernel():
     nets = _nets(1, 9)
     X = hot_indices(_states(np.random.default_rng(0), (1, 5)))
     R = np.array([[0.0, 0.0, np.nan, 0.0, 0.0]])
-    writes, status = nets.replay_q(X, np.zeros((1, 5), np.int64), R, X, 3, 0.1, 0.6)
+    writes, status = nets.replay_q(X, np.zeros((1, 5), np.int64), R, X, sweeps=3, lr=0.1, gamma=0.6)
     assert status[0] == 2 and writes[0] == 2  # backward: t = 4, 3 written, then t = 2 fails
     w_nets = _nets(1, 8)
     D = np.zeros((1, 5, 8))
     D[0, 1, 4] = np.inf
-    writes, status = w_nets.replay_w(X, np.zeros((1, 5), np.int64), D, 3, 0.1)
+    writes, status = w_nets.replay_w(X, np.zeros((1, 5), np.int64), D, sweeps=3, lr=0.1)
     assert status[0] == 3 and writes[0] == 3 * 7  # t = 4, 3, 2 written, then t = 1 fails
 
 
@@ -325,15 +335,17 @@ def test_frozen_targets_read_the_nets_as_they_stood_at_the_sweeps_start():
     X, Y = hot_indices(_states(rng, (C, T))), hot_indices(_states(rng, (C, T)))
     A, R = rng.integers(0, 9, (C, T)), rng.normal(size=(C, T))
     live, frozen, reference = _nets(C, 9), _nets(C, 9), _nets(C, 9)
-    live.replay_q(X, A, R, Y, 2, 0.05, 0.6)
-    frozen.replay_q(X, A, R, Y, 2, 0.05, 0.6, frozen=True)
-    reference._replay_q_torch(X, A, R, Y, 2, 0.05, 0.6, np.zeros(C, np.int64), np.full(C, -1), frozen=True)
+    live.replay_q(X, A, R, Y, sweeps=2, lr=0.05, gamma=0.6)
+    frozen.replay_q(X, A, R, Y, sweeps=2, lr=0.05, gamma=0.6, frozen=True)
+    reference._replay_q_torch(
+        X, A, R, Y, sweeps=2, lr=0.05, gamma=0.6, writes=np.zeros(C, np.int64), status=np.full(C, -1), frozen=True
+    )
     assert (frozen.W1 - reference.W1).abs().max() < REPLAY_TOL
     assert (frozen.W1 - live.W1).abs().max() > 100 * REPLAY_TOL
     # with gamma 0 the targets read no net: frozen or live, the same updates
     a, b = _nets(C, 9), _nets(C, 9)
-    a.replay_q(X, A, R, Y, 2, 0.05, 0.0)
-    b.replay_q(X, A, R, Y, 2, 0.05, 0.0, frozen=True)
+    a.replay_q(X, A, R, Y, sweeps=2, lr=0.05, gamma=0.0)
+    b.replay_q(X, A, R, Y, sweeps=2, lr=0.05, gamma=0.0, frozen=True)
     assert torch.equal(a.W1, b.W1)
 
 

@@ -117,13 +117,13 @@ def test_learning_from_start_nets_goes_on_from_them():
     plan = resolve(None, recipe="hierarchical", seed=3, scale="quick")
     L = replace(plan.learn, trials=1)
     seeds = [child(root(3), 0, 0)]
-    start = NetStack.create(1, 5, L.hidden, 0.05, [np.random.default_rng(9)], L.activation)
+    start = NetStack.create(1, 5, L.hidden, init=0.05, rngs=[np.random.default_rng(9)], activation=L.activation)
     before = {k: v.copy() for k, v in start.arrays(NET_PREFIX).items() if k != f"{NET_PREFIX}layout"}
     frozen = learn_full(plan.method, plan.weights[None], plan.world, replace(L, net_lr=1e-12), seeds, start_nets=start)
     for k, v in before.items():  # a step of 1e-12 leaves float32 weights where they started
         assert np.allclose(frozen.extra[k], v, atol=1e-6), k
     with pytest.raises(WlError, match="start_nets' shape"):
-        wrong = NetStack.create(1, 9, L.hidden, 0.05, [np.random.default_rng(9)], L.activation)
+        wrong = NetStack.create(1, 9, L.hidden, init=0.05, rngs=[np.random.default_rng(9)], activation=L.activation)
         learn_full(plan.method, plan.weights[None], plan.world, L, seeds, start_nets=wrong)
 
 

@@ -100,7 +100,11 @@ def plain_w(W1, b1, w2, b2, X, KW, D, sweeps, lr, relu, writes, status):
 
 
 def _pair(C, M, H, activation, seed):
-    make = lambda: NetStack.create(C, M, H, 0.2, [np.random.default_rng(seed + c) for c in range(C)], activation)  # noqa: E731
+    def make():
+        return NetStack.create(
+            C, M, H, init=0.2, rngs=[np.random.default_rng(seed + c) for c in range(C)], activation=activation
+        )
+
     return make(), make()
 
 
@@ -120,7 +124,7 @@ def test_q_replay_is_the_plain_reading_to_the_bit(activation, M, H):
     X, Y = (hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))) for _ in range(2))
     A, R = rng.integers(0, M, (C, T)), rng.normal(size=(C, T)).astype(np.float32)
     fast, plain = _pair(C, M, H, activation, 7)
-    writes, status = fast.replay_q(X, A, R, Y, 3, 0.01, 0.6, threads=2)
+    writes, status = fast.replay_q(X, A, R, Y, sweeps=3, lr=0.01, gamma=0.6, threads=2)
     pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
     plain_q(*_arrays(plain), X, A, R, Y, 3, F32(0.01), F32(0.6), activation == "relu", pw, ps)
     assert _same(fast, plain) and (writes == pw).all() and (status == ps).all()
@@ -135,7 +139,7 @@ def test_w_replay_is_the_plain_reading_to_the_bit(activation, M, H):
     X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))).astype(np.uint8)
     KW, D = rng.integers(0, M, (C, T)), rng.normal(size=(C, T, M)).astype(np.float32)
     fast, plain = _pair(C, M, H, activation, 3)
-    writes, status = fast.replay_w(X, KW, D, 3, 0.01, threads=2)
+    writes, status = fast.replay_w(X, KW, D, sweeps=3, lr=0.01, threads=2)
     pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
     plain_w(*_arrays(plain), X, KW, D, 3, F32(0.01), activation == "relu", pw, ps)
     assert _same(fast, plain) and (writes == pw).all() and (writes == 3 * T * (M - 1)).all() and (status == -1).all()
@@ -148,7 +152,7 @@ def test_a_diverging_replay_stops_where_the_plain_reading_does(activation, M):
     X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8)))
     KW, D = rng.integers(0, M, (C, T)), (rng.normal(size=(C, T, M)) * 1e3).astype(np.float32)
     fast, plain = _pair(C, M, 20, activation, 1)
-    writes, status = fast.replay_w(X, KW, D, 2, 0.5 if activation == "relu" else 50.0)
+    writes, status = fast.replay_w(X, KW, D, sweeps=2, lr=0.5 if activation == "relu" else 50.0)
     pw, ps = np.zeros(C, np.int64), np.full(C, -1, np.int64)
     plain_w(*_arrays(plain), X, KW, D, 2, F32(0.5 if activation == "relu" else 50.0), activation == "relu", pw, ps)
     assert (status >= 0).all() and (status == ps).all() and (writes == pw).all() and _same(fast, plain)
@@ -160,6 +164,6 @@ def test_sweeps_one_call_at_a_time_are_the_sweeps_of_one_call():
     X = hot_indices(rng.integers(0, STATE_NVEC, (C, T, 8))).astype(np.uint8)
     KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8)).astype(np.float32)
     once, stepped = _pair(C, 8, 20, "tanh", 5)
-    writes, _ = once.replay_w(X, KW, D, 3, 0.01)
-    total = sum(stepped.replay_w(X, KW, D, 1, 0.01)[0] for _ in range(3))
+    writes, _ = once.replay_w(X, KW, D, sweeps=3, lr=0.01)
+    total = sum(stepped.replay_w(X, KW, D, sweeps=1, lr=0.01)[0] for _ in range(3))
     assert _same(once, stepped) and (writes == total).all()

@@ -26,7 +26,7 @@ from wlcli.world.engine import HouseBatch, compiled_entry, cores, run_split
 MAX_ROUNDS = N_AGENTS + 2  # competition-length histogram bins 0..n+1
 
 
-def _range(name, value, low, high, allowed, lower_open=False, upper_open=False):
+def _range(name, value, low, high, allowed, *, lower_open=False, upper_open=False):
     ok = (value > low if lower_open else value >= low) and (value < high if upper_open else value <= high)
     if not ok:
         raise ConfigError(f"learn.{name} = {value!r} is out of range: allowed is {allowed}")
@@ -241,6 +241,7 @@ class Family(Interface):
         world: WorldConfig,
         learning: LearnConfig,
         seeds: list,
+        *,
         start_q: np.ndarray | None = None,
     ) -> Learnt:
         """C collections (strengths [C, 8]), collection c learning from seeds[c] alone."""
@@ -253,6 +254,7 @@ class Family(Interface):
         world: WorldConfig,
         protocol: Protocol,
         seed: np.random.SeedSequence,
+        *,
         trace_steps: int = 0,
         device: str = "cpu",
     ) -> Evaluation:

@@ -52,9 +52,9 @@ def main() -> None:
     KW, D = rng.integers(0, 8, (1, T)), rng.normal(scale=0.3, size=(1, T, 8))
     rows: dict[str, list[float]] = {"step": [], "rows sum": [], "tanh": [], "outputs": [], "step alone": []}
     for rep in range(args.repeats + 1):  # the first round compiles (or loads) the kernels: not counted
-        nets = NetStack.create(1, 8, 20, 0.1, [np.random.default_rng(rep)], "tanh")
+        nets = NetStack.create(1, 8, 20, init=0.1, rngs=[np.random.default_rng(rep)], activation="tanh")
         t = time.perf_counter()
-        nets.replay_w(X, KW, D, 1, 0.002)
+        nets.replay_w(X, KW, D, sweeps=1, lr=0.002)
         whole = (time.perf_counter() - t) / T
         W1, b1, w2, b2 = (a.numpy() for a in (nets.W1, nets.b1, nets.w2, nets.b2))
         z, v = nets.scratch(1)

@@ -179,15 +179,17 @@ def bench_replay(repeats: int = 3, seed: int = 0, cases=REPLAY_CASES) -> list[Re
         M = 9 if chain == "q" else 8
         rates = []
         for rep in range(repeats + 1):  # the first run compiles (or loads) the kernel: not counted
-            nets = NetStack.create(1, M, hidden, 0.1, [np.random.default_rng(rep)], activation)
+            nets = NetStack.create(1, M, hidden, init=0.1, rngs=[np.random.default_rng(rep)], activation=activation)
             n = sweeps if rep else 1
             start = time.perf_counter()
             if chain == "w":
-                writes, _ = nets.replay_w(X, KW, D, n, 0.002)
+                writes, _ = nets.replay_w(X, KW, D, sweeps=n, lr=0.002)
             elif impl.startswith("compiled"):
-                writes, _ = nets.replay_q(X, A, R, Y, n, 0.005, 0.6)
+                writes, _ = nets.replay_q(X, A, R, Y, sweeps=n, lr=0.005, gamma=0.6)
             else:
-                writes, _ = nets._replay_q_torch(X, A, R, Y, n, 0.005, 0.6, np.zeros(1, np.int64), np.full(1, -1))
+                writes, _ = nets._replay_q_torch(
+                    X, A, R, Y, sweeps=n, lr=0.005, gamma=0.6, writes=np.zeros(1, np.int64), status=np.full(1, -1)
+                )
             if rep:
                 rates.append(float(writes[0]) / (time.perf_counter() - start))
         rows.append(ReplayRow(chain, impl, hidden, activation, statistics.median(rates)))

@@ -73,7 +73,7 @@ def learn(
         seeds = seed
     else:
         seeds = [child(root(seed), 0, c) for c in range(C)]
-    return family_of(method).learn(method, strengths, world, learning, seeds, start_q)
+    return family_of(method).learn(method, strengths, world, learning, seeds, start_q=start_q)
 
 
 def evaluate(
@@ -91,7 +91,7 @@ def evaluate(
     same houses (common random numbers, fairer comparisons in the search). `device` is where
     the full-space methods' nets run.
     """
-    return family_of(method).evaluate(method, learnt, world, protocol, seed, trace_steps, device)
+    return family_of(method).evaluate(method, learnt, world, protocol, seed, trace_steps=trace_steps, device=device)
 
 
 def memory(method: Method, learnt: Learnt) -> int:

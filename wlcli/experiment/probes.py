@@ -138,8 +138,10 @@ def capacity_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: flo
     shuffle = rng.permutation(T)  # supervised: no trajectory to follow backward
     X, A, R = X[shuffle][None], A[shuffle][None], R[shuffle][None]
     L = plan.learn
-    nets = NetStack.create(1, K.N_ACTIONS, L.hidden, L.net_init, [np.random.default_rng(child(seq, 23))], L.activation)
-    nets.replay_q(X, A, R, X, sweeps, lr or L.net_lr, 0.0)
+    nets = NetStack.create(
+        1, K.N_ACTIONS, L.hidden, init=L.net_init, rngs=[np.random.default_rng(child(seq, 23))], activation=L.activation
+    )
+    nets.replay_q(X, A, R, X, sweeps=sweeps, lr=lr or L.net_lr, gamma=0.0)
     predicted = nets.values_obs(test[None])[0].numpy()
     truth = values[_full_index(test)]
     learnt = replace(table, method="q", extra={**nets.arrays(NET_PREFIX), "activation": np.array(L.activation)})
@@ -224,8 +226,10 @@ def switch_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: float
     R = (A == np.repeat(target, M)).astype(np.float32)
     shuffle = rng.permutation(len(A))
     X, A, R = X[shuffle][None], A[shuffle][None], R[shuffle][None]
-    nets = NetStack.create(1, M, L.hidden, L.net_init, [np.random.default_rng(child(seq, 32))], L.activation)
-    nets.replay_q(X, A, R, X, sweeps, lr or L.net_lr, 0.0)
+    nets = NetStack.create(
+        1, M, L.hidden, init=L.net_init, rngs=[np.random.default_rng(child(seq, 32))], activation=L.activation
+    )
+    nets.replay_q(X, A, R, X, sweeps=sweeps, lr=lr or L.net_lr, gamma=0.0)
     picked = nets.values_obs(test[None])[0].numpy().argmax(1)
     truth = fixed_switch(test)
     agreement = float((np.array(HIERARCHICAL_AGENTS)[picked] == truth).mean())

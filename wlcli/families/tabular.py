@@ -38,6 +38,7 @@ def learn(
     world: WorldConfig,
     learning: LearnConfig,
     seeds: list[np.random.SeedSequence],
+    *,
     start_q: np.ndarray | None = None,
 ) -> Learnt:
     """Learn C collections (strengths [C, 8]) in parallel, collection c in world c of one batch, from seeds[c].
@@ -79,6 +80,7 @@ def evaluate(
     world: WorldConfig,
     protocol: Protocol,
     seed: int | np.random.SeedSequence,
+    *,
     trace_steps: int = 0,
 ) -> Evaluation:
     """Score every collection of `learnt` by the protocol: K repetitions x houses worlds each.
@@ -128,11 +130,11 @@ class Tabular:
 
     name = "tabular"
 
-    def learn(self, method, strengths, world, learning, seeds, start_q=None) -> Learnt:
-        return learn(method, strengths, world, learning, seeds, start_q)
+    def learn(self, method, strengths, world, learning, seeds, *, start_q=None) -> Learnt:
+        return learn(method, strengths, world, learning, seeds, start_q=start_q)
 
-    def evaluate(self, method, learnt, world, protocol, seed, trace_steps=0, device="cpu") -> Evaluation:
-        return evaluate(method, learnt, world, protocol, seed, trace_steps)
+    def evaluate(self, method, learnt, world, protocol, seed, *, trace_steps=0, device="cpu") -> Evaluation:
+        return evaluate(method, learnt, world, protocol, seed, trace_steps=trace_steps)
 
     def memory(self, method, learnt) -> int:
         return self.parameters(method, learnt)

@@ -72,7 +72,15 @@ def n_nets(method: Method) -> int:
 
 
 def learn_full(
-    method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None, checkpoint=None, start_nets=None
+    method: Method,
+    strengths: np.ndarray,
+    world,
+    learning,
+    seeds: list,
+    *,
+    start_q=None,
+    checkpoint=None,
+    start_nets=None,
 ):
     """Learn C collections of a full-space method; returns a collection.Learnt with `extra` arrays.
 
@@ -84,11 +92,21 @@ def learn_full(
     they stand then (a copy), the nets' world steps of experience so far and their replayed updates.
     """
     with stage("learning: full space (acting, targets)"):
-        return _learn_full(method, strengths, world, learning, seeds, start_q, checkpoint, start_nets)
+        return _learn_full(
+            method, strengths, world, learning, seeds, start_q=start_q, checkpoint=checkpoint, start_nets=start_nets
+        )
 
 
 def _learn_full(
-    method: Method, strengths: np.ndarray, world, learning, seeds: list, start_q=None, checkpoint=None, start_nets=None
+    method: Method,
+    strengths: np.ndarray,
+    world,
+    learning,
+    seeds: list,
+    *,
+    start_q=None,
+    checkpoint=None,
+    start_nets=None,
 ):
     from wlcli.families import tabular
 
@@ -116,10 +134,10 @@ def _learn_full(
             C,
             n_nets(method),
             learning.hidden,
-            learning.net_init,
-            [np.random.default_rng(child(s, 3)) for s in seeds],
-            learning.activation,
-            learning.device,
+            init=learning.net_init,
+            rngs=[np.random.default_rng(child(s, 3)) for s in seeds],
+            activation=learning.activation,
+            device=learning.device,
         )
     rngs = [np.random.default_rng(child(s, 4)) for s in seeds]  # 0-2 are the tabular phase's
     threads = n_threads(C)
@@ -140,9 +158,23 @@ def _learn_full(
             checkpoint(k, learnt(replayed, True), interactions, int(replayed.sum() // C))
 
     if method.id in (Q_NET, HIERARCHICAL):
-        replayed = _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads, report)
+        replayed = _learn_trials(
+            method, nets, q, world, learning, seeds=seeds, rngs=rngs, counts=counts, threads=threads, report=report
+        )
     else:
-        replayed = _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads, report)
+        replayed = _learn_w_full(
+            method,
+            nets,
+            q,
+            world,
+            learning,
+            strengths=strengths,
+            seeds=seeds,
+            rngs=rngs,
+            counts=counts,
+            threads=threads,
+            report=report,
+        )
     return learnt(replayed, False)
 
 
@@ -160,7 +192,7 @@ def _check(method: Method, status: np.ndarray, T: int, lr: float, where: str) ->
         )
 
 
-def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads, report=None) -> np.ndarray:
+def _learn_trials(method, nets, q, world, learning, *, seeds, rngs, counts, threads, report=None) -> np.ndarray:
     """`q` and the `hierarchical` switch: trials of acting, remembering, replaying backward."""
     C, T, M = nets.collections, learning.trial_steps, nets.nets
     hierarchical = method.id == HIERARCHICAL
@@ -184,13 +216,20 @@ def _learn_trials(method, nets, q, world, learning, seeds, rngs, counts, threads
                 entry = compiled_entry(FK.trial_range, (0, C, *args))
                 run_split(entry, batch.ranges, args)
         else:
-            _act_in_torch(hierarchical, nets, qq, batch, learning, explore, randoms, X, A, R, Y)
+            _act_in_torch(
+                hierarchical, nets, qq, batch, learning, explore=explore, randoms=randoms, memory=(X, A, R, Y)
+            )
         counts[:, 0] += T
         counts[:, 1] += T * (2 if hierarchical else 1)  # the switch's Q(x, i) (+ the agent's own Q)
         memory = remember(memory, (X, A, R, Y), learning.memory_trials)
         with stage("replay"):
             w, status = nets.replay_q(
-                *memory, learning.sweeps, learning.net_lr, learning.gamma, threads, learning.frozen_targets
+                *memory,
+                sweeps=learning.sweeps,
+                lr=learning.net_lr,
+                gamma=learning.gamma,
+                threads=threads,
+                frozen=learning.frozen_targets,
             )
         _check(method, status, memory[1].shape[1], learning.net_lr, f"trial {trial + 1}")
         writes += w
@@ -208,8 +247,10 @@ def remember(memory, trial: tuple, trials: int) -> tuple:
     return tuple(np.concatenate([old[:, -(trials - 1) * T :], new], axis=1) for old, new in zip(memory, trial))
 
 
-def _act_in_torch(hierarchical, nets, q, batch, learning, explore, randoms, X, A, R, Y) -> None:
-    """`trial_range`'s trial, step by step, with the nets' values from torch (a device other than the CPU)."""
+def _act_in_torch(hierarchical, nets, q, batch, learning, *, explore, randoms, memory) -> None:
+    """`trial_range`'s trial, step by step, with the nets' values from torch (a device other than the CPU);
+    its experiences are written into `memory`, the arrays (X, A, R, Y)."""
+    X, A, R, Y = memory
     C, T = A.shape
     cid = np.arange(C, dtype=np.int64)
     xs = np.zeros((C, N_AGENTS), np.int64)
@@ -236,7 +277,9 @@ def _act_in_torch(hierarchical, nets, q, batch, learning, explore, randoms, X, A
         Y[:, t] = hot
 
 
-def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, counts, threads, report=None) -> np.ndarray:
+def _learn_w_full(
+    method, nets, q, world, learning, *, strengths, seeds, rngs, counts, threads, report=None
+) -> np.ndarray:
     """`w-learning-full`: random winners, remembered; then the losers' W nets replay backward."""
     C, T = nets.collections, learning.wfull_steps
     # small types: a generation of 60 remembers 60 x 30,000 steps of each (hot units < 57, states < 30)
@@ -271,7 +314,7 @@ def _learn_w_full(method, nets, q, strengths, world, learning, seeds, rngs, coun
     writes = np.zeros(C, np.int64)
     for sweep in range(learning.wfull_sweeps):  # one call a sweep: the same updates as one call for all
         with stage("replay"):
-            w, status = nets.replay_w(X, winners, D, 1, learning.net_lr, threads)
+            w, status = nets.replay_w(X, winners, D, sweeps=1, lr=learning.net_lr, threads=threads)
         _check(method, np.where(status >= 0, status + sweep * T, -1), T, learning.net_lr, "the W replay")
         writes += w
         if report is not None:
@@ -361,13 +404,13 @@ def _activation(learnt) -> str:
     return str(learnt.extra.get("activation", "tanh"))
 
 
-def evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: int = 0, device: str = "cpu"):
+def evaluate_full(method: Method, learnt, world, protocol, seed, *, trace_steps: int = 0, device: str = "cpu"):
     """The paper's protocol for full-space collections, on the same houses `evaluate` gives the tabular ones."""
     with stage("scoring"):
-        return _evaluate_full(method, learnt, world, protocol, seed, trace_steps, device)
+        return _evaluate_full(method, learnt, world, protocol, seed, trace_steps=trace_steps, device=device)
 
 
-def _evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: int = 0, device: str = "cpu"):
+def _evaluate_full(method: Method, learnt, world, protocol, seed, *, trace_steps: int = 0, device: str = "cpu"):
     from wlcli.results.stats import split_steps
 
     C = learnt.strengths.shape[0]
@@ -397,11 +440,11 @@ def _evaluate_full(method: Method, learnt, world, protocol, seed, trace_steps: i
             entry = compiled_entry(FK.exploit_range, (0, B, *args))
             run_split(entry, batch.ranges, args)
     else:
-        _exploit_in_torch(method, policy, batch, cid, C, steps, scores)
+        _exploit_in_torch(method, policy, batch, cid, C, steps=steps, scores=scores)
     return gather(method, protocol, C, steps, scores)
 
 
-def _exploit_in_torch(method, policy, batch, cid, C, steps, scores) -> None:
+def _exploit_in_torch(method, policy, batch, cid, C, *, steps, scores) -> None:
     """`exploit_range`'s scoring, step by step, with the nets' values from torch (another device)."""
     B = batch.batch
     prev = np.full(B, -2, np.int64)
@@ -427,11 +470,11 @@ class FullSpace:
 
     name = "full-space"
 
-    def learn(self, method, strengths, world, learning, seeds, start_q=None) -> Learnt:
+    def learn(self, method, strengths, world, learning, seeds, *, start_q=None) -> Learnt:
         return learn_full(method, strengths, world, learning, seeds, start_q=start_q)
 
-    def evaluate(self, method, learnt, world, protocol, seed, trace_steps=0, device="cpu"):
-        return evaluate_full(method, learnt, world, protocol, seed, trace_steps, device)
+    def evaluate(self, method, learnt, world, protocol, seed, *, trace_steps=0, device="cpu"):
+        return evaluate_full(method, learnt, world, protocol, seed, trace_steps=trace_steps, device=device)
 
     def memory(self, method, learnt) -> int:
         return paper_memory(method)

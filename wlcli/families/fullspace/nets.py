@@ -66,7 +66,7 @@ class NetStack:
     activation: str = "tanh"
 
     @classmethod
-    def create(cls, C: int, M: int, hidden: int, init: float, rngs, activation: str, device: str = "cpu"):
+    def create(cls, C: int, M: int, hidden: int, *, init: float, rngs, activation: str, device: str = "cpu"):
         """Weights uniform in [-init, init], collection c's from rngs[c] (numpy Generators)."""
         shapes = ((N_INPUTS, hidden, M), (hidden, M), (hidden, M), (M,))
         parts = [np.stack([g.uniform(-init, init, size=s) for g in rngs]).astype(np.float32) for s in shapes]
@@ -178,7 +178,7 @@ class NetStack:
             v += self.w2[:, None, j] * h[:, :, j]
         return v
 
-    def replay_q(self, X, A, R, Y, sweeps: int, lr: float, gamma: float, threads: int = 1, frozen: bool = False):
+    def replay_q(self, X, A, R, Y, *, sweeps: int, lr: float, gamma: float, threads: int = 1, frozen: bool = False):
         """Backward replay of Q experiences (see kernels.q_replay_range). X, Y hot indices [C, T, 8];
         `frozen`: each sweep's targets from the nets as they stood at its start.
 
@@ -190,7 +190,9 @@ class NetStack:
         R = np.ascontiguousarray(R, dtype=np.float32)
         X, Y = np.ascontiguousarray(X), np.ascontiguousarray(Y)  # the kernels read rows of hot units
         if not self.on_cpu:
-            return self._replay_q_torch(X, A, R, Y, sweeps, lr, gamma, writes, status, frozen)
+            return self._replay_q_torch(
+                X, A, R, Y, sweeps=sweeps, lr=lr, gamma=gamma, writes=writes, status=status, frozen=frozen
+            )
         scratch = (*self.scratch(C), np.zeros((C, H), np.float32))
         with self.kernel_arrays(write=True) as nets:
             targets = tuple(np.zeros(a.shape if frozen else (0, *a.shape[1:]), np.float32) for a in nets)
@@ -198,7 +200,7 @@ class NetStack:
             _split(FK.q_replay_range, C, (*args, writes, status), threads)
         return writes, status
 
-    def replay_w(self, X, KW, D, sweeps: int, lr: float, threads: int = 1):
+    def replay_w(self, X, KW, D, *, sweeps: int, lr: float, threads: int = 1):
         """Backward replay of W targets (see kernels.w_replay_range)."""
         C, M = self.collections, self.nets
         writes = np.zeros(C, np.int64)
@@ -206,7 +208,7 @@ class NetStack:
         D = np.ascontiguousarray(D, dtype=np.float32)
         X = np.ascontiguousarray(X)  # the kernels read rows of hot units
         if not self.on_cpu:
-            return self._replay_w_torch(X, KW, D, sweeps, lr, writes, status)
+            return self._replay_w_torch(X, KW, D, sweeps=sweeps, lr=lr, writes=writes, status=status)
         scratch = (*self.scratch(C), np.zeros((C, self.lanes), np.float32))
         if D.shape[2] < self.lanes:  # the kernel reads a target for every lane
             D = np.ascontiguousarray(np.pad(D, [(0, 0), (0, 0), (0, self.lanes - D.shape[2])]))
@@ -233,7 +235,7 @@ class NetStack:
         return h, v
 
     @torch.no_grad()
-    def _step(self, c, m, hot, h, err, lr):
+    def _step(self, c, m, hot, h, err, *, lr):
         step = lr * err
         slope = (h > 0).to(h.dtype) if self.relu else 1.0 - h * h
         g = step[:, None] * self.w2[c, :, m] * slope
@@ -243,7 +245,7 @@ class NetStack:
         for k in range(hot.shape[1]):
             self.W1[c, hot[:, k], :, m] += g
 
-    def _replay_q_torch(self, X, A, R, Y, sweeps, lr, gamma, writes, status, frozen: bool = False):
+    def _replay_q_torch(self, X, A, R, Y, *, sweeps, lr, gamma, writes, status, frozen: bool = False):
         dev = self.W1.device
         C, T = A.shape
         M = self.nets
@@ -263,11 +265,11 @@ class NetStack:
                     bad = int((~torch.isfinite(err)).nonzero()[0, 0])
                     status[bad] = s * T + (T - 1 - t)
                     return writes, status
-                self._step(cs, A[:, t], X[:, t], h, err, lr)
+                self._step(cs, A[:, t], X[:, t], h, err, lr=lr)
                 writes += 1
         return writes, status
 
-    def _replay_w_torch(self, X, KW, D, sweeps, lr, writes, status):
+    def _replay_w_torch(self, X, KW, D, *, sweeps, lr, writes, status):
         dev = self.W1.device
         C, T = KW.shape
         M = self.nets
@@ -283,7 +285,7 @@ class NetStack:
                     status[int(cs[(~torch.isfinite(err)).nonzero()[0, 0]])] = s * T + (T - 1 - t)
                     return writes, status
                 err = torch.where(ms == KW[cs, t], torch.zeros_like(err), err)
-                self._step(cs, ms, X[cs, t], h, err, lr)
+                self._step(cs, ms, X[cs, t], h, err, lr=lr)
                 writes += M - 1
         return writes, status
 
