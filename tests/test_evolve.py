@@ -25,7 +25,7 @@ GA = core.GAConfig(population=6, generations=3, finalists=2, final_repeats=2)
 
 
 def fresh(method="negotiated", seed=4):
-    return core.initial_state(method, seed, GA, WorldConfig(), TINY_LEARN, TINY_PROTOCOL)
+    return core.initial_state(method, seed, GA, world=WorldConfig(), learning=TINY_LEARN, protocol=TINY_PROTOCOL)
 
 
 def test_operators_keep_genes_in_range_and_carry_the_elites():
@@ -77,7 +77,7 @@ def test_each_generation_carries_the_last_ones_best(tmp_path):
     ga = core.GAConfig(population=6, generations=3, rank="draw", finalists=0)
     state = core.run(
         tmp_path / "s",
-        core.initial_state("negotiated", 2, ga, WorldConfig(), TINY_LEARN, TINY_PROTOCOL),
+        core.initial_state("negotiated", 2, ga, world=WorldConfig(), learning=TINY_LEARN, protocol=TINY_PROTOCOL),
         core.Executor(),
     )
     assert len(state.history) == GA.generations * GA.population
@@ -199,9 +199,9 @@ def test_unknown_executor_exits_2(tmp_path):
 def test_fitness_over_more_repetitions_moves_with_the_extra_houses():
     st = fresh(seed=6)
     genes = np.array(st.genes)
-    args = (st.generation, st.seed, st.world, st.learn, st.protocol)
-    one = core.fitness_of(st.method, genes, list(range(6)), *args, repeats=1)
-    three = core.fitness_of(st.method, genes, list(range(6)), *args, repeats=3)
+    args = dict(generation=st.generation, seed=st.seed, world=st.world, learning=st.learn, protocol=st.protocol)
+    one = core.fitness_of(st.method, genes, list(range(6)), **args, repeats=1)
+    three = core.fitness_of(st.method, genes, list(range(6)), **args, repeats=3)
     assert one.shape == three.shape == (6,)
     assert not np.allclose(one, three)  # two more repetitions on other houses move the means
 
@@ -229,9 +229,9 @@ def test_scaled_unit_q_equals_learning_with_the_strengths():
 @pytest.mark.parametrize("method", ["negotiated", "w-learning"])
 def test_share_q_search_resumes_and_splits_identically(tmp_path, method):
     ga = core.GAConfig(population=4, generations=2, share_q=True)
-    st = core.initial_state(method, 8, ga, WorldConfig(), TINY_LEARN, TINY_PROTOCOL)
+    st = core.initial_state(method, 8, ga, world=WorldConfig(), learning=TINY_LEARN, protocol=TINY_PROTOCOL)
     local = core.run(tmp_path / "a", st, core.Executor())
-    st2 = core.initial_state(method, 8, ga, WorldConfig(), TINY_LEARN, TINY_PROTOCOL)
+    st2 = core.initial_state(method, 8, ga, world=WorldConfig(), learning=TINY_LEARN, protocol=TINY_PROTOCOL)
     pool = core.Executor(workers=2)
     try:
         split = core.run(tmp_path / "b", st2, pool)
@@ -253,7 +253,7 @@ class ToyExecutor:
     def truth(genes: np.ndarray) -> np.ndarray:
         return -np.abs(np.asarray(genes, float) - 60.0).sum(axis=-1) / 40.0  # best: every gene 60, truth 0
 
-    def __call__(self, state, genes, generation=None, repeats=None, houses=None, per_repeat=False, individuals=None):
+    def __call__(self, state, genes, *, generation=None, repeats=None, houses=None, per_repeat=False, individuals=None):
         g = state.generation if generation is None else generation
         reps = repeats or state.ga["fitness_repeats"]
         h = g if houses is None else houses
@@ -269,7 +269,7 @@ class ToyExecutor:
 
 def toy_state(seed: int, **ga):
     config = core.GAConfig(**{"population": 10, "generations": 4, **ga})
-    return core.initial_state("wq", seed, config, WorldConfig(), TINY_LEARN, TINY_PROTOCOL)
+    return core.initial_state("wq", seed, config, world=WorldConfig(), learning=TINY_LEARN, protocol=TINY_PROTOCOL)
 
 
 def test_genotype_means_pool_every_draw():
@@ -342,7 +342,15 @@ def test_the_pick_is_a_draw_of_the_search_relearnt_from_its_own_seeds(tmp_path):
     best = core.best_of(state)
     g, i = best["generation"], best["individual"]
     assert [g, i, best["genes"]] in [row[:3] for row in state.history]  # final_pool "draws"
-    again = core.Executor()(state, np.array([best["genes"]]), g, GA.final_repeats, core.FINAL + 1, True, [i])
+    again = core.Executor()(
+        state,
+        np.array([best["genes"]]),
+        generation=g,
+        repeats=GA.final_repeats,
+        houses=core.FINAL + 1,
+        per_repeat=True,
+        individuals=[i],
+    )
     assert again[0].tolist() == state.final["estimate_scores"]  # the same collection, the same houses
     learnt, held = core.rescore(state, 2)
     assert learnt.strengths[0].tolist() == [v / 100 for v in best["genes"]]
@@ -352,7 +360,9 @@ def test_the_pick_is_a_draw_of_the_search_relearnt_from_its_own_seeds(tmp_path):
 def test_genotype_pool_learns_afresh(tmp_path):
     ga = core.GAConfig(population=6, generations=2, finalists=2, final_repeats=2, final_pool="genotypes")
     state = core.run(
-        tmp_path / "g", core.initial_state("wq", 1, ga, WorldConfig(), TINY_LEARN, TINY_PROTOCOL), core.Executor()
+        tmp_path / "g",
+        core.initial_state("wq", 1, ga, world=WorldConfig(), learning=TINY_LEARN, protocol=TINY_PROTOCOL),
+        core.Executor(),
     )
     best = core.best_of(state)
     assert best["generation"] == core.FINAL and best["individual"] == state.final["pick"]

@@ -280,7 +280,9 @@ def test_a_fitness_that_is_not_a_number_stops_the_search_before_it_is_saved(tmp_
     from wlcli.experiment import evolve as core
     from wlcli.experiment.collection import LearnConfig, Protocol
 
-    state = core.initial_state("wq", 0, core.GAConfig(3, 1, finalists=0), WorldConfig(), LearnConfig(), Protocol())
+    state = core.initial_state(
+        "wq", 0, core.GAConfig(3, 1, finalists=0), world=WorldConfig(), learning=LearnConfig(), protocol=Protocol()
+    )
     nan_executor = lambda st, genes: np.where(np.arange(genes.shape[0]) == 1, np.nan, 1.0)  # noqa: E731
     with pytest.raises(WlError, match="generation 0, individual 1 .*its fitness is nan"):
         core.run(tmp_path / "s", state, nan_executor)

@@ -27,7 +27,7 @@ def test_bisection_on_a_monotone_function_lands_within_its_tolerance():
         calls.append(x)
         return 40.0 * x**2 - 3.0  # rises on [0, 0.6]; crosses 8.612 at x = 0.5387...
 
-    status, x, y = bisect_knob(f, 0.0, 0.6, TARGET, TOL, iterations=14)
+    status, x, y = bisect_knob(f, 0.0, 0.6, target=TARGET, tolerance=TOL, iterations=14)
     assert status == "landed" and abs(y - TARGET) <= TOL and abs(f(x) - y) < 1e-12
     assert 0.5 < x < 0.58 and len(calls) <= 2 + 14
 
@@ -38,13 +38,13 @@ def test_bisection_on_a_monotone_function_lands_within_its_tolerance():
 )
 def test_a_knob_that_cannot_reach_the_band_stays_at_the_end_it_points_to(f, status, end):
     trail = []
-    got, x, _y = bisect_knob(f, 0.0, 0.6, TARGET, TOL, 14, trail)
+    got, x, _y = bisect_knob(f, 0.0, 0.6, target=TARGET, tolerance=TOL, iterations=14, trail=trail)
     assert got == status and x == end and len(trail) == (2 if status == "below" else 1)
 
 
 def test_a_noisy_function_that_never_lands_is_unsettled_at_its_nearest_point():
     # a step from 7 to 10 at 0.3: no value lies in 8.612 +- 0.3, however fine the bisection
-    status, x, y = bisect_knob(lambda x: 7.0 if x < 0.3 else 10.0, 0.0, 0.6, TARGET, TOL, 6)
+    status, x, y = bisect_knob(lambda x: 7.0 if x < 0.3 else 10.0, 0.0, 0.6, target=TARGET, tolerance=TOL, iterations=6)
     assert status == "unsettled" and y in (7.0, 10.0)
 
 

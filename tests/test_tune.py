@@ -25,7 +25,7 @@ def toy(k, params):
 def _run(objective, trials, seed=0, study=None, start=None):
     config = core.TuneConfig(trials=trials, repeats=1, held_out=1, startup=5)
     study = study or core.open_study(None, {"toy": 1})
-    return core.run_trials(TOY, start or {"x": -1.5, "k": 1}, objective, config, seed, study)
+    return core.run_trials(TOY, start or {"x": -1.5, "k": 1}, objective, config, seed=seed, study=study)
 
 
 def test_tuner_finds_the_toy_optimum_and_beats_random_sampling():

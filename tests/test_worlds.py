@@ -144,7 +144,7 @@ def test_breakdown_sums_to_the_score_for_every_method(name):
     world = load_world("slide").config
     learnt = learn(m, np.full(8, 0.5), world, QUICK_LEARN, seed=4)
     ev = evaluate(m, learnt, world, QUICK_PROTOCOL, seed=4)
-    out = summary(m, learnt, ev, 0, 4, world)
+    out = summary(m, learnt, ev, 0, 4, world=world)
     terms = out["breakdown"]
     assert set(terms) == {
         "dirt",

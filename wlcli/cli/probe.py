@@ -178,7 +178,7 @@ def q_phase(
     seed_list = parse_seeds(seeds)
     with job_progress() as progress:
         task = progress.add_task("q-phase probe", total=len(names) * len(seed_list) * len(Q_PHASE_VARIANTS), info="")
-        record = q_phase_probe(names, seed_list, scale, sets, world, tick=lambda: progress.advance(task))
+        record = q_phase_probe(names, seed_list, scale, sets, world=world, tick=lambda: progress.advance(task))
     if out is not None:  # the scores first: nothing learnt is lost if a table below fails
         out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(out / "q_phase_scores.csv", pd.DataFrame(record["scores"]).to_csv(index=False))

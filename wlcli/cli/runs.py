@@ -75,7 +75,7 @@ def runs(
     if "tables" in chosen:
         check_out_dir(tables, "--tables")
         check_out_dir(figures, "--figures")
-    jobs = core.runs_jobs(world, core.check_n(n), out, names, core.check_n(first, "--first"), scale=scale)
+    jobs = core.runs_jobs(world, core.check_n(n), out, names, first=core.check_n(first, "--first"), scale=scale)
     if "status" in chosen:
         _status(jobs, world, out)
     if "run" in chosen:

@@ -43,6 +43,7 @@ def bench_world(
     batches: tuple[int, ...] = DEFAULT_BATCHES,
     budget: int = 200_000,
     repeats: int = 5,
+    *,
     seed: int = 0,
     config: WorldConfig | None = None,
     threads: int | None = None,
@@ -218,10 +219,15 @@ def bench_generation(recipe: str, population: int = 60, seed: int = 0) -> Genera
 
     plan = resolve(None, recipe=recipe, seed=seed, scale="paper")
     ga = GAConfig(**{**(plan.recipe.search if plan.recipe else {}), "population": population})
-    state = initial_state(plan.method.name, seed, ga, plan.world, plan.learn, plan.protocol)
+    state = initial_state(plan.method.name, seed, ga, world=plan.world, learning=plan.learn, protocol=plan.protocol)
     warm = replace(plan.learn, q_steps=100, wfull_steps=50, wfull_sweeps=1, trials=1, trial_steps=50)
     warm_state = initial_state(
-        plan.method.name, seed, replace(ga, population=ga.elites + 1), plan.world, warm, plan.protocol
+        plan.method.name,
+        seed,
+        replace(ga, population=ga.elites + 1),
+        world=plan.world,
+        learning=warm,
+        protocol=plan.protocol,
     )
     run = Executor()
     run(warm_state, np.asarray(warm_state.genes))

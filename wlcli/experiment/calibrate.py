@@ -47,6 +47,7 @@ def calibrate(
     candidates: list[tuple[str, WorldConfig]],
     target: float = PAPER_HAND_CODED,
     band: float = 1.0,
+    *,
     seeds=(11, 12, 13),
     repeats: int = 10,
     stop_at_first: bool = False,
@@ -90,7 +91,7 @@ class Landing:
     reason: str = ""
 
 
-def bisect_knob(score, low: float, high: float, target: float, tolerance: float, iterations: int, trail=None):
+def bisect_knob(score, low: float, high: float, *, target: float, tolerance: float, iterations: int, trail=None):
     """Bisect one knob for score(value) within target +- tolerance, `score` assumed to rise with it.
 
     Returns (status, value, score at value): status "landed"; "below" when even `high` scores below
@@ -142,7 +143,13 @@ def calibrate_knobs(score, knobs: list[Knob], target: float, tolerance: float, i
     for knob in knobs:
         points: list = []
         status, x, y = bisect_knob(
-            lambda v, k=knob: score({**values, k.field: v}), knob.low, knob.high, target, tolerance, iterations, points
+            lambda v, k=knob: score({**values, k.field: v}),
+            knob.low,
+            knob.high,
+            target=target,
+            tolerance=tolerance,
+            iterations=iterations,
+            trail=points,
         )
         trail += [(knob.field, v, s) for v, s in points]
         values[knob.field] = x

@@ -56,6 +56,7 @@ def learn(
     world: WorldConfig,
     learning: LearnConfig,
     seed: int | np.random.SeedSequence | list[np.random.SeedSequence],
+    *,
     start_q: np.ndarray | None = None,
 ) -> Learnt:
     """Learn C collections (strengths [C, 8]) in parallel, collection c in world c of one batch.
@@ -82,6 +83,7 @@ def evaluate(
     world: WorldConfig,
     protocol: Protocol,
     seed: int | np.random.SeedSequence,
+    *,
     trace_steps: int = 0,
     device: str = "cpu",
 ) -> Evaluation:
@@ -105,7 +107,7 @@ def parameters(method: Method, learnt: Learnt) -> int:
 
 
 def summary(
-    method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int, world: WorldConfig | None = None
+    method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int, *, world: WorldConfig | None = None
 ) -> dict:
     """The JSON object of `wl evaluate --json` for collection c."""
     scores = ev.scores[c]

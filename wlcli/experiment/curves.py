@@ -58,11 +58,11 @@ def learning_curve(plan: Plan, seeds: list[int], every: int, on_point=None) -> l
     for seed in seeds:
         seeded = replace(plan, seed=seed)
 
-        def checkpoint(k, learnt, interactions, updates, seeded=seeded, seed=seed):
+        def checkpoint(k, learnt, interactions, updates, *, seeded=seeded, seed=seed):
             if k % every and k != last:
                 return
             ev = evaluate(m, learnt, seeded.world, seeded.protocol, seed)
-            out = summary(m, learnt, ev, 0, seed, seeded.world)
+            out = summary(m, learnt, ev, 0, seed, world=seeded.world)
             point = CurvePoint(
                 m.name, plan.world_name, seed, unit, k, interactions, updates, out["score_per_100"], *out["ci95"]
             )

@@ -98,6 +98,7 @@ def initial_state(
     method: str,
     seed: int,
     ga: GAConfig,
+    *,
     world: WorldConfig,
     learning: LearnConfig,
     protocol: Protocol,
@@ -154,7 +155,7 @@ def check_size(method, ga: GAConfig, learning: LearnConfig, protocol: Protocol) 
         )
     if ga.generations > MAX_GENERATIONS:
         raise WlError(f"--generations {ga.generations:,} is out of range: allowed is 1 to {MAX_GENERATIONS:,}")
-    cost = _cost(method, ga, learning, protocol, ga.generations, True)
+    cost = _cost(method, ga, learning, protocol, generations=ga.generations, final=True)
     steps = cost["world_steps_learning"] + cost["world_steps_scoring"]
     if steps > MAX_SEARCH_STEPS:
         raise WlError(
@@ -189,6 +190,7 @@ def fitness_of(
     method: str,
     genes: np.ndarray,
     individuals: list[int],
+    *,
     generation: int,
     seed: int,
     world: dict,
@@ -250,6 +252,7 @@ class Executor:
         self,
         state: State,
         genes: np.ndarray,
+        *,
         generation: int | None = None,
         repeats: int | None = None,
         houses: int | None = None,
@@ -260,18 +263,28 @@ class Executor:
         repeats = repeats or state.ga.get("fitness_repeats", 1)
         share = state.ga.get("share_q", False)
         g = state.generation if generation is None else generation
-        rest = (g, state.seed, state.world, state.learn, state.protocol, repeats, share, houses, per_repeat)
+        rest = dict(
+            generation=g,
+            seed=state.seed,
+            world=state.world,
+            learning=state.learn,
+            protocol=state.protocol,
+            repeats=repeats,
+            share_q=share,
+            houses=houses,
+            per_repeat=per_repeat,
+        )
         P = genes.shape[0]
         ids = np.arange(P) if individuals is None else np.asarray(individuals, dtype=np.int64)
         if self._pool is None and self._remote is None:
-            return fitness_of(state.method, genes, ids.tolist(), *rest)
+            return fitness_of(state.method, genes, ids.tolist(), **rest)
         chunks = [c for c in np.array_split(np.arange(P), max(1, self.workers)) if c.size]
         if self._remote is not None:
             import ray
 
-            refs = [self._remote.remote(state.method, genes[c], ids[c].tolist(), *rest) for c in chunks]
+            refs = [self._remote.remote(state.method, genes[c], ids[c].tolist(), **rest) for c in chunks]
             return np.concatenate(ray.get(refs))
-        futures = [self._pool.submit(fitness_of, state.method, genes[c], ids[c].tolist(), *rest) for c in chunks]
+        futures = [self._pool.submit(fitness_of, state.method, genes[c], ids[c].tolist(), **rest) for c in chunks]
         return np.concatenate([f.result() for f in futures])
 
     def close(self) -> None:
@@ -350,11 +363,21 @@ def final_round(state: State, executor: Executor) -> dict:
 
     def score(cand, houses):
         g, i, genes = cand[0], cand[1], np.array([cand[2]], dtype=np.int64)
-        return executor(state, genes, g, ga.final_repeats, houses, True, [i])[0]
+        return executor(
+            state, genes, generation=g, repeats=ga.final_repeats, houses=houses, per_repeat=True, individuals=[i]
+        )[0]
 
     if ga.final_pool == "genotypes":  # one batch: the same generation's seeds
         genes = np.array([c[2] for c in cands], dtype=np.int64)
-        selection = executor(state, genes, FINAL, ga.final_repeats, FINAL, True, [c[1] for c in cands])
+        selection = executor(
+            state,
+            genes,
+            generation=FINAL,
+            repeats=ga.final_repeats,
+            houses=FINAL,
+            per_repeat=True,
+            individuals=[c[1] for c in cands],
+        )
     else:
         selection = np.array([score(c, FINAL) for c in cands])
     pick = int(np.argmax(selection.mean(axis=1)))
@@ -387,10 +410,12 @@ def search_cost(state: State) -> dict:
     remembered steps are updates, not world steps, and are not counted.
     """
     ga, learning, protocol = GAConfig(**state.ga), LearnConfig(**state.learn), Protocol(**state.protocol)
-    return _cost(get_method(state.method), ga, learning, protocol, state.generation, state.final is not None)
+    return _cost(
+        get_method(state.method), ga, learning, protocol, generations=state.generation, final=state.final is not None
+    )
 
 
-def _cost(m, ga: GAConfig, learning: LearnConfig, protocol: Protocol, generations: int, final: bool) -> dict:
+def _cost(m, ga: GAConfig, learning: LearnConfig, protocol: Protocol, *, generations: int, final: bool) -> dict:
     own = learning.wfull_steps if m.full_space else (learning.w_steps if m.uses_w else 0)
     per_batch_q = learning.q_steps if ga.share_q else 0
     per_collection = own + (0 if ga.share_q else learning.q_steps)
@@ -447,7 +472,7 @@ def rescore(state: State, repeats: int):
         learnt.counts[:, :2] = unit_counts[:2]  # the shared Q phase's steps and updates
     protocol = Protocol(**{**state.protocol, "repeats": repeats})
     ev = evaluate(m, learnt, world, protocol, child(root, 12))
-    return learnt, summary(m, learnt, ev, 0, state.seed, world)
+    return learnt, summary(m, learnt, ev, 0, state.seed, world=world)
 
 
 # --- the run folder -----------------------------------------------------------------------
@@ -566,10 +591,10 @@ def state_from_config(folder: Path) -> State:
             config["method"],
             config["seed"],
             GAConfig(**config["ga"]),
-            WorldConfig.from_dict(config["world"]),
-            LearnConfig(**config["learn"]),
-            Protocol(**config["evaluate"]),
-            config.get("world_name", "default"),
+            world=WorldConfig.from_dict(config["world"]),
+            learning=LearnConfig(**config["learn"]),
+            protocol=Protocol(**config["evaluate"]),
+            world_name=config.get("world_name", "default"),
         )
     except (KeyError, TypeError, ValueError, WlError) as err:
         raise WlError(f"--resume {folder}: {path} is not a search's settings, or damaged: {err}") from None

@@ -101,6 +101,7 @@ def check_record(
     rec: dict,
     world: str,
     k: int,
+    *,
     scale: str | None = None,
     repeats: int | None = None,
     method: str | None = None,
@@ -157,7 +158,15 @@ def check_finished(jobs: list[Job]) -> None:
                 rec = json.loads(path.read_text())
             except ValueError as err:
                 raise WlError(f"{path}: not a result record ({err})") from None
-            check_record(path, rec, job.world, job.seed, job.scale, None if job.searched else job.repeats, job.method)
+            check_record(
+                path,
+                rec,
+                job.world,
+                job.seed,
+                scale=job.scale,
+                repeats=None if job.searched else job.repeats,
+                method=job.method,
+            )
 
 
 def check_started(job: Job) -> None:
@@ -178,6 +187,7 @@ def run_jobs(
     executor: str = "local",
     workers: int = 0,
     ray_address: str | None = None,
+    *,
     on_done: Callable[[Job], None] | None = None,
     on_start: Callable[[Job], None] | None = None,
 ) -> list[Job]:

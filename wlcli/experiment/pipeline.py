@@ -1,7 +1,7 @@
 """One call per job: score a plan into a run folder, or search a method's strengths into one.
 
-    out = evaluate_to(folder, plan)                 # learn, score, folder/result.json
-    out = evolve_to(folder, plan, ga, executor)     # search (or resume it), re-score, result.json
+    out = evaluate_to(folder, plan)                        # learn, score, folder/result.json
+    out = evolve_to(folder, plan, ga, executor=executor)   # search (or resume it), re-score, result.json
 
 `wl evaluate --out`, `wl evolve`, `wl map` and `wl runs` all go through these, so a record
 written by any of them is the same record. A folder holding `result.json` is finished; an
@@ -39,7 +39,7 @@ def score_plan(plan: Plan, learnt=None) -> dict:
     if learnt is None:
         learnt = learn(plan.method, plan.weights, plan.world, plan.learn, plan.seed)
     ev = evaluate(plan.method, learnt, plan.world, plan.protocol, plan.seed, device=plan.learn.device)
-    out = summary(plan.method, learnt, ev, 0, plan.seed, plan.world)
+    out = summary(plan.method, learnt, ev, 0, plan.seed, world=plan.world)
     out.update(seed=plan.seed, scale=plan.scale, config=plan.to_dict(), wall_s=time.perf_counter() - start)
     return out
 
@@ -64,7 +64,15 @@ def search_config(plan: Plan, **overrides) -> core.GAConfig:
 def start_search(folder: str | Path, plan: Plan, ga: core.GAConfig, resume: bool = False) -> core.State:
     """Generation 0 of a new search in an empty `folder`: config.json, then its checkpoint (`core.begin`);
     with `resume`, the search already there if it was made by the same settings."""
-    state = core.initial_state(plan.method.name, plan.seed, ga, plan.world, plan.learn, plan.protocol, plan.world_name)
+    state = core.initial_state(
+        plan.method.name,
+        plan.seed,
+        ga,
+        world=plan.world,
+        learning=plan.learn,
+        protocol=plan.protocol,
+        world_name=plan.world_name,
+    )
     config = {**plan.to_dict(), "ga": state.ga, "provenance": provenance()}
     return core.begin(Path(folder), state, config, resume)
 
@@ -123,6 +131,7 @@ def evolve_to(
     folder: str | Path,
     plan: Plan | None,
     ga: core.GAConfig | None,
+    *,
     executor: core.Executor | None = None,
     on_generation: Callable[[core.State, np.ndarray, float], None] | None = None,
     rescore: int | None = None,

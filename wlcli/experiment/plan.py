@@ -117,7 +117,7 @@ def resolve(
     cli = {k: v for k, v in (("steps", steps), ("houses", houses), ("repeats", repeats)) if v is not None}
     protocol = build(Protocol, protocol, cli, "options")
     world_name = base.name if world_cfg == base.config else f"{base.name}+changes"
-    r, weights_from = _strengths(m, weights, recipe, source, world_name, defaults)
+    r, weights_from = _strengths(m, weights, recipe, source, world_name=world_name, defaults=defaults)
     tune = dict(source.tune) if source is not None and source.learn else None
     learn_from = f"{known.short(source.path)} [learn]" if source is not None and source.learn else known.UNTUNED
     return Plan(
@@ -141,7 +141,7 @@ PAPER = "paper"
 """`--weights paper`: the paper's collection of the method (recipes/paper/M.toml [weights])."""
 
 
-def _strengths(m: Method, weights: str | None, recipe, source, world_name: str, defaults: bool):
+def _strengths(m: Method, weights: str | None, recipe, source, *, world_name: str, defaults: bool):
     """(strengths [8], where they come from), by the rules of `resolve`."""
     if weights == PAPER:
         paper = recipe if recipe is not None and recipe.weights is not None else paper_recipe(m.name)

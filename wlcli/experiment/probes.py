@@ -149,7 +149,7 @@ def capacity_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: flo
     out = {"samples": int(len(obs)), "sweeps": sweeps, "lr": float(lr or L.net_lr), "hidden": L.hidden}
     for name, method, collection in (("table", table_m, table), ("nets", q_m, learnt)):
         ev = evaluate(method, collection, plan.world, plan.protocol, plan.seed)
-        s = summary(method, collection, ev, 0, plan.seed, plan.world)
+        s = summary(method, collection, ev, 0, plan.seed, world=plan.world)
         out[name] = {"score": s["score_per_100"], "ci95": s["ci95"], "stuck_rate": s["stuck_rate"]}
     out["fit_rmse"] = float(np.sqrt(((predicted - truth) ** 2).mean()))
     out["value_sd"] = float(truth.std())
@@ -248,7 +248,7 @@ def switch_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: float
     out["rows"] = []
     for name, method, collection in rows:
         ev = evaluate(method, collection, plan.world, plan.protocol, plan.seed)
-        s = summary(method, collection, ev, 0, plan.seed, plan.world)
+        s = summary(method, collection, ev, 0, plan.seed, world=plan.world)
         out["rows"].append(
             {"switch": name, "score": s["score_per_100"], "ci95": s["ci95"], "win_share": s["win_share"]}
         )
@@ -269,7 +269,7 @@ that is the Q phase as every agent-based method learns it. (The quarter is at le
 the faster rate at most 1; the records hold the values used.)"""
 
 
-def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, world: str | None = None, tick=None) -> dict:
+def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, *, world: str | None = None, tick=None) -> dict:
     """What the Q phase does to the agents and to every method built on them (issue 21).
 
     For each method, seed and variant of `Q_PHASE_VARIANTS`: the method's collection is learnt with

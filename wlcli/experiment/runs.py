@@ -79,6 +79,7 @@ def runs_jobs(
     n: int,
     out: str | Path,
     methods: list[str] | None = None,
+    *,
     first: int = 1,
     repeats: int = 20,
     scale: str = "paper",

@@ -139,6 +139,7 @@ def run_trials(
     start: dict[str, Any],
     objective: Objective,
     config: TuneConfig,
+    *,
     seed: int,
     study,
     progress: Callable[[TrialResult, int], None] | None = None,
@@ -231,7 +232,7 @@ def tune_method(plan, config: TuneConfig, settings: list[str] | None, study, pro
         scores = ev.scores.mean(axis=0)  # per repetition, the mean over the trial's learnings
         return float(scores.mean()), list(scores)
 
-    trials = run_trials(space, start, objective, config, plan.seed, study, progress)
+    trials = run_trials(space, start, objective, config, seed=plan.seed, study=study, progress=progress)
     pick = best_trial(trials)
     held = replace(plan.protocol, repeats=config.held_out)
     rng = np.random.default_rng(child(root, 5))
