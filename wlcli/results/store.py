@@ -186,6 +186,7 @@ def save_result(
     kind: str,
     summary: dict,
     config: dict,
+    *,
     search_best: float | None = None,
     search_best_ci: list | None = None,
 ) -> Path:

@@ -198,6 +198,7 @@ class HouseBatch:
         config: WorldConfig | None = None,
         batch: int = 1,
         seed: int | np.random.SeedSequence = 0,
+        *,
         seeds: Sequence[np.random.SeedSequence] | None = None,
         threads: int | None = None,
         _draw_houses: bool = True,

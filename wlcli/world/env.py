@@ -235,6 +235,7 @@ class HouseRobotVectorEnv(VectorEnv):
         self,
         num_envs: int = 1,
         config: WorldConfig | None = None,
+        *,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
         threads: int | None = None,
