@@ -56,6 +56,7 @@ def learn(
     world: WorldConfig,
     learning: LearnConfig,
     seed: int | np.random.SeedSequence | list[np.random.SeedSequence],
+    *,
     start_q: np.ndarray | None = None,
 ) -> Learnt:
     """Learn C collections (strengths [C, 8]) in parallel, collection c in world c of one batch.
@@ -73,7 +74,7 @@ def learn(
         seeds = seed
     else:
         seeds = [child(root(seed), 0, c) for c in range(C)]
-    return family_of(method).learn(method, strengths, world, learning, seeds, start_q)
+    return family_of(method).learn(method, strengths, world, learning, seeds, start_q=start_q)
 
 
 def evaluate(
@@ -82,6 +83,7 @@ def evaluate(
     world: WorldConfig,
     protocol: Protocol,
     seed: int | np.random.SeedSequence,
+    *,
     trace_steps: int = 0,
     device: str = "cpu",
 ) -> Evaluation:
@@ -91,7 +93,7 @@ def evaluate(
     same houses (common random numbers, fairer comparisons in the search). `device` is where
     the full-space methods' nets run.
     """
-    return family_of(method).evaluate(method, learnt, world, protocol, seed, trace_steps, device)
+    return family_of(method).evaluate(method, learnt, world, protocol, seed, trace_steps=trace_steps, device=device)
 
 
 def memory(method: Method, learnt: Learnt) -> int:
@@ -105,7 +107,7 @@ def parameters(method: Method, learnt: Learnt) -> int:
 
 
 def summary(
-    method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int, world: WorldConfig | None = None
+    method: Method, learnt: Learnt, ev: Evaluation, c: int, seed: int, *, world: WorldConfig | None = None
 ) -> dict:
     """The JSON object of `wl evaluate --json` for collection c."""
     scores = ev.scores[c]
