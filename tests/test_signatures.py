@@ -15,8 +15,6 @@ import wlcli
 from wlcli._numba_cache import COMPILED
 
 MAX_POSITIONAL = 5
-PENDING = ("problems/",)
-"""Folders of the package not held to the rule yet: the problems package is being rewritten (issue 36)."""
 EXEMPT = ("cli/",)
 PACKAGE = Path(wlcli.__file__).parent
 
@@ -60,7 +58,7 @@ def test_no_function_of_the_package_takes_more_than_five_positional_parameters()
     found = []
     for path in files:
         rel = path.relative_to(PACKAGE).as_posix()
-        if rel in COMPILED or rel.startswith(EXEMPT + PENDING):
+        if rel in COMPILED or rel.startswith(EXEMPT):
             continue
         found += too_many(path.read_text(), rel)
     assert not found, (

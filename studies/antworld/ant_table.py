@@ -27,7 +27,7 @@ def main() -> None:
     def report(done: int, total: int, label: str) -> None:
         print(f"[{done}/{total}] {label} ({time.perf_counter() - start:.0f} s)", flush=True)
 
-    _tidy, text = write_tables(ANT, ROOT / "results" / "tables", "ant_world", command="wl compare --problem ant",
+    _tidy, text = write_tables(ANT, ROOT / "results" / "tables", stem="ant_world", command="wl compare --problem ant",
                                report=report, workers=WORKERS, spec="ant")  # fmt: skip
     print(text)
     print(f"{time.perf_counter() - start:.0f} s")

@@ -44,7 +44,7 @@ def problem(
     max_steps = found.episode_steps if max_steps is None else max_steps
     check_scoring(episodes, max_steps, ("--episodes", "--max-steps"))
     with console.status(f"{found.name}: {len(methods)} methods"):
-        tidy = compare(found, methods, learnings, episodes=episodes, max_steps=max_steps)
+        tidy = compare(found, methods, seeds=learnings, episodes=episodes, max_steps=max_steps)
     console.print(markdown(tidy), markup=False, highlight=False, soft_wrap=True)
     if out is not None:
         from wlcli.paths import write_text_atomic
@@ -256,7 +256,7 @@ def compare_problem(problem, out: Path, name: str, executor: str = "local", work
         def report(done, total, label):
             progress.update(task, total=total, completed=done, info=label)
 
-        _tidy, text = write_tables(problem, out, stem, max_steps=problem.episode_steps,
+        _tidy, text = write_tables(problem, out, stem=stem, max_steps=problem.episode_steps,
                                    command=f"wl compare --problem {name}", report=report, executor=executor,
                                    workers=workers, spec=name, ray_address=ray_address)  # fmt: skip
     console.print(text, markup=False, highlight=False, soft_wrap=True)

@@ -27,7 +27,7 @@ def _rates(problem: Problem, steps: int, seed: int, driver: str) -> tuple[float,
     q_phase = steps / (time.perf_counter() - start)
     episodes = max(1, steps // problem.episode_steps)
     start = time.perf_counter()
-    _, _, done, _ = play(small, learnt, 1000 + seed, episodes, problem.episode_steps, driver)
+    _, _, done, _ = play(small, learnt, 1000 + seed, episodes=episodes, max_steps=problem.episode_steps, driver=driver)
     return q_phase, done / (time.perf_counter() - start)
 
 

@@ -36,6 +36,7 @@ NAMES = {
 def compare(
     problem: Problem,
     methods=METHODS,
+    *,
     seeds=(1, 2),
     episodes: int = 50,
     max_steps: int = 200,
@@ -265,6 +266,7 @@ def table(summ: pd.DataFrame) -> str:
 def write_tables(
     problem: Problem,
     out_dir,
+    *,
     stem: str | None = None,
     seeds=(1, 2, 3, 4, 5),
     episodes: int = 50,

@@ -100,7 +100,7 @@ def real(value) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def check_real(value, what: str, low: float, high: float, low_open: bool = False, high_open: bool = False):
+def check_real(value, what: str, low: float, high: float, *, low_open: bool = False, high_open: bool = False):
     """Raise ProblemError unless `value` is a finite real number in the interval given: `what` is the
     part ("problem P: alpha"), named with the value and the interval allowed."""
     v = real(value) if not isinstance(value, bool | np.bool_) else None
@@ -729,7 +729,7 @@ def _views(flat: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, n_actions: 
     return [flat[0, o : o + n * n_actions].reshape(shape(n)) for o, n in zip(offsets, sizes, strict=True)]
 
 
-def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, tabs=None) -> tuple[_Nets, int]:
+def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, *, tabs=None) -> tuple[_Nets, int]:
     """Nets over the whole observation from the env's own reward, as the paper's §3.2 has them learn:
     full_steps of acting in trials of trial_steps (epsilon-greedy on the nets), each trial
     remembered and replayed backward `sweeps` times, every target from the nets as they stand (Lin's
@@ -869,7 +869,7 @@ def memory(problem: Problem, method: str, n_actions: int) -> int:
 
 
 def evaluate(
-    problem: Problem, learnt: Learnt, seed: int = 2, episodes: int = 100, max_steps: int = 200, driver: str = "auto"
+    problem: Problem, learnt: Learnt, seed: int = 2, *, episodes: int = 100, max_steps: int = 200, driver: str = "auto"
 ) -> dict:
     """Greedy episodes (nothing learns): the return per episode, its mean and 95% bootstrap interval,
     and each agent's share of the steps it decided. Episode e starts from its own seed, drawn from
@@ -877,7 +877,7 @@ def evaluate(
     `driver` as `learn`'s (the compiled loop gives the same episodes to the bit)."""
     from wlcli.results.stats import interval_estimate
 
-    returns, wins, steps, rounds = play(problem, learnt, seed, episodes, max_steps, driver)
+    returns, wins, steps, rounds = play(problem, learnt, seed, episodes=episodes, max_steps=max_steps, driver=driver)
     x = np.array(returns)
     m, lo, hi = interval_estimate(x, "mean", np.random.default_rng(0), resamples=5000)
     return {
@@ -892,7 +892,7 @@ def evaluate(
     }
 
 
-def play(problem: Problem, learnt: Learnt, seed: int, episodes: int, max_steps: int, driver: str = "auto"):
+def play(problem: Problem, learnt: Learnt, seed: int, *, episodes: int, max_steps: int, driver: str = "auto"):
     """`evaluate`'s episodes, by the compiled driver or the Python loop (`DRIVERS`): (the return of
     each episode, the steps each agent was obeyed, steps, negotiated's rounds)."""
     problem.check()

@@ -39,6 +39,7 @@ method has one, and `search_episodes` episodes (the default 12 x 8 is 96)."""
 def check_search(
     population: int,
     generations: int,
+    *,
     search_episodes: int = 5,
     final_episodes: int = 20,
     held_out_episodes: int = 50,
@@ -66,6 +67,7 @@ def _with(problem: Problem, strengths) -> Problem:
 def search_strengths(
     problem: Problem,
     method: str,
+    *,
     seed: int = 1,
     population: int = 12,
     generations: int = 8,
@@ -77,7 +79,8 @@ def search_strengths(
     """Search the strengths of `problem`'s agents for `method` at `seed`; the record of the pick."""
     if method not in SEARCHED:
         raise ProblemError(f"method {method!r}: the strengths are searched for {', '.join(SEARCHED)}")
-    check_search(population, generations, search_episodes, final_episodes, held_out_episodes, max_steps)
+    check_search(population, generations, search_episodes=search_episodes, final_episodes=final_episodes,
+                 held_out_episodes=held_out_episodes, max_steps=max_steps)  # fmt: skip
     problem.check()
     n = len(problem.agents)
     seq = np.random.SeedSequence([seed, 71])

@@ -27,7 +27,8 @@ import math
 import numpy as np
 from numba import njit
 
-from wlcli.agents.collection import N_AGENTS, agent_signal, agent_state, best_action, q_update
+from wlcli.agents import tables
+from wlcli.agents.collection import N_ACTIONS, N_AGENTS, Q_OFFSET, agent_signal, agent_state, best_action, q_update
 from wlcli.families.fullspace.lanes import LANES, lane_dot, lane_errors, lane_rows_sum, lane_step
 from wlcli.families.fullspace.tanh32 import tanh32
 from wlcli.families.loops import exploited_step
@@ -275,7 +276,7 @@ def exploit_range(lo, hi, kind, steps, world, W1, b1, w2, b2, M, relu, table, q,
         for t in range(steps[b]):
             k = -1
             if kind == TABLE:
-                action, _ = _row_best(table, c, full_index(obs, b) * K.N_ACTIONS)
+                action, _ = tables.best(table, c, full_index(obs, b) * K.N_ACTIONS, K.N_ACTIONS)
             else:
                 _hot_of(obs, b, hot[b])
                 forward_all(W1, b1, w2, b2, c, hot[b], z[b], v[b], relu)
@@ -338,9 +339,8 @@ def w_targets_range(lo, hi, q, XS, YS, SIG, r, gamma, D):
     for c in range(lo, hi):
         for t in range(T):
             for i in range(N_AGENTS):
-                _, predicted = best_action(q, c, i, XS[c, t, i])
-                _, nxt = best_action(q, c, i, YS[c, t, i])
-                D[c, t, i] = predicted - (r[c, i] * SIG[c, t, i] + gamma * nxt)
+                base, next_base = Q_OFFSET[i] + XS[c, t, i] * N_ACTIONS, Q_OFFSET[i] + YS[c, t, i] * N_ACTIONS
+                D[c, t, i] = tables.loss(q, c, base, r[c, i] * SIG[c, t, i], next_base, gamma, N_ACTIONS)
     return -1
 
 
@@ -351,18 +351,6 @@ def full_index(obs, b):
     for j in range(8):
         x = x * K.STATE_NVEC[j] + obs[b, j]
     return x
-
-
-@njit(cache=True, inline="always")
-def _row_best(table, c, base):
-    """(argmax, max) over the 9 actions of table[c, base:base + 9] (ties: lowest action)."""
-    best = 0
-    value = table[c, base]
-    for a in range(1, K.N_ACTIONS):
-        if table[c, base + a] > value:
-            value = table[c, base + a]
-            best = a
-    return best, value
 
 
 @K.hot
@@ -379,9 +367,7 @@ def table_learn_range(lo, hi, steps, house_steps, world, table, alpha, gamma, rn
             x = full_index(obs, b)
             a = K.rand_int(rng, b, A)
             reward = K.step_world(b, a, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
-            _, best = _row_best(table, b, full_index(obs, b) * A)
-            k = x * A + a
-            table[b, k] += alpha * (reward + gamma * best - table[b, k])
+            tables.update(table, b, x * A, a, reward, full_index(obs, b) * A, alpha, gamma, A)
     return -1
 
 
@@ -389,7 +375,7 @@ def table_learn_range(lo, hi, steps, house_steps, world, table, alpha, gamma, rn
 def table_actions(table, cid, obs, out):
     """out[b] = argmax_a table[cid[b]][x_b, a] (ties: lowest action)."""
     for b in range(obs.shape[0]):
-        out[b], _ = _row_best(table, cid[b], full_index(obs, b) * K.N_ACTIONS)
+        out[b], _ = tables.best(table, cid[b], full_index(obs, b) * K.N_ACTIONS, K.N_ACTIONS)
 
 
 @K.hot
