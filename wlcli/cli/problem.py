@@ -44,7 +44,7 @@ def problem(
     max_steps = found.episode_steps if max_steps is None else max_steps
     check_scoring(episodes, max_steps, ("--episodes", "--max-steps"))
     with console.status(f"{found.name}: {len(methods)} methods"):
-        tidy = compare(found, methods, learnings, episodes=episodes, max_steps=max_steps)
+        tidy = compare(found, methods, seeds=learnings, episodes=episodes, max_steps=max_steps)
     console.print(markdown(tidy), markup=False, highlight=False, soft_wrap=True)
     if out is not None:
         from wlcli.paths import write_text_atomic
@@ -198,7 +198,7 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
     from rich.text import Text
 
     from wlcli.problems import METHODS, ProblemError, learn
-    from wlcli.problems.core import MAX_STEPS, _choose, _Env
+    from wlcli.problems.core import MAX_STEPS, _Chooser, _Env
 
     method = _check_method(method, METHODS, problem)
     if not 1 <= steps <= MAX_STEPS:
@@ -210,10 +210,11 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
     rng = np.random.default_rng(act_seq)
     names = [a.name for a in problem.agents]
     total = 0.0
+    chooser = _Chooser(problem, learnt, env.n_actions)
     with Live(console=console, auto_refresh=False, transient=False) as live:
         for t in range(steps):
             x = env.x
-            action, k, rounds = _choose(problem, learnt, x, rng, env.n_actions)
+            action, k, rounds = chooser(x, rng)
             s = env.step(action)
             total += s.env_reward
             try:
@@ -255,7 +256,7 @@ def compare_problem(problem, out: Path, name: str, executor: str = "local", work
         def report(done, total, label):
             progress.update(task, total=total, completed=done, info=label)
 
-        _tidy, text = write_tables(problem, out, stem, max_steps=problem.episode_steps,
+        _tidy, text = write_tables(problem, out, stem=stem, max_steps=problem.episode_steps,
                                    command=f"wl compare --problem {name}", report=report, executor=executor,
                                    workers=workers, spec=name, ray_address=ray_address)  # fmt: skip
     console.print(text, markup=False, highlight=False, soft_wrap=True)

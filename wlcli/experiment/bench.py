@@ -43,6 +43,7 @@ def bench_world(
     batches: tuple[int, ...] = DEFAULT_BATCHES,
     budget: int = 200_000,
     repeats: int = 5,
+    *,
     seed: int = 0,
     config: WorldConfig | None = None,
     threads: int | None = None,
@@ -179,15 +180,17 @@ def bench_replay(repeats: int = 3, seed: int = 0, cases=REPLAY_CASES) -> list[Re
         M = 9 if chain == "q" else 8
         rates = []
         for rep in range(repeats + 1):  # the first run compiles (or loads) the kernel: not counted
-            nets = NetStack.create(1, M, hidden, 0.1, [np.random.default_rng(rep)], activation)
+            nets = NetStack.create(1, M, hidden, init=0.1, rngs=[np.random.default_rng(rep)], activation=activation)
             n = sweeps if rep else 1
             start = time.perf_counter()
             if chain == "w":
-                writes, _ = nets.replay_w(X, KW, D, n, 0.002)
+                writes, _ = nets.replay_w(X, KW, D, sweeps=n, lr=0.002)
             elif impl.startswith("compiled"):
-                writes, _ = nets.replay_q(X, A, R, Y, n, 0.005, 0.6)
+                writes, _ = nets.replay_q(X, A, R, Y, sweeps=n, lr=0.005, gamma=0.6)
             else:
-                writes, _ = nets._replay_q_torch(X, A, R, Y, n, 0.005, 0.6, np.zeros(1, np.int64), np.full(1, -1))
+                writes, _ = nets._replay_q_torch(
+                    X, A, R, Y, sweeps=n, lr=0.005, gamma=0.6, writes=np.zeros(1, np.int64), status=np.full(1, -1)
+                )
             if rep:
                 rates.append(float(writes[0]) / (time.perf_counter() - start))
         rows.append(ReplayRow(chain, impl, hidden, activation, statistics.median(rates)))
@@ -216,10 +219,15 @@ def bench_generation(recipe: str, population: int = 60, seed: int = 0) -> Genera
 
     plan = resolve(None, recipe=recipe, seed=seed, scale="paper")
     ga = GAConfig(**{**(plan.recipe.search if plan.recipe else {}), "population": population})
-    state = initial_state(plan.method.name, seed, ga, plan.world, plan.learn, plan.protocol)
+    state = initial_state(plan.method.name, seed, ga, world=plan.world, learning=plan.learn, protocol=plan.protocol)
     warm = replace(plan.learn, q_steps=100, wfull_steps=50, wfull_sweeps=1, trials=1, trial_steps=50)
     warm_state = initial_state(
-        plan.method.name, seed, replace(ga, population=ga.elites + 1), plan.world, warm, plan.protocol
+        plan.method.name,
+        seed,
+        replace(ga, population=ga.elites + 1),
+        world=plan.world,
+        learning=warm,
+        protocol=plan.protocol,
     )
     run = Executor()
     run(warm_state, np.asarray(warm_state.genes))

@@ -138,8 +138,10 @@ def capacity_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: flo
     shuffle = rng.permutation(T)  # supervised: no trajectory to follow backward
     X, A, R = X[shuffle][None], A[shuffle][None], R[shuffle][None]
     L = plan.learn
-    nets = NetStack.create(1, K.N_ACTIONS, L.hidden, L.net_init, [np.random.default_rng(child(seq, 23))], L.activation)
-    nets.replay_q(X, A, R, X, sweeps, lr or L.net_lr, 0.0)
+    nets = NetStack.create(
+        1, K.N_ACTIONS, L.hidden, init=L.net_init, rngs=[np.random.default_rng(child(seq, 23))], activation=L.activation
+    )
+    nets.replay_q(X, A, R, X, sweeps=sweeps, lr=lr or L.net_lr, gamma=0.0)
     predicted = nets.values_obs(test[None])[0].numpy()
     truth = values[_full_index(test)]
     learnt = replace(table, method="q", extra={**nets.arrays(NET_PREFIX), "activation": np.array(L.activation)})
@@ -147,7 +149,7 @@ def capacity_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: flo
     out = {"samples": int(len(obs)), "sweeps": sweeps, "lr": float(lr or L.net_lr), "hidden": L.hidden}
     for name, method, collection in (("table", table_m, table), ("nets", q_m, learnt)):
         ev = evaluate(method, collection, plan.world, plan.protocol, plan.seed)
-        s = summary(method, collection, ev, 0, plan.seed, plan.world)
+        s = summary(method, collection, ev, 0, plan.seed, world=plan.world)
         out[name] = {"score": s["score_per_100"], "ci95": s["ci95"], "stuck_rate": s["stuck_rate"]}
     out["fit_rmse"] = float(np.sqrt(((predicted - truth) ** 2).mean()))
     out["value_sd"] = float(truth.std())
@@ -224,8 +226,10 @@ def switch_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: float
     R = (A == np.repeat(target, M)).astype(np.float32)
     shuffle = rng.permutation(len(A))
     X, A, R = X[shuffle][None], A[shuffle][None], R[shuffle][None]
-    nets = NetStack.create(1, M, L.hidden, L.net_init, [np.random.default_rng(child(seq, 32))], L.activation)
-    nets.replay_q(X, A, R, X, sweeps, lr or L.net_lr, 0.0)
+    nets = NetStack.create(
+        1, M, L.hidden, init=L.net_init, rngs=[np.random.default_rng(child(seq, 32))], activation=L.activation
+    )
+    nets.replay_q(X, A, R, X, sweeps=sweeps, lr=lr or L.net_lr, gamma=0.0)
     picked = nets.values_obs(test[None])[0].numpy().argmax(1)
     truth = fixed_switch(test)
     agreement = float((np.array(HIERARCHICAL_AGENTS)[picked] == truth).mean())
@@ -244,7 +248,7 @@ def switch_probe(plan: Plan, samples: int = 100_000, sweeps: int = 20, lr: float
     out["rows"] = []
     for name, method, collection in rows:
         ev = evaluate(method, collection, plan.world, plan.protocol, plan.seed)
-        s = summary(method, collection, ev, 0, plan.seed, plan.world)
+        s = summary(method, collection, ev, 0, plan.seed, world=plan.world)
         out["rows"].append(
             {"switch": name, "score": s["score_per_100"], "ci95": s["ci95"], "win_share": s["win_share"]}
         )
@@ -265,7 +269,7 @@ that is the Q phase as every agent-based method learns it. (The quarter is at le
 the faster rate at most 1; the records hold the values used.)"""
 
 
-def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, world: str | None = None, tick=None) -> dict:
+def q_phase_probe(methods, seeds, scale: str = "paper", sets=None, *, world: str | None = None, tick=None) -> dict:
     """What the Q phase does to the agents and to every method built on them (issue 21).
 
     For each method, seed and variant of `Q_PHASE_VARIANTS`: the method's collection is learnt with
