@@ -294,7 +294,7 @@ def prepare(problem) -> tuple[int, int]:
     built once (`core.open_env`, its checks) and closed, its TimeLimit checked against the kernels'
     episode_limit, and each kernel compiled for its signature (a kernel that does not compile, or
     returns something else, is a ProblemError naming it, before any work)."""
-    from wlcli.problems.core import ProblemError, _call, open_env
+    from wlcli.problems.boundary import ProblemError, _call, open_env
 
     k = problem.kernels
     env, n_actions = open_env(problem)
@@ -341,7 +341,7 @@ def _senses(problem) -> tuple[np.ndarray, np.ndarray]:
 
 def _raise(problem, n_actions: int, info: np.ndarray, bad: np.ndarray) -> None:
     """A ProblemError for what a loop stopped at (info[STATUS] not OK), naming the kernel and value."""
-    from wlcli.problems.core import ProblemError
+    from wlcli.problems.boundary import ProblemError
 
     status, at, which, v = int(info[STATUS]), int(info[AT]), int(info[WHICH]), float(bad[0])
     if status == OK:
@@ -381,20 +381,15 @@ def learn(problem, method_id: int, Q, W, layout, n_actions: int, limit: int, q_s
     return int(info[UPDATES])
 
 
-def evaluate(problem, learnt, seeds: list[int], rng: np.random.Generator, max_steps: int, n_actions: int,
-             limit: int) -> tuple[list[float], np.ndarray, int, int]:  # fmt: skip
+def evaluate(problem, learnt, seeds: list[int], rng: np.random.Generator, *, max_steps: int, n_actions: int,
+             limit: int, lay, method_id: int, Q: np.ndarray, W: np.ndarray) -> tuple:  # fmt: skip
     """`core.evaluate`'s episodes in `evaluate_loop`: episode e from the world's seed seeds[e], the
-    actions (and negotiated's first leaders) drawn from `rng`. (returns, wins per agent, steps,
+    actions (and negotiated's first leaders) drawn from `rng`; `lay` the agents' `core.Layout`, Q and W
+    their tables as one row each, `method_id` the arbiter's id. (returns, wins per agent, steps,
     negotiated's rounds)."""
-    from wlcli.problems.core import Layout, _method_id
-
     k, m = problem.kernels, learnt.method
     method = {"random": RANDOM, "program": HAND_CODED, "agent-hierarchy": AGENT_HIERARCHY}.get(m)
-    method = _method_id(m) if method is None else method
-    lay = Layout.of(problem, n_actions)
-    none = np.zeros((1, 1))
-    Q = Layout.flat(learnt.q) if m not in ("random", "program") else none
-    W = Layout.flat(learnt.w) if m in ("w-learning", "collective-unhappiness") else none
+    method = method_id if method is None else method
     senses, n_senses = _senses(problem)
     returns, wins = np.zeros(len(seeds)), np.zeros(len(problem.agents))
     info, bad, act_rng = np.zeros(INFO, np.int64), np.zeros(1), rng_from(rng)

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from wlcli.agents import tables as agent_tables
-from wlcli.errors import WlError
+from wlcli.problems.boundary import RESET_API, STEP_API, ProblemError, _call, _shown, open_env  # noqa: F401
 from wlcli.selection import arbiters
 
 METHODS = (
@@ -51,37 +51,6 @@ MAX_EPISODES = 1_000_000
 
 MAX_BYTES = 2_000_000_000
 """The most memory one learning's tables, W, nets and remembered steps may take (2 GB)."""
-
-STEP_API = "Gymnasium's API is step(action) -> (observation, reward, terminated, truncated, info)"
-RESET_API = "Gymnasium's API is reset(seed=...) -> (observation, info)"
-
-
-class ProblemError(WlError):
-    """A problem with a missing or inconsistent part (one line; exit 2 at the command line)."""
-
-
-def _call(problem_name: str, part: str, fn, *args, hint: str = ""):
-    """Call a function the user gave; an exception in it becomes one ProblemError naming the part
-    (and `hint`, what the part must be, where the exception may come from breaking it)."""
-    try:
-        return fn(*args)
-    except ProblemError:
-        raise
-    except Exception as err:  # the user's code: say which part failed, in one line
-        why = f"{type(err).__name__}: {err}".replace("\n", " ")
-        raise ProblemError(f"problem {problem_name}: {part} raised {why}{'; ' + hint if hint else ''}") from None
-
-
-def _shown(value) -> str:
-    """A value the user's code gave, in a few words (for a one-line message)."""
-    if isinstance(value, np.ndarray):
-        return f"an array of shape {value.shape}"
-    if isinstance(value, tuple | list):
-        return f"a {len(value)}-{type(value).__name__}"
-    if isinstance(value, type):
-        return f"the class {value.__name__}"
-    text = repr(value)
-    return text if len(text) <= 40 else f"a {type(value).__name__}"
 
 
 def real(value) -> float | None:
@@ -364,25 +333,6 @@ class Problem:
     def states(self) -> int:
         """The states of the whole observation (a Python int: the product of the components' counts)."""
         return math.prod(int(n) for n in self.components)
-
-
-def open_env(problem: Problem):
-    """(env, number of actions): the env `make_env` builds, checked as a Gymnasium env with a Discrete
-    action space from 0. The one check of a problem's env, for every command (`wl problem`, `wl bench
-    --problem`, `wl methods --problem`, the learning and scoring loops)."""
-    import gymnasium as gym
-
-    env = _call(problem.name, "make_env", problem.make_env)
-    if isinstance(env, type) or not all(callable(getattr(env, m, None)) for m in ("reset", "step")):
-        hint = " (make_env must build one: lambda: MyEnv(), not lambda: MyEnv)" if isinstance(env, type) else ""
-        raise ProblemError(
-            f"problem {problem.name}: make_env returned {_shown(env)}, not a Gymnasium env (one with reset, step "
-            f"and a Discrete action_space){hint}"
-        )
-    space = getattr(env, "action_space", None)
-    if not isinstance(space, gym.spaces.Discrete) or int(space.start) != 0:
-        raise ProblemError(f"problem {problem.name}: its env's action space must be Discrete from 0 (it is {space!r})")
-    return env, int(space.n)
 
 
 def n_actions(problem: Problem) -> int:
@@ -907,7 +857,11 @@ def play(problem: Problem, learnt: Learnt, seed: int, *, episodes: int, max_step
     from wlcli.problems import compiled
 
     A, limit = compiled.prepare(problem)
-    return compiled.evaluate(problem, learnt, episode_seeds, rng, max_steps, A, limit)
+    m, none = learnt.method, np.zeros((1, 1))
+    Q = Layout.flat(learnt.q) if m not in ("random", "program") else none
+    W = Layout.flat(learnt.w) if m in ("w-learning", "collective-unhappiness") else none
+    return compiled.evaluate(problem, learnt, episode_seeds, rng, max_steps=max_steps, n_actions=A, limit=limit,
+                             lay=Layout.of(problem, A), method_id=_method_id(m), Q=Q, W=W)  # fmt: skip
 
 
 def _episodes(problem: Problem, learnt: Learnt, episode_seeds: list[int], rng, max_steps: int):
