@@ -37,6 +37,10 @@ generation (the checkpoint last: it is what a resume continues from). A folder h
 config.json resumes from generation 0, rebuilt from it; every resume checks the checkpoint
 against config.json and, where the caller asks for settings, both against those (`begin`).
 Sizes are bounded before anything is allocated (`check_size`).
+
+A problem's search (`wl evolve --problem`, `wlcli.experiment.problem_search`) is this search over its
+own agents' strengths with an executor of its own: the State, the loop, the final round and the run
+folder are these, and the number of genes is the genes' (`gene_names`).
 """
 
 from __future__ import annotations
@@ -85,9 +89,9 @@ class State:
     learn: dict
     protocol: dict
     generation: int  # generations finished
-    genes: list  # the population to evaluate next, [P][8] ints
+    genes: list  # the population to evaluate next, [P][n] ints
     rng_state: dict
-    history: list = field(default_factory=list)  # [generation, individual, genes[8], fitness]
+    history: list = field(default_factory=list)  # [generation, individual, genes[n], fitness]
     seconds: list = field(default_factory=list)  # wall time per finished generation
     format: int = FORMAT
     world_name: str = "default"  # the world preset's name or the world file's path
@@ -112,20 +116,36 @@ def initial_state(
             + ", ".join(n for n in _searched())
         )
     check_size(method_, ga, learning, protocol)
+    return generation_zero(
+        method, seed, ga, N_AGENTS, world=world.to_dict(), learn=asdict(learning), protocol=asdict(protocol),
+        world_name=world_name,
+    )  # fmt: skip
+
+
+def generation_zero(
+    method: str, seed: int, ga: GAConfig, genes: int, *, world: dict, learn: dict, protocol: dict, world_name: str
+) -> State:
+    """A search's first State: `ga.population` uniformly random genotypes of `genes` genes, drawn by the
+    GA's Generator (13,), whose state the checkpoints carry on. The settings are the caller's, checked."""
     rng = np.random.default_rng(child(np.random.SeedSequence(seed), 13))
-    genes = rng.integers(GENE_MIN, GENE_MAX + 1, size=(ga.population, N_AGENTS))
+    population = rng.integers(GENE_MIN, GENE_MAX + 1, size=(ga.population, genes))
     return State(
         method,
         seed,
         asdict(ga),
-        world.to_dict(),
-        asdict(learning),
-        asdict(protocol),
+        world,
+        learn,
+        protocol,
         0,
-        genes.tolist(),
+        population.tolist(),
         rng.bit_generator.state,
         world_name=world_name,
     )
+
+
+def gene_names(state: State) -> list[str]:
+    """The agent each gene is the strength of: the house robot's eight, or those a problem's world names."""
+    return list(state.world.get("agents", AGENT_KEYS))
 
 
 MAX_POPULATION = 10_000
@@ -140,9 +160,22 @@ TABLE_BYTES = 8 * (1440 + 160)
 """One collection's Q and W tables in float64, the least a learning collection holds."""
 
 
-def _duration(steps: float) -> str:
-    hours = steps / STEPS_PER_SECOND / 3600
+def _duration(steps: float, rate: float = STEPS_PER_SECOND) -> str:
+    hours = steps / rate / 3600
     return f"about {hours / 24:,.0f} days" if hours >= 48 else f"about {hours:,.1f} hours"
+
+
+def check_steps(steps: float, ga: GAConfig, rate: float = STEPS_PER_SECOND) -> None:
+    """Refuse a search of more world steps than MAX_SEARCH_STEPS takes at STEPS_PER_SECOND (about 9 hours),
+    counted at `rate` steps a second: one WlError saying how long it would take."""
+    most = MAX_SEARCH_STEPS * rate / STEPS_PER_SECOND
+    if steps > most:
+        shown = f"{rate / 1e6:.0f} M" if rate >= 1e6 else f"{rate / 1e3:.0f} k"
+        raise WlError(
+            f"this search would run {steps:.2g} world steps ({ga.population:,} x {ga.generations:,} generations, "
+            f"{_duration(steps, rate)} at {shown} steps/s); allowed is at most "
+            f"{most:.0e}: give fewer individuals, generations, repetitions or steps"
+        )
 
 
 def check_size(method, ga: GAConfig, learning: LearnConfig, protocol: Protocol) -> None:
@@ -156,13 +189,7 @@ def check_size(method, ga: GAConfig, learning: LearnConfig, protocol: Protocol) 
     if ga.generations > MAX_GENERATIONS:
         raise WlError(f"--generations {ga.generations:,} is out of range: allowed is 1 to {MAX_GENERATIONS:,}")
     cost = _cost(method, ga, learning, protocol, generations=ga.generations, final=True)
-    steps = cost["world_steps_learning"] + cost["world_steps_scoring"]
-    if steps > MAX_SEARCH_STEPS:
-        raise WlError(
-            f"this search would run {steps:.2g} world steps ({ga.population:,} x {ga.generations:,} generations, "
-            f"{_duration(steps)} at {STEPS_PER_SECOND / 1e6:.0f} M steps/s); allowed is at most "
-            f"{MAX_SEARCH_STEPS:.0e}: give fewer individuals, generations, repetitions or steps"
-        )
+    check_steps(cost["world_steps_learning"] + cost["world_steps_scoring"], ga)
 
 
 def _searched() -> list[str]:
@@ -326,7 +353,7 @@ def run(
             ranked = np.array([means[tuple(g)][0] for g in genes.tolist()])
             top = ranked_genotypes(state.history, means)[: ga.elites]
             elite = np.array([k for k, _m, _n in top], dtype=np.int64)
-            nxt = next_generation(genes, ranked, ga, rng, elite_genes=elite.reshape(-1, N_AGENTS))
+            nxt = next_generation(genes, ranked, ga, rng, elite_genes=elite.reshape(-1, genes.shape[1]))
         else:
             nxt = next_generation(genes, fitness, ga, rng)
         state.genes = nxt.tolist()
@@ -442,7 +469,7 @@ def best_of(state: State) -> dict:
             "estimate_ci95": f["estimate_ci95"],
             "search_mean": chosen["search_mean"],
             "search_draws": chosen["search_draws"],
-            "weights": {k: v / 100.0 for k, v in zip(AGENT_KEYS, chosen["genes"])},
+            "weights": {k: v / 100.0 for k, v in zip(gene_names(state), chosen["genes"])},
         }
     g, i, genes, fit = max(state.history, key=lambda row: row[3])
     return {
@@ -450,7 +477,7 @@ def best_of(state: State) -> dict:
         "individual": i,
         "genes": genes,
         "fitness": fit,
-        "weights": {k: v / 100.0 for k, v in zip(AGENT_KEYS, genes)},
+        "weights": {k: v / 100.0 for k, v in zip(gene_names(state), genes)},
     }
 
 
@@ -562,7 +589,7 @@ def save_state(folder: Path, state: State) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     out = io.StringIO()
     writer = csv.writer(out)
-    writer.writerow(["generation", "individual", *[f"r_{k}" for k in AGENT_KEYS], "fitness"])
+    writer.writerow(["generation", "individual", *[f"r_{k}" for k in gene_names(state)], "fitness"])
     for g, i, genes, fit in state.history:
         writer.writerow([g, i, *[v / 100.0 for v in genes], repr(fit)])
     store.write_text_atomic(folder / GENERATIONS, out.getvalue())
@@ -587,6 +614,12 @@ def state_from_config(folder: Path) -> State:
     path = Path(folder) / CONFIG
     config = _read_config(folder)
     try:
+        if "agents" in config.get("world", {}):  # a problem's search: generation 0 of the settings it wrote
+            return generation_zero(
+                config["method"], config["seed"], GAConfig(**config["ga"]), len(config["world"]["agents"]),
+                world=config["world"], learn=config["learn"], protocol=config["evaluate"],
+                world_name=config["world_name"],
+            )  # fmt: skip
         return initial_state(
             config["method"],
             config["seed"],
@@ -617,7 +650,7 @@ def load_state(folder: Path) -> State:
         if state.format != FORMAT:
             raise ValueError(f"format {state.format}, this wl writes {FORMAT}")
         genes = np.array(state.genes)
-        if genes.shape != (state.ga["population"], N_AGENTS):
+        if genes.shape != (state.ga["population"], len(gene_names(state))):
             raise ValueError("population shape does not match its config")
         GAConfig(**state.ga)
     except (ValueError, TypeError, KeyError, WlError) as err:

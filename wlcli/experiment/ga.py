@@ -3,14 +3,15 @@ of genotypes by their mean over all draws, and one generation's selection, cross
 and elitism. Pure functions of genes, fitness and one numpy Generator; `wlcli.experiment.evolve`
 runs them generation by generation.
 
-Genes are the eight r_i in hundredths, GENE_MIN..GENE_MAX (r in [0.01, 1.00] by steps of 0.01).
+Genes are the strengths r_i in hundredths, GENE_MIN..GENE_MAX (r in [0.01, 1.00] by steps of 0.01),
+one per agent: the house robot's eight, or a problem's agents (`wlcli.experiment.problem_search`).
+The operators take the number of genes from the genes.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from wlcli.agents.collection import N_AGENTS
 from wlcli.settings import GAConfig
 
 GENE_MIN, GENE_MAX = 1, 100
@@ -45,9 +46,9 @@ def next_generation(
     rng: np.random.Generator,
     elite_genes: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Selection, crossover, mutation, elitism: genes [P, 8] ints with fitness [P] -> the next [P, 8].
+    """Selection, crossover, mutation, elitism: genes [P, n] ints with fitness [P] -> the next [P, n].
 
-    `elite_genes` [E, 8] are carried over unchanged (default: the `ga.elites` fittest of `genes`).
+    `elite_genes` [E, n] are carried over unchanged (default: the `ga.elites` fittest of `genes`).
     """
     P = genes.shape[0]
     order = np.argsort(-fitness, kind="stable")
@@ -56,7 +57,7 @@ def next_generation(
     while len(children) < P:
         a, b = (genes[_tournament(fitness, ga.tournament, rng)] for _ in range(2))
         if rng.random() < ga.crossover:
-            mask = rng.random(N_AGENTS) < 0.5
+            mask = rng.random(a.size) < 0.5
             a, b = np.where(mask, a, b), np.where(mask, b, a)
         for kid in (a, b):
             if len(children) < P:
@@ -70,6 +71,6 @@ def _tournament(fitness: np.ndarray, size: int, rng: np.random.Generator) -> int
 
 
 def _mutate(genes: np.ndarray, ga: GAConfig, rng: np.random.Generator) -> np.ndarray:
-    hit = rng.random(N_AGENTS) < ga.mutation
-    step = np.rint(rng.normal(0.0, ga.mutation_sd, N_AGENTS)).astype(np.int64)
+    hit = rng.random(genes.size) < ga.mutation
+    step = np.rint(rng.normal(0.0, ga.mutation_sd, genes.size)).astype(np.int64)
     return np.clip(np.where(hit, genes + step, genes), GENE_MIN, GENE_MAX)
