@@ -174,7 +174,7 @@ def check_steps(steps: float, ga: GAConfig, rate: float = STEPS_PER_SECOND) -> N
         raise WlError(
             f"this search would run {steps:.2g} world steps ({ga.population:,} x {ga.generations:,} generations, "
             f"{_duration(steps, rate)} at {shown} steps/s); allowed is at most "
-            f"{most:.0e}: give fewer individuals, generations, repetitions or steps"
+            f"{most:.2g}: give fewer individuals, generations, repetitions or steps"
         )
 
 
