@@ -59,20 +59,21 @@ def evolve(
 ) -> None:
     """Search the eight strengths r_i by a genetic algorithm; re-score the best on held-out houses.
 
-    With --problem ant (or a problem file): the agents' strengths searched in small
-    (wlcli/problems/search.py; population 12, 8 generations unless given), the pick held out."""
-    if problem not in (None, "house"):
+    With --problem ant (or a problem file): the same search over the problem's agents' strengths
+    (wlcli/experiment/problem_search.py; population 60, 30 generations where the problem's compiled
+    driver runs the method, else 12 x 8, unless given), the pick held out on the problem's episodes."""
+    if problem not in (None, "house") and resume is None:
         from wlcli.cli.problem import evolve_problem, refuse_house_options
         from wlcli.problems.registry import resolve
 
         found = resolve(problem)
         refuse_house_options(
-            problem, recipe=recipe, set=sets, world=world, defaults=defaults, resume=resume, workers=workers,
-            ray_address=ray_address, share_q=share_q, fitness_repeats=fitness_repeats, rescore=rescore,
-            rank=rank, finalists=finalists, scale=None if scale == "paper" else scale,
+            problem, recipe=recipe, set=sets, world=world, defaults=defaults, workers=workers,
+            ray_address=ray_address, share_q=share_q, rescore=rescore, scale=None if scale == "paper" else scale,
             executor=None if executor == "local" else executor,
         )  # fmt: skip
-        evolve_problem(found, method, seed, population, generations, out)
+        evolve_problem(found, problem, method, seed, out, population=population, generations=generations,
+                       finalists=finalists, rank=rank, fitness_repeats=fitness_repeats)  # fmt: skip
         return
     from wlcli.experiment import evolve as core
     from wlcli.experiment import pipeline
@@ -83,6 +84,12 @@ def evolve(
         options.only(ctx, "with --resume (a search continues with its own settings)", RESUME_OPTIONS)
         folder = resume
         state = core.load_state(folder)
+        if "problem" in state.world:  # a problem's search (wlcli.experiment.problem_search)
+            from wlcli.cli.problem import resume_problem
+
+            resume_problem(folder, state, workers=workers, executor=None if executor == "local" else executor,
+                           ray_address=ray_address, rescore=rescore)  # fmt: skip
+            return
     else:
         plan = resolve(method, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world, defaults=defaults)
         from rich.markup import escape
@@ -102,25 +109,8 @@ def evolve(
         console.print(f"[dim]learning settings: {escape(plan.learn_from)}[/]", highlight=False)
     total = state.ga["generations"]
     pool = core.Executor(workers, executor, ray_address)
-    columns = (
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[info]}"),
-        TimeRemainingColumn(),
-    )
     try:
-        with Progress(*columns, console=console) as progress:
-            task = progress.add_task(f"evolve {state.method}", total=total, completed=state.generation, info="")
-
-            def report(st: core.State, fitness, seconds: float) -> None:
-                progress.update(
-                    task,
-                    completed=st.generation,
-                    info=f"best {fitness.max():.2f}  mean {fitness.mean():.2f}  {seconds:.1f} s/gen",
-                )
-
-            state = core.run(folder, state, pool, report)
+        state = run_with_progress(folder, state, pool, f"evolve {state.method}")
     finally:
         pool.close()
     repeats = rescore or (state.ga["final_repeats"] if state.final is not None else state.protocol["repeats"])
@@ -145,3 +135,27 @@ def evolve(
     table.add_row("search wall time", f"{sum(state.seconds):.1f} s")
     console.print(table)
     console.print(f"[dim]{folder}: generations.csv, checkpoint.json, best/, search.json, result.json[/]")
+
+
+def run_with_progress(folder: Path, state, executor, label: str):
+    """`evolve.run` with a progress bar of its generations (the house's search and a problem's)."""
+    from wlcli.experiment import evolve as core
+
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[info]}"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=console) as progress:
+        task = progress.add_task(label, total=state.ga["generations"], completed=state.generation, info="")
+
+        def report(st: core.State, fitness, seconds: float) -> None:
+            progress.update(
+                task,
+                completed=st.generation,
+                info=f"best {fitness.max():.2f}  mean {fitness.mean():.2f}  {seconds:.1f} s/gen",
+            )
+
+        return core.run(folder, state, executor, report)

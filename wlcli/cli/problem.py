@@ -144,47 +144,76 @@ def evaluate_problem(problem, method, seed: int, episodes: int | None, steps: in
     console.print(f"[dim]{record['wall_s']:.1f} s[/]")
 
 
-def evolve_problem(problem, method, seed: int, population: int | None, generations: int | None, out) -> None:
-    """`wl evolve --problem P --method M`: the strengths searched (`wlcli.problems.search`), the pick held out."""
-    import io
-    import time
+def evolve_problem(
+    problem,
+    spec: str,
+    method,
+    seed: int,
+    out,
+    *,
+    population: int | None = None,
+    generations: int | None = None,
+    finalists: int | None = None,
+    rank: str | None = None,
+    fitness_repeats: int | None = None,
+) -> None:
+    """`wl evolve --problem P --method M`: the house robot's search over the problem's strengths
+    (`wlcli.experiment.problem_search`) into a run folder, the pick held out; every input checked first."""
+    from datetime import datetime
 
-    import pandas as pd
-
-    from wlcli.paths import check_out_dir
-    from wlcli.problems import ProblemError
-    from wlcli.problems.search import SEARCHED, check_search, search_strengths
+    from wlcli.experiment import problem_search
+    from wlcli.paths import check_out_dir, safe_name
 
     out = check_out_dir(out, "--out")
-    if out is not None and out.is_dir() and any(out.iterdir()):  # the house robot's search refuses the same
-        raise ProblemError(
-            f"--out {out} exists and is not empty; give a new folder (a problem's search has no --resume)"
-        )
-    method = _check_method(method, SEARCHED, problem)
-    size = {"population": 12 if population is None else population,
-            "generations": 8 if generations is None else generations, "max_steps": problem.episode_steps}  # fmt: skip
-    check_search(**size)
-    start = time.perf_counter()
-    with console.status(f"{problem.name}: searching {method}'s strengths (seed {seed})"):
-        found = search_strengths(problem, method, seed=seed, **size)
-    history = pd.DataFrame(found["history"])
-    best = history.groupby("generation").score.max()
-    for g, v in best.items():
-        console.print(f"generation {g}: best search score {v:.2f}")
-    held = found["held_out"]
+    method = _check_method(method, problem_search.SEARCHED, problem)
+    ga = problem_search.search_config(problem, method, population=population, generations=generations,
+                                      finalists=finalists, rank=rank, fitness_repeats=fitness_repeats)  # fmt: skip
+    folder = out or Path("runs") / f"evolve-{safe_name(problem.name)}-{method}-{datetime.now():%Y%m%d-%H%M%S}"
+    state = problem_search.start(folder, problem, spec, method, seed=seed, ga=ga)
+    _search(folder, state, problem)
+
+
+def resume_problem(folder: Path, state, **house) -> None:
+    """`wl evolve --resume F` where F holds a problem's search: its problem, checked unchanged, carries on."""
+    from wlcli.experiment import problem_search
+    from wlcli.problems.registry import resolve
+
+    refuse_house_options(state.world_name, **house)
+    problem = resolve(state.world_name)
+    problem_search.check_problem(state, problem, folder)
+    _search(folder, state, problem)
+
+
+def _search(folder: Path, state, problem) -> None:
+    from rich.table import Table
+
+    from wlcli.cli.evolve import run_with_progress
+    from wlcli.experiment import problem_search
+
+    executor = problem_search.Executor(problem)
+    state = run_with_progress(folder, state, executor, f"{problem.name}: evolve {state.method}")
+    protocol = state.protocol
+    with console.status(f"scoring the pick on {protocol['held_out_episodes']} held-out episodes"):
+        found = problem_search.finish(folder, state, problem, executor)
+    best, held = found["best"], found["held_out"]
+    table = Table(title=f"{state.method} on {problem.name}: best of {state.ga['generations']} generations "
+                        f"x {state.ga['population']}")  # fmt: skip
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    if "estimate" in best:
+        lo, hi = best["estimate_ci95"]
+        table.add_row(f"the pick's estimate, {state.ga['final_repeats']} confirmation repetitions of "
+                      f"{protocol['episodes']} episodes", f"{best['estimate']:.2f} [{lo:.2f}, {hi:.2f}]")  # fmt: skip
+        table.add_row("its mean fitness in the search", f"{best['search_mean']:.2f} over {best['search_draws']} draws")
+    else:
+        table.add_row("search's best fitness (a max over noisy scores)", f"{best['fitness']:.2f}")
     lo, hi = held["ci95"]
-    console.print(
-        "pick: " + ", ".join(f"{k} {v:.2f}" for k, v in found["strengths"].items())
-        + f"; held out ({held['episodes']} episodes, seed {1000 + seed}): "
-        + f"{held['mean_return']:.2f} [{lo:.2f}, {hi:.2f}]"
-    )  # fmt: skip
-    console.print(f"[dim]{time.perf_counter() - start:.1f} s[/]")
-    if out is not None:
-        record = {k: v for k, v in found.items() if k != "history"}
-        record["problem"] = problem.name
-        buf = io.StringIO()
-        history.to_csv(buf, index=False)
-        _save(out, record, {"history.csv": buf.getvalue()})
+    table.add_row(f"held-out mean return, {held['episodes']} episodes (seed {found['held_out_seed']})",
+                  f"{held['mean_return']:.2f} [{lo:.2f}, {hi:.2f}]")  # fmt: skip
+    table.add_row("strengths", ", ".join(f"{k}={v:.2f}" for k, v in found["strengths"].items()))
+    table.add_row("search wall time", f"{found['wall_s']:.1f} s")
+    console.print(table)
+    console.print(f"[dim]{folder}: config.json, generations.csv, checkpoint.json, result.json[/]")
 
 
 def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:

@@ -585,7 +585,7 @@ def learn(
 
     With `start_q` (one table per agent, as `Learnt.q`) the Q phase is skipped and learning starts
     from copies of those tables: the W or switch phase alone, nothing for the arbiters that read the
-    tables as they stand (the strength search, `wlcli.problems.search`, scales one Q phase by each
+    tables as they stand (the strength search, `wlcli.experiment.problem_search`, scales one Q phase by each
     candidate's strengths). `driver` (`DRIVERS`): the compiled loop where the problem's kernels
     cover the method (the same tables to the bit), else the Python loop over its env."""
     problem.check()
