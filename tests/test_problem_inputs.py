@@ -245,9 +245,9 @@ def test_episodes_steps_seeds_and_sizes_of_the_problem_commands_are_bounded_befo
          "--episodes 1,000,000 x --steps 1,000,000: up to 1,000,000,000,000 steps (about"),
         (["evaluate", "--problem", f, "--method", "wq", "--steps", "-3"], "--steps -3: allowed is a whole number"),
         (["evolve", "--problem", f, "--method", "wq", "--population", "1000000000"],
-         "--population 1000000000: allowed is a whole number from 4 to 2,500"),
-        (["evolve", "--problem", f, "--method", "wq", "--population", "1000", "--generations", "1000"],
-         "1,000,000 genotypes scored; allowed are up to 10,000"),
+         "--population 1,000,000,000 is out of range: allowed is 2 to 10,000"),
+        (["evolve", "--problem", f, "--method", "wq", "--population", "10000", "--generations", "10000"],
+         "this search would run 5e+09 world steps (10,000 x 10,000 generations, about"),
         (["watch", "--problem", f, "--method", "wq", "--steps", "1000000000000"], "--steps 1,000,000,000,000"),
         (["watch", "--problem", f, "--method", "wq", "--fps", "nan"], "--fps nan is out of range"),
     ]  # fmt: skip
@@ -276,8 +276,9 @@ def test_a_finished_problem_search_is_not_overwritten(tmp_path):
     r = runner.invoke(app, args)
     assert r.exit_code == 0, r.output
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    assert set(before) == {"result.json", "history.csv"} and json.loads(before["result.json"])["method"] == "wq"
-    refused(args, f"--out {out} exists and is not empty; give a new folder")
+    assert set(before) == {"config.json", "generations.csv", "checkpoint.json", "result.json"}
+    assert json.loads(before["result.json"])["method"] == "wq"
+    refused(args, f"--out {out} exists and is not empty; use --resume {out} to continue it")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 

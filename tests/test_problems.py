@@ -166,7 +166,7 @@ def test_the_documented_example_runs_and_its_program_beats_random():
 
 
 def test_one_q_phase_scaled_by_the_strengths_is_the_q_phase_at_those_strengths():
-    # The search's shortcut (wlcli/problems/search.py): exact up to rounding.
+    # The search's shortcut (wlcli/experiment/problem_search.py): exact up to rounding.
     ones = corridor(agents=tuple(dataclasses.replace(a, strength=1.0) for a in corridor().agents))
     base = learn(ones, "wq", seed=6).q
     r = (0.37, 0.8)
@@ -177,25 +177,8 @@ def test_one_q_phase_scaled_by_the_strengths_is_the_q_phase_at_those_strengths()
     assert all(np.allclose(t * s, d, rtol=1e-12, atol=1e-14) for t, s, d in zip(base, r, direct, strict=True))
 
 
-def test_the_strength_search_is_repeatable_on_the_grid_and_refuses_what_it_cannot_search():
-    from wlcli.problems.search import search_strengths
-
+def test_given_tables_are_refused_for_the_methods_that_learn_none():
     p = corridor(q_steps=1500, w_steps=500)
-    kw = {
-        "population": 4,
-        "generations": 2,
-        "search_episodes": 2,
-        "final_episodes": 2,
-        "held_out_episodes": 3,
-        "max_steps": 50,
-    }
-    a = search_strengths(p, "w-learning", seed=2, **kw)
-    b = search_strengths(p, "w-learning", seed=2, **kw)
-    assert a["strengths"] == b["strengths"] and a["held_out"]["returns"] == b["held_out"]["returns"]
-    assert all(0.01 <= v <= 1.0 and round(v, 2) == v for v in a["strengths"].values())
-    assert len(a["history"]) == 8 and len(a["finalists"]) == 3
-    with pytest.raises(ProblemError, match="searched for"):
-        search_strengths(p, "q-table", seed=2, **kw)
     with pytest.raises(ProblemError, match="start_q"):
         learn(p, "q-table", seed=1, start_q=learn(p, "wq", seed=1).q)
 
@@ -358,7 +341,7 @@ def test_the_commands_take_a_problem(tmp_path):
     r = runner.invoke(app, ["evolve", "--problem", str(good), "--method", "wq", "--population", "4",
                             "--generations", "1", "--out", str(tmp_path / "evo")])  # fmt: skip
     assert r.exit_code == 0, r.output
-    assert "pick:" in r.output and (tmp_path / "evo" / "history.csv").read_text().count("\n") == 5
+    assert "held-out mean return" in r.output and (tmp_path / "evo" / "generations.csv").read_text().count("\n") == 5
     r = runner.invoke(app, ["watch", "--problem", str(good), "--method", "hand-coded", "--steps", "3", "--fps", "0"])
     assert r.exit_code == 0, r.output
     assert "obeyed -" in r.output and "3 steps" in r.output
