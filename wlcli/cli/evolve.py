@@ -84,7 +84,9 @@ def evolve(
         options.only(ctx, "with --resume (a search continues with its own settings)", RESUME_OPTIONS)
         folder = resume
         state = core.load_state(folder)
-        if "problem" in state.world:  # a problem's search (wlcli.experiment.problem_search)
+        from wlcli.experiment.problem_search import is_problem
+
+        if is_problem(state):  # a problem's search: its own executor, the same loop
             from wlcli.cli.problem import resume_problem
 
             resume_problem(folder, state, workers=workers, executor=None if executor == "local" else executor,

@@ -82,7 +82,8 @@ def settings(problem: Problem) -> tuple[dict, dict]:
 
 
 def is_problem(state: evolve.State) -> bool:
-    return "problem" in state.world
+    """Whether `state` is a problem's search: its world names its agents (`settings`), the house's does not."""
+    return "agents" in state.world
 
 
 def check_size(problem: Problem, method: str, ga: GAConfig, protocol: dict) -> None:
