@@ -25,6 +25,8 @@ class GAConfig:
     tournament: int = 3
     crossover: float = 0.9
     mutation: float = 1.0 / N_AGENTS
+    """Each gene's chance of a creep step: 1/8 for the house's eight agents, as the paper's; a problem's
+    search (`wlcli.experiment.problem_search`) uses 1/n for its n agents."""
     mutation_sd: float = 15.0
     """Creep mutation's standard deviation, in hundredths."""
     elites: int = 2
