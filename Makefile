@@ -251,8 +251,8 @@ crowd: install
 	$(BIN)/python studies/further/further_crowd.py
 
 # Ant World (issue 25, docs/antworld.md): every method of wlcli.problems on it, 5 learnings each
-# (results/tables/ant_world.{md,csv}, about 3 min on 2 processes), then the arbiters' strengths searched at the
-# same seeds (results/tables/ant_world_searched.{md,csv}, about 4.6 min on 2 cores).
+# (results/tables/ant_world.{md,csv}), then the arbiters' strengths searched at the same seeds by the house's
+# search at 60 x 30 (results/tables/ant_world_searched.{md,csv}); 2 min 59 s in all on 2 cores (docs/antworld.md).
 ant: install
 	$(BIN)/python studies/antworld/ant_table.py
 	$(BIN)/python studies/antworld/ant_search.py
