@@ -6,12 +6,11 @@ from datetime import datetime
 from pathlib import Path
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from wlcli.cli import options
 from wlcli.cli.app import app
-from wlcli.cli.console import console
+from wlcli.cli.console import console, run_with_progress
 from wlcli.paths import check_out_dir
 
 RESUME_OPTIONS = {"resume", "workers", "executor", "ray_address", "rescore"}
@@ -137,27 +136,3 @@ def evolve(
     table.add_row("search wall time", f"{sum(state.seconds):.1f} s")
     console.print(table)
     console.print(f"[dim]{folder}: generations.csv, checkpoint.json, best/, search.json, result.json[/]")
-
-
-def run_with_progress(folder: Path, state, executor, label: str):
-    """`evolve.run` with a progress bar of its generations (the house's search and a problem's)."""
-    from wlcli.experiment import evolve as core
-
-    columns = (
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[info]}"),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=console) as progress:
-        task = progress.add_task(label, total=state.ga["generations"], completed=state.generation, info="")
-
-        def report(st: core.State, fitness, seconds: float) -> None:
-            progress.update(
-                task,
-                completed=st.generation,
-                info=f"best {fitness.max():.2f}  mean {fitness.mean():.2f}  {seconds:.1f} s/gen",
-            )
-
-        return core.run(folder, state, executor, report)

@@ -187,7 +187,7 @@ def resume_problem(folder: Path, state, **house) -> None:
 def _search(folder: Path, state, problem) -> None:
     from rich.table import Table
 
-    from wlcli.cli.evolve import run_with_progress
+    from wlcli.cli.console import run_with_progress
     from wlcli.experiment import problem_search
 
     executor = problem_search.Executor(problem)

@@ -125,8 +125,10 @@ def refuse_other_settings(
 
 
 def _shown(value) -> str:
+    """A setting's value in at most 80 characters; a longer one keeps its start and its end (a path's
+    file name is at its end)."""
     text = json.dumps(value, default=str)
-    return text if len(text) <= 80 else text[:77] + "..."
+    return text if len(text) <= 80 else text[:37] + "..." + text[-40:]
 
 
 @timed("I/O")
