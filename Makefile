@@ -12,7 +12,7 @@ install: $(STAMP)
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --upgrade pip >/dev/null
-	$(BIN)/pip install -e '.[test,ray,peers]'
+	$(BIN)/pip install -e '.[test,ray,peers,mo]'
 	touch $(STAMP)
 
 # The suite on every core (pytest-xdist; a worker that runs out of tests takes some of the other's),

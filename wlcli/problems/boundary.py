@@ -56,4 +56,45 @@ def open_env(problem):
     space = getattr(env, "action_space", None)
     if not isinstance(space, gym.spaces.Discrete) or int(space.start) != 0:
         raise ProblemError(f"problem {problem.name}: its env's action space must be Discrete from 0 (it is {space!r})")
+    _check_objectives(problem, objectives(env))
     return env, int(space.n)
+
+
+def objectives(env) -> int:
+    """The objectives of an env's vector reward, MO-Gymnasium's convention: its `reward_space` (on the env
+    or, under Gymnasium's wrappers, the env they wrap) a Box of shape (d,) gives d; 0 for a scalar reward."""
+    import gymnasium as gym
+
+    space = getattr(env, "reward_space", None)
+    if space is None:
+        space = getattr(getattr(env, "unwrapped", None), "reward_space", None)
+    if isinstance(space, gym.spaces.Box) and len(space.shape) == 1 and space.shape[0] >= 1:
+        return int(space.shape[0])
+    return 0
+
+
+def _check_objectives(problem, d: int) -> None:
+    """Raise ProblemError where an agent names an objective the env's reward does not have, or the
+    problem's weights do not give one weight per objective."""
+    for a in problem.agents:
+        j = a.reward
+        if callable(j):
+            continue
+        if d == 0:
+            raise ProblemError(
+                f"problem {problem.name}: agent {a.name}'s reward is objective {j}, but its env's reward is one "
+                "number (no reward_space); an int reward names an objective of a vector reward (MO-Gymnasium's "
+                "convention), else give a function of a Step"
+            )
+        if j >= d:
+            raise ProblemError(
+                f"problem {problem.name}: agent {a.name}'s reward is objective {j}; its env's reward_space has "
+                f"{d} objectives, allowed are 0-{d - 1}"
+            )
+    weights = getattr(problem, "weights", None)
+    if weights is not None and len(weights) != d:
+        has = f"{d} objectives" if d else "one number (no reward_space)"
+        raise ProblemError(
+            f"problem {problem.name}: weights gives {len(weights)} weights; its env's reward is {has}"
+            + (f", allowed are {d} weights" if d else ", allowed is weights=None")
+        )

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from wlcli.agents import tables as agent_tables
-from wlcli.problems.boundary import RESET_API, STEP_API, ProblemError, _call, _shown, open_env  # noqa: F401
+from wlcli.problems.boundary import RESET_API, STEP_API, ProblemError, _call, _shown, objectives, open_env  # noqa: F401
 from wlcli.selection import arbiters
 
 METHODS = (
@@ -69,6 +69,13 @@ def real(value) -> float | None:
     return v if math.isfinite(v) else None
 
 
+def _objective(reward) -> int | None:
+    """The objective an agent's `reward` names (an int, 0 or more; not a bool), else None (a function)."""
+    if isinstance(reward, int | np.integer) and not isinstance(reward, bool | np.bool_) and reward >= 0:
+        return int(reward)
+    return None
+
+
 def check_real(value, what: str, low: float, high: float, *, low_open: bool = False, high_open: bool = False):
     """Raise ProblemError unless `value` is a finite real number in the interval given: `what` is the
     part ("problem P: alpha"), named with the value and the interval allowed."""
@@ -120,19 +127,24 @@ class Step:
     action: int
     y: tuple[int, ...]
     env_reward: float
+    """The env's reward; for an env with a vector reward, its objectives weighed (`Problem.weights`)."""
     terminated: bool
     truncated: bool
     info: dict
+    vector: tuple[float, ...] = ()
+    """The env's vector reward, one value per objective (MO-Gymnasium's `reward_space`); () for a scalar one."""
 
 
 @dataclass(frozen=True)
 class Agent:
     """One selfish agent: the components it senses (indices into the problem's components), the
-    condition it is rewarded for (a function of a `Step`, read as 0/1 or a number), its strength."""
+    condition it is rewarded for (a function of a `Step`, read as 0/1 or a number; or, for an env
+    with a vector reward, the index of the objective it is rewarded by), its strength."""
 
     name: str
     senses: tuple[int, ...]
-    reward: Callable[[Step], Any]
+    reward: Callable[[Step], Any] | int
+    """A function of a `Step`, or an int j: objective j of the env's vector reward (`Step.vector[j]`)."""
     strength: float = 1.0
 
 
@@ -217,6 +229,11 @@ class Problem:
     trial_steps: int = 1000
     """The nets' full_steps come in trials of this many steps, each replayed backward `sweeps` times (Lin)."""
     sweeps: int = 10
+    weights: tuple[float, ...] | None = None
+    """For an env with a vector reward (MO-Gymnasium's convention: a `reward_space` Box of one value
+    per objective): the weight of each objective in the env's reward (`Step.env_reward`), which the
+    learners over the whole observation learn from and a held-out episode scores. None: each 1 (their sum).
+    An agent is rewarded by an objective of its own by naming its index (`Agent(reward=j)`)."""
     extra: dict = field(default_factory=dict)
     kernels: StepKernels | None = None
     """The problem's rules compiled, if it gives them: its tabular methods then learn and score in the
@@ -262,8 +279,11 @@ class Problem:
                     f"problem {self.name}: agent {a.name} senses {tuple(a.senses)!r}; allowed are distinct "
                     f"component indices 0-{len(comps) - 1}"
                 )
-            if not callable(a.reward):
-                raise ProblemError(f"problem {self.name}: agent {a.name}'s reward must be a function of a Step")
+            if isinstance(a.reward, bool | np.bool_) or not (callable(a.reward) or _objective(a.reward) is not None):
+                raise ProblemError(
+                    f"problem {self.name}: agent {a.name}'s reward is {_shown(a.reward)}; allowed is a function of a "
+                    "Step, or the index (0 or more) of an objective of the env's vector reward"
+                )
             n = math.prod(int(comps[j]) for j in a.senses)
             if n * 8 > MAX_BYTES:
                 raise ProblemError(
@@ -286,8 +306,22 @@ class Problem:
                     f"problem {self.name}: switch_agents {sw!r}; allowed are distinct agent indices "
                     f"0-{len(self.agents) - 1}"
                 )
+        if self.weights is not None:
+            if not isinstance(self.weights, tuple | list) or not self.weights:
+                raise ProblemError(
+                    f"problem {self.name}: weights is {_shown(self.weights)}; allowed is one number per objective "
+                    "of the env's vector reward, or None"
+                )
+            for j, w in enumerate(self.weights):
+                if isinstance(w, bool | np.bool_) or real(w) is None:
+                    raise ProblemError(f"problem {self.name}: weights[{j}] is {_shown(w)}; allowed is a finite number")
         if self.kernels is not None:
             self._check_kernels()
+            if any(_objective(a.reward) is not None for a in self.agents):
+                raise ProblemError(
+                    f"problem {self.name}: an agent's reward names an objective, but its kernels compute the "
+                    "agents' rewards (kernels.signals); give a function of a Step, or kernels=None"
+                )
         for name, low, high in (("gamma", 0.0, 1.0), ("alpha", 0.0, 1.0), ("beta", 0.0, 1.0),
                                 ("epsilon", 0.0, 1.0), ("net_lr", 0.0, math.inf), ("q_init", 0.0, math.inf),
                                 ("w_init", 0.0, math.inf)):  # fmt: skip
@@ -351,6 +385,10 @@ class _Env:
     def __init__(self, problem: Problem, seed: int) -> None:
         self.env, self.n_actions = open_env(problem)
         self.problem, self.steps = problem, 0
+        self.objectives = objectives(self.env)
+        d = self.objectives
+        self.weights = np.ones(d) if problem.weights is None else np.asarray(problem.weights, dtype=np.float64)
+        self.rewarded_by = [_objective(a.reward) for a in problem.agents]
         self.reset(seed)
 
     def reset(self, seed: int | None = None) -> None:
@@ -385,7 +423,8 @@ class _Env:
             old = " (the old Gym API's 4-tuple has one done)" if isinstance(out, tuple) and len(out) == 4 else ""
             raise ProblemError(f"problem {p.name}: the env's step returned {_shown(out)}; {STEP_API}{old}")
         obs, reward, terminated, truncated, info = out
-        r = real(reward)
+        vector = self.vector(reward) if self.objectives else ()
+        r = float(self.weights @ np.asarray(vector)) if self.objectives else real(reward)
         if r is None:
             raise ProblemError(
                 f"problem {p.name}: the env's step {self.steps} gave the reward {_shown(reward)}; allowed is a "
@@ -399,17 +438,35 @@ class _Env:
         if not isinstance(info, dict):
             raise ProblemError(f"problem {p.name}: the env's step gave info {_shown(info)}; allowed is a dict")
         y = self.read(obs)
-        step = Step(self.x, int(action), y, r, bool(terminated), bool(truncated), dict(info))
+        step = Step(self.x, int(action), y, r, bool(terminated), bool(truncated), dict(info), vector)
         if terminated or truncated:
             self.reset()
         else:
             self.x = y
         return step
 
+    def vector(self, reward) -> tuple[float, ...]:
+        """A vector reward as its objectives' values, checked: one finite real number per objective."""
+        d = self.objectives
+        try:
+            values = np.asarray(reward, dtype=np.float64)
+        except (TypeError, ValueError):
+            values = None
+        if values is None or values.shape != (d,) or not np.all(np.isfinite(values)):
+            raise ProblemError(
+                f"problem {self.problem.name}: the env's step {self.steps} gave the reward {_shown(reward)}; its "
+                f"reward_space has {d} objectives, allowed is an array of {d} finite numbers"
+            )
+        return tuple(float(v) for v in values)
+
     def signals(self, s: Step) -> list[float]:
-        """Every agent's reward for step `s`, each checked: a finite real number."""
+        """Every agent's reward for step `s`, each checked: a finite real number (an objective's value
+        for an agent rewarded by one)."""
         p, out = self.problem, []
-        for a in p.agents:
+        for a, j in zip(p.agents, self.rewarded_by, strict=True):
+            if j is not None:
+                out.append(s.vector[j])
+                continue
             value = _call(p.name, f"agent {a.name}'s reward", a.reward, s)
             v = real(value)
             if v is None:
