@@ -109,8 +109,8 @@ def test_the_gymnasium_id_passes_the_env_checker_and_repeats_by_seed():
 def test_every_method_runs_on_ant_world_and_the_program_beats_random():
     import dataclasses
 
+    from wlcli.experiment.problem_compare import compare
     from wlcli.problems import METHODS
-    from wlcli.problems.compare import compare
 
     small = dataclasses.replace(ANT, q_steps=2000, w_steps=500, full_steps=2000)
     tidy = compare(small, METHODS, seeds=(1,), episodes=2, max_steps=200)

@@ -1,4 +1,4 @@
-"""The house robot behind the problem interface (issue 25; wlcli/problems/house.py): on one trajectory of
+"""The house robot behind the problem interface (issue 25; wlcli/experiment/house_problem.py): on one trajectory of
 the Gymnasium env, its agents' subspaces and rewards are the compiled engine's, the interface's
 Python Q update is the compiled one, and its program is the compiled hand-coded program."""
 
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from wlcli.agents.collection import N_AGENTS, N_STATES, Q_OFFSET, Q_SIZE, agent_signal, agent_state, q_update
+from wlcli.experiment.house_problem import hand_coded, house_problem
 from wlcli.problems import learn
 from wlcli.problems.core import _index
-from wlcli.problems.house import hand_coded, house_problem
 from wlcli.world.engine import EVENT_NAMES, N_ACTIONS
 
 STEPS = 3000
@@ -93,7 +93,7 @@ def test_the_program_and_the_fixed_switch_are_the_compiled_ones(trajectory):
             return c == 1 and h == 8
         return p >= 8 if i == 1 else d >= 8
 
-    from wlcli.problems.house import agent_order
+    from wlcli.experiment.house_problem import agent_order
     from wlcli.selection import agent_hierarchy
 
     checked = 0

@@ -76,8 +76,8 @@ LAYERS = [
     ["wlcli.errors", "wlcli.paths", "wlcli._gym", "wlcli._numba_cache", "wlcli.config", "wlcli.timing"],
     ["wlcli.world", "wlcli.agents", "wlcli.selection", "wlcli.results.stats"],
     ["wlcli.learning", "wlcli.settings", "wlcli.recipe"],
-    ["wlcli.families", "wlcli.peers"],
-    ["wlcli.experiment", "wlcli.results", "wlcli.problems"],
+    ["wlcli.families", "wlcli.peers", "wlcli.problems"],
+    ["wlcli.experiment", "wlcli.results"],
     ["wlcli.cli", "wlcli.__main__"],
 ]
 """Lowest first; a module may import its own layer and the ones below."""
@@ -98,3 +98,41 @@ def _layer(module: str) -> int:
 def test_no_module_imports_a_layer_above_its_own(module):
     up = sorted(d for d in GRAPH[module] if d != "wlcli" and _layer(d) > _layer(module))
     assert not up, f"{module} (layer {_layer(module)}) imports {up} from above"
+
+
+HOUSE = (
+    "wlcli.world",
+    "wlcli.agents.collection",
+    "wlcli.families",
+    "wlcli.learning",
+    "wlcli.config",
+    "wlcli.selection.hand_coded",
+    "wlcli.selection.hand_coded_plus",
+    "wlcli.selection.agent_hierarchy",
+)
+"""The house robot's world, agents, programs, loops and settings."""
+
+
+def _reached(module: str) -> set[str]:
+    """Every module `module` imports, directly or through others."""
+    seen, todo = set(), [module]
+    while todo:
+        for d in GRAPH[todo.pop()]:
+            if d not in seen:
+                seen.add(d)
+                todo.append(d)
+    return seen
+
+
+@pytest.mark.parametrize("module", ["wlcli.problems", "wlcli.selection.arbiters", "wlcli.agents.tables"]
+                         + sorted(m for m in MODULES if m.startswith("wlcli.problems.")))  # fmt: skip
+def test_the_methods_and_the_problem_interface_reach_nothing_of_the_house(module):
+    # Issue 36: a method's rules and the problem interface take their sizes from a problem's layout, so
+    # none of them imports the house robot, even through another module (its problem is assembled
+    # above them, wlcli/experiment/house_problem.py).
+    house = sorted(m for m in _reached(module) if any(m == h or m.startswith(h + ".") for h in HOUSE))
+    assert not house, f"{module} reaches {house}"
+
+
+def test_the_house_reach_check_sees_the_house():
+    assert "wlcli.world.engine" in _reached("wlcli.experiment.house_problem")

@@ -13,8 +13,8 @@ import pytest
 from typer.testing import CliRunner
 
 from wlcli.cli import app
+from wlcli.experiment.problem_compare import compare
 from wlcli.problems import METHODS, Agent, Problem, ProblemError, evaluate, learn
-from wlcli.problems.compare import compare
 from wlcli.problems.core import choose
 
 ROOT = Path(__file__).resolve().parent.parent

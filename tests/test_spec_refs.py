@@ -37,7 +37,7 @@ OUTSIDE_EXEMPT = {
     "wlcli/paths.py": "its docstring shows that same example of a name made safe",
     "tests/test_spec_refs.py": "this file: its own patterns and the strings that test them",
     "tests/test_problem_inputs.py": "a problem named '../../x' must write inside --out",
-    "wlcli/problems/compare.py": "its comment names that case",
+    "wlcli/experiment/problem_compare.py": "its comment names that case",
     "docs/own_problem.md": "it says what a problem named '../../x' writes",
 }
 """Files whose '../' is test data about escaping paths, not a path to follow (each reason says why)."""

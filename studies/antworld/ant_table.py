@@ -13,8 +13,8 @@ import os
 import time
 from pathlib import Path
 
+from wlcli.experiment.problem_compare import write_tables
 from wlcli.problems.ant import ANT
-from wlcli.problems.compare import write_tables
 
 ROOT = Path(__file__).resolve().parents[2]
 WORKERS = int(os.environ.get("WORKERS", "2"))

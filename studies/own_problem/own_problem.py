@@ -105,6 +105,6 @@ PROBLEM = Problem(
 )
 
 if __name__ == "__main__":
-    from wlcli.problems.compare import main
+    from wlcli.experiment.problem_compare import main
 
     main(PROBLEM, spec=__file__, workers=2)  # --all: every method (about 2.5 min)

@@ -186,8 +186,8 @@ def _generation(core, name: str, population: int, json_out: bool) -> None:
 
 
 def _problem(core, name: str, repeats: int, json_out: bool) -> None:
+    from wlcli.experiment.house_problem import house_problem
     from wlcli.problems.bench import bench_problem
-    from wlcli.problems.house import house_problem
     from wlcli.problems.registry import resolve
 
     found = house_problem() if name == "house" else resolve(name)  # house: its Python problem

@@ -57,9 +57,9 @@ def _problem_methods(name: str) -> None:
     """`wl methods --problem P`: every method of wlcli.problems on P, what it stores and whether P has what it needs."""
     from rich.markup import escape
 
+    from wlcli.experiment.problem_compare import NAMES, _n_actions
     from wlcli.experiment.problem_search import SEARCHED
     from wlcli.problems import METHODS as PROBLEM_METHODS
-    from wlcli.problems.compare import NAMES, _n_actions
     from wlcli.problems.core import FULL_SPACE, memory
     from wlcli.problems.registry import resolve
 

@@ -25,9 +25,9 @@ def problem(
     the paper's arbiters, Q-learning in a table and in nets, Hierarchical Q-learning, the problem's own
     program and random actions (docs/own_problem.md)."""
     from wlcli.cli.options import parse_seeds
+    from wlcli.experiment.problem_compare import compare, markdown
     from wlcli.paths import check_out_file
     from wlcli.problems import METHODS, ProblemError
-    from wlcli.problems.compare import compare, markdown
     from wlcli.problems.core import check_scoring
     from wlcli.problems.registry import load_file
 
@@ -101,9 +101,9 @@ def evaluate_problem(problem, method, seed: int, episodes: int | None, steps: in
 
     from rich.table import Table
 
+    from wlcli.experiment.problem_compare import NAMES, _n_actions
     from wlcli.paths import check_out_dir
     from wlcli.problems import METHODS, evaluate, learn
-    from wlcli.problems.compare import NAMES, _n_actions
     from wlcli.problems.core import check_scoring, memory
 
     out = check_out_dir(out, "--out")
@@ -274,8 +274,8 @@ def watch_problem(problem, method, seed: int, steps: int, fps: float) -> None:
 def compare_problem(problem, out: Path, name: str, executor: str = "local", workers: int = 0, ray_address=None) -> None:
     """`wl compare --problem P`: every method, 5 learnings each, written as OUT/<stem>.{md,csv}."""
     from wlcli.cli.progress import job_progress
+    from wlcli.experiment.problem_compare import write_tables
     from wlcli.paths import check_out_dir, safe_name
-    from wlcli.problems.compare import write_tables
 
     out = check_out_dir(out, "--out")
     stem = "ant_world" if name == "ant" else f"{safe_name(problem.name)}_world"

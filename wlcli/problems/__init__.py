@@ -28,7 +28,7 @@ loops are plain Python over the env's own `step` (the nets' backward replay comp
 rules as numba functions (`StepKernels`, `Problem.kernels`) has its tabular methods learnt and
 scored in a compiled driver instead (`wlcli.problems.compiled`), to the bit the same; the house
 robot's own methods run compiled (`wlcli.families`). Ant World (`wlcli.problems.ant`) and the house robot
-(`wlcli.problems.house`) are problems behind this interface; `--problem` on the commands picks one
+(`wlcli.experiment.house_problem`) are problems behind this interface; `--problem` on the commands picks one
 (`wlcli.problems.registry`).
 
 A problem with a missing or inconsistent part raises `ProblemError` (one line naming the part;

@@ -1,8 +1,8 @@
 """The house robot behind the problem interface (issue 25): the paper's world, agents and program as a
 `Problem` over `wl/HouseRobot-v0`, learnt by the interface's Python loops.
 
-    wl problem wlcli/problems/house.py --method w-learning --seeds 1 --max-steps 1000
-    from wlcli.problems.house import house_problem; learn(house_problem(), "negotiated", seed=1)
+    wl problem wlcli/experiment/house_problem.py --method w-learning --seeds 1 --max-steps 1000
+    from wlcli.experiment.house_problem import house_problem; learn(house_problem(), "negotiated", seed=1)
 
 This is the same problem the compiled engine runs (`wlcli.world`, `wlcli.families`): the
 components are the state x of SPEC §3, each agent senses the subspace and is rewarded for the
@@ -118,4 +118,4 @@ def house_problem(strengths=None, world=None) -> Problem:
 
 
 PROBLEM = house_problem()
-"""As `wl problem wlcli/problems/house.py` looks for it."""
+"""As `wl problem wlcli/experiment/house_problem.py` looks for it."""
