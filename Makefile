@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-runs probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-runs map-inferred probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -172,6 +172,24 @@ map-runs: install
 		$(BIN)/wl runs --world results/map-fine/cells/$$c/world.toml --n $(MAP_RUNS_N) --methods $(MAP_METHODS) \
 			--out results/map-fine-runs --steps run --executor $(EXECUTOR) || exit 1; \
 	done
+
+# The inferred world (issue 37, docs/map.md "The inferred world"): the cell nearest to the paper's table by
+# the fit rule among those with MAP_RUNS_N runs of every mapped method (the map's walled cells and the finer
+# grid's 'within' cells, from their fit tables: after `make map-runs` and `make map-fit`, fine one included),
+# and the runner-up where its distance lies inside the winner's interval (wlcli/results/fit.py `inferred`,
+# committed before any run there). INFER_N runs of every method in each (w-learning-full's search at 60 x 30
+# included), resumable job by job, into results/inferred; then its across-runs and claims tables in
+# results/tables/inferred. Chosen by learned scores: labelled so, and nothing is tuned or calibrated there.
+INFER_N ?= 10
+INFERRED = $(shell $(BIN)/python -c "from wlcli.results.maptables import inferred_worlds; \
+	print(' '.join(map(str, inferred_worlds({'results/map': 'results/tables/map_fit.csv', \
+	'results/map-fine': 'results/tables/map-fine/map_fit.csv'}))))")
+map-inferred: install
+	@[ -n "$(INFERRED)" ] || { echo "make map-inferred: no cell has $(MAP_RUNS_N) runs in a fit table yet (make map-runs, make map-fit)"; exit 2; }
+	for w in $(INFERRED); do \
+		$(BIN)/wl runs --world $$w --n $(INFER_N) --out results/inferred --steps run --executor $(EXECUTOR) || exit 1; \
+	done
+	$(BIN)/wl runs --out results/inferred --steps tables --tables results/tables/inferred --figures results/figures/inferred
 
 # The probes of the nets (issue 21, docs/neural.md): the procedure's variants as learning curves of
 # q and hierarchical, from their recipes as they stood before the replay was tuned

@@ -168,3 +168,34 @@ def test_the_finer_grid_is_the_issues_40_cells_calibrated_and_run_as_the_maps():
     # the calibration and what runs are the map's, field for field
     same = [f.name for f in fields(M.Grid) if f.name not in ("path", "axes", "description")]
     assert {k: getattr(fine, k) for k in same} == {k: getattr(grid, k) for k in same}
+
+
+def _fits(rows, grid="g"):
+    cols = ["cell", "fitted", "runs", "distance", "distance_lo", "distance_hi"]
+    return pd.DataFrame([dict(zip(cols, r, strict=True)) for r in rows]).assign(grid=grid)
+
+
+def test_the_inferred_world_is_the_nearest_cell_with_its_runs_and_the_runner_up_inside_its_interval():
+    fits = _fits([
+        ("near-one-run", True, 1, 0.10, 0.05, 0.30),  # nearer, but one learning: not a candidate
+        ("b", True, 3, 0.40, 0.30, 0.55),
+        ("a", True, 3, 0.50, 0.42, 0.60),
+        ("unfitted", False, 3, np.nan, np.nan, np.nan),
+    ])  # fmt: skip
+    chosen = F.inferred(fits)
+    assert list(chosen.cell) == ["b", "a"] and list(chosen.role) == ["inferred", "runner-up"]
+    # the runner-up only where its distance lies inside the winner's interval
+    assert list(F.inferred(fits.assign(distance_hi=[0.3, 0.45, 0.6, np.nan])).cell) == ["b"]
+    assert F.inferred(fits, min_runs=4).empty
+    # two grids pooled: the finer grid's nearer cell wins over the map's
+    both = pd.concat([fits, _fits([("fine", True, 3, 0.35, 0.2, 0.38)], grid="f")], ignore_index=True)
+    assert list(F.inferred(both).cell) == ["fine"]
+
+
+def test_the_inferred_worlds_files_are_read_from_each_grids_fit_table(tmp_path):
+    _fits([("b", True, 3, 0.4, 0.3, 0.55), ("a", True, 3, 0.5, 0.4, 0.6)]).drop(columns="grid").to_csv(
+        tmp_path / "map.csv", index=False
+    )
+    grids = {tmp_path / "map": tmp_path / "map.csv", tmp_path / "fine": tmp_path / "absent.csv"}
+    assert T.inferred_worlds(grids) == [tmp_path / "map" / "cells" / c / "world.toml" for c in ("b", "a")]
+    assert T.inferred_worlds({tmp_path / "fine": tmp_path / "absent.csv"}) == []

@@ -160,3 +160,27 @@ def leave_one_out(fits: pd.DataFrame, paper: dict[str, float]) -> pd.DataFrame:
             }
         )
     return pd.DataFrame(rows)
+
+
+INFER_RUNS = 3
+"""The fewest runs of every fitted method a cell needs to be the inferred world (the map across
+learnings' count, `make map-runs`)."""
+
+
+def inferred(fits: pd.DataFrame, min_runs: int = INFER_RUNS) -> pd.DataFrame:
+    """The inferred world (issue 37, docs/map.md "The inferred world"): among the fitted cells of `fits`
+    (one or more fit tables concatenated, a `grid` column naming each row's table) with at least
+    `min_runs` runs of every fitted method, the nearest to the paper's table by distance (ties by grid,
+    then cell id), and the runner-up where its distance lies inside the winner's interval. Rows of
+    `fits`, nearest first, with `role` "inferred" or "runner-up"; empty when no cell qualifies.
+
+    The rule was committed before any run in the world it picks; the world is chosen by learned
+    scores and is labelled so wherever it is reported; nothing is tuned or calibrated in it."""
+    ok = fits.fitted.astype(bool) & (pd.to_numeric(fits.get("runs"), errors="coerce").fillna(0) >= min_runs)
+    pool = fits[ok].sort_values(["distance", "grid", "cell"], kind="stable").reset_index(drop=True)
+    if pool.empty:
+        return pool.assign(role=pd.Series(dtype=str))
+    chosen = pool.iloc[:1].assign(role="inferred")
+    if len(pool) > 1 and pool.distance.iloc[1] <= pool.distance_hi.iloc[0]:
+        chosen = pd.concat([chosen, pool.iloc[1:2].assign(role="runner-up")], ignore_index=True)
+    return chosen

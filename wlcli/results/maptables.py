@@ -353,3 +353,16 @@ def write_fit_tables(grid, cells, tables, runs: dict | None = None) -> list:
         write_text_atomic(tables / name, text)
         written.append(tables / name)
     return written
+
+
+def inferred_worlds(grids: dict[str, Path]) -> list[Path]:
+    """The world files of the inferred world and its runner-up (`fit.inferred`'s rule) from the fit
+    tables of each grid: {the grid's output folder (its cells/CELL/world.toml): its map_fit.csv}. A
+    table not yet written counts as no cells."""
+    from wlcli.results.fit import inferred
+
+    tables = [pd.read_csv(csv).assign(grid=str(out)) for out, csv in grids.items() if Path(csv).is_file()]
+    if not tables:
+        return []
+    chosen = inferred(pd.concat(tables, ignore_index=True))
+    return [Path(g) / "cells" / c / "world.toml" for g, c in zip(chosen.grid, chosen.cell, strict=True)]
