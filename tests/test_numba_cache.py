@@ -8,10 +8,13 @@ import importlib
 import os
 import re
 import shutil
+import subprocess
 import sys
 import time
 import types
 from pathlib import Path
+
+import pytest
 
 import wlcli
 from wlcli import _numba_cache
@@ -310,3 +313,39 @@ def test_configure_points_numba_at_the_key_marks_it_used_and_prunes(tmp_path, mo
     stale = _folder(base, "f", 400)
     configure()
     assert os.environ["NUMBA_CACHE_DIR"] == str(tmp_path / "mine") and stale.exists()
+
+
+_SHARE = """
+import sys
+sys.path.insert(0, sys.argv[1])
+import os, numpy as np, wlcli
+from wlcli.problems import ant_kernels as K
+assert K.__file__.startswith(sys.argv[1]), K.__file__
+rng = K.new_rng(7)
+print(K.integers(rng, 10), K.integers.stats.cache_hits.get(K.integers.signatures[0], 0), os.environ["NUMBA_CACHE_DIR"])
+"""
+
+
+def test_two_copies_of_the_sources_at_different_paths_share_what_one_compiled(tmp_path):
+    # A fresh clone, a worktree or the installed wheel has the same compiled sources at another path:
+    # the second loads the first's kernels from the cache instead of compiling them again
+    # (PackageLocator); a copy with an edited compiled file starts its own key and compiles.
+    if not _numba_cache._shares_cache():
+        pytest.skip("numba other than 0.68: each copy compiles for itself")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")} | {"XDG_CACHE_HOME": str(tmp_path / "c")}
+
+    def run(folder: Path) -> list[str]:
+        out = subprocess.run([sys.executable, "-c", _SHARE, str(folder)], env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr[-2000:]
+        return out.stdout.split()
+
+    first, second = (_copy(tmp_path / name).parent for name in ("a", "b"))
+    draw, hits, cache = run(first)
+    assert hits == "0" and Path(cache).parent == tmp_path / "c" / "wlcli"
+    assert run(second) == [draw, "1", cache]  # the same draw, loaded from the first copy's compile
+    assert (Path(cache) / "wlcli" / "problems").is_dir()
+    edited = _copy(tmp_path / "e")
+    kernels = edited / "problems" / "ant_kernels.py"
+    kernels.write_text(kernels.read_text() + "\n# edited\n")
+    draw_e, hits_e, cache_e = run(edited.parent)
+    assert (draw_e, hits_e) == (draw, "0") and cache_e != cache

@@ -13,6 +13,7 @@ wins (and then nothing is pruned).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import time
@@ -121,15 +122,94 @@ def prune(base: Path, current: Path, now: float | None = None) -> list[Path]:
     return removed
 
 
+class PackageLocator:
+    """numba's cache locator for this package's own files: a function of `wlcli/<dir>/<file>.py` is
+    cached under <NUMBA_CACHE_DIR>/wlcli/<dir>, whatever folder the package lies in.
+
+    numba's own locator names the folder by a hash of the source's absolute path, so a fresh clone, a
+    git worktree, or the wheel installed in site-packages compiles every kernel again (minutes), into
+    the same numba-<hash> folder. That folder is already keyed on the content of every compiled
+    file (`source_digest`), and numba checks each file's content hash (`get_source_stamp`) before it
+    loads, so copies of the same sources may share what one of them compiled. `configure` lists it
+    first in NUMBA_CACHE_LOCATOR_CLASSES, numba's own locators after it for every other file."""
+
+    def __init__(self, py_file: str, lineno: int, path: str) -> None:
+        self._py_file, self._lineno, self._path = py_file, lineno, path
+
+    @classmethod
+    def from_function(cls, py_func, py_file: str):
+        from numba.core import config
+
+        package = Path(__file__).resolve().parent
+        try:
+            relative = Path(py_file).resolve().relative_to(package)
+        except (OSError, ValueError):
+            return None  # not one of ours: numba's next locator
+        if not config.CACHE_DIR:
+            return None
+        self = cls(
+            py_file, py_func.__code__.co_firstlineno, os.path.join(config.CACHE_DIR, "wlcli", *relative.parts[:-1])
+        )
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None
+        return self
+
+    def ensure_cache_path(self) -> None:
+        import tempfile
+
+        os.makedirs(self._path, exist_ok=True)
+        tempfile.TemporaryFile(dir=self._path).close()  # writable, as numba's own locators check
+
+    def get_cache_path(self) -> str:
+        return self._path
+
+    def get_source_stamp(self):
+        st = os.stat(self._py_file)
+        return _content_hash(self._py_file, st.st_mtime, st.st_size)
+
+    def get_disambiguator(self) -> str:
+        return str(self._lineno)
+
+
+@functools.cache
+def _content_hash(path: str, mtime: float, size: int) -> bytes:
+    """A file's sha256 (memoised by its mtime and size, as numba's own stamp is)."""
+    return hashlib.sha256(Path(path).read_bytes()).digest()
+
+
+LOCATORS = (
+    f"{__name__}.PackageLocator,UserProvidedCacheLocator,InTreeCacheLocator,UserWideCacheLocator,"
+    "IPythonCacheLocator,ZipCacheLocator"
+)
+"""NUMBA_CACHE_LOCATOR_CLASSES as `configure` sets it: ours for the package's files, then numba's own
+default list (numba 0.68's names) for every other file. Set only under numba 0.68, whose setting and
+names these are (`_shares_cache`); under another numba each copy of the package compiles for itself."""
+
+
+def _shares_cache() -> bool:
+    """Whether the installed numba is 0.68.x (read from its metadata: numba is not imported yet)."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("numba").split(".")[:2] == ["0", "68"]
+    except metadata.PackageNotFoundError:
+        return False
+
+
 def configure() -> None:
-    """Set NUMBA_CACHE_DIR to <user cache>/wlcli/numba-<source hash> unless already set, mark it
-    used now, and prune the folders of other keys."""
+    """Set NUMBA_CACHE_DIR to <user cache>/wlcli/numba-<source hash> unless already set, with
+    `PackageLocator` (every copy of these sources shares it), mark it used now, and prune the folders
+    of other keys. A NUMBA_CACHE_DIR set by the user wins, with numba's own locators."""
     if "NUMBA_CACHE_DIR" in os.environ:
         return
     package = Path(__file__).resolve().parent
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wlcli"
     current = base / f"numba-{source_digest(package)}"
     os.environ["NUMBA_CACHE_DIR"] = str(current)
+    if _shares_cache():
+        os.environ.setdefault("NUMBA_CACHE_LOCATOR_CLASSES", LOCATORS)
     try:
         os.utime(current)  # in use: no other process prunes it for KEEP_DAYS
     except OSError:
