@@ -210,7 +210,9 @@ def scaled_unit_q(m, strengths: np.ndarray, world: WorldConfig, learning: LearnC
     if m.full_space:  # w-learning-full: its agents' Q phase is the tabular one
         m = get_method("wq")
     unit = learn(m, np.ones((1, N_AGENTS)), world, replace(learning, w_steps=0), [seed])
-    return strengths[:, Q_AGENT] * unit.q[0][None, :], unit.counts[0]
+    # C order: strengths[:, Q_AGENT] (an index array on axis 1) is Fortran-ordered, and a table of another
+    # layout is another signature of the learning loop, compiled again (about 40 s a loop, docs/engine.md).
+    return np.ascontiguousarray(strengths[:, Q_AGENT] * unit.q[0][None, :]), unit.counts[0]
 
 
 def fitness_of(

@@ -48,7 +48,7 @@ def learn(
     C = strengths.shape[0]
     q, w = init_tables(strengths, [np.random.default_rng(child(s, 2)) for s in seeds], learning.q_init, learning.w_init)
     if start_q is not None:  # tables already learnt (the shared Q phase of the search): W phase only
-        q = np.array(start_q, dtype=np.float64, copy=True)
+        q = np.array(start_q, dtype=np.float64, copy=True, order="C")  # one layout: one compiled signature
         learning = replace(learning, q_steps=0)
     counts = np.zeros((C, 4), np.int64)
     if not method.uses_q:
@@ -97,7 +97,7 @@ def evaluate(
     B = batch.batch
     cid = np.repeat(np.arange(C, dtype=np.int64), K_ * H)
     steps = np.tile(split_steps(protocol.steps, H), C * K_)
-    q = learnt.q if learnt.q.shape[1] else np.zeros((C, 1))
+    q = np.ascontiguousarray(learnt.q) if learnt.q.shape[1] else np.zeros((C, 1))  # C order, as learn writes it
     w = learnt.w if learnt.w.shape[1] else np.zeros((C, W_SIZE))
     # The methods' own draws (negotiated's first leader, ...) are common to all collections too.
     rng = np.tile([child(h, 0).generate_state(1, np.uint64)[0] for h in house_seeds], C).astype(np.uint64)
