@@ -224,6 +224,12 @@ def test_scaled_unit_q_equals_learning_with_the_strengths():
         a = direct[0, block].reshape(-1, N_ACTIONS).argmax(axis=1)
         b = scaled[0, block].reshape(-1, N_ACTIONS).argmax(axis=1)
         assert (a == b).all()
+    # several collections: C-ordered, as every other table, so the loops compile one signature for all
+    three, _ = core.scaled_unit_q(m, np.repeat(r, 3, axis=0) * [[1.0], [0.5], [0.25]], WorldConfig(), TINY_LEARN, seed)
+    assert three.flags.c_contiguous and np.array_equal(three[0], scaled[0])
+    fortran = np.asfortranarray(three)
+    started = learn_tables(m, r.repeat(3, axis=0), WorldConfig(), TINY_LEARN, [seed] * 3, start_q=fortran)
+    assert started.q.flags.c_contiguous
 
 
 @pytest.mark.parametrize("method", ["negotiated", "w-learning"])
