@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 
 import pytest
 
@@ -41,11 +42,12 @@ def test_a_two_node_cluster_gives_the_local_records(tmp_path):
         ray.init(address=cluster.address, log_to_driver=False)
         assert len([n for n in ray.nodes() if n["Alive"]]) == 2
 
-        @ray.remote(num_cpus=1)
+        @ray.remote(num_cpus=1, scheduling_strategy="SPREAD")
         def where():
+            time.sleep(0.5)  # held long enough that the tasks overlap: one node's one CPU cannot take them all
             return ray.get_runtime_context().get_node_id()
 
-        nodes = set(ray.get([where.remote() for _ in range(8)]))
+        nodes = set(ray.get([where.remote() for _ in range(4)]))
         done = run_jobs(_jobs(tmp_path / "cluster"), executor="ray", workers=1, ray_address=cluster.address)
     finally:
         ray.shutdown()
