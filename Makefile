@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-runs map-inferred probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-runs map-inferred probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -17,8 +17,13 @@ $(STAMP): pyproject.toml setup.py
 
 # The suite on every core (pytest-xdist; a worker that runs out of tests takes some of the other's),
 # so the two cores compile kernels side by side, which a single process cannot (docs/dependencies.md).
+# The further-work experiments' own tests (the crowd, the ecosystem: marked `study`) run in `make
+# test-studies`, about 3 minutes of compiling their kernels from nothing; CI runs both (.ci/run).
 test: install
-	$(BIN)/python -m pytest -n auto --dist worksteal
+	$(BIN)/python -m pytest -n auto --dist worksteal -m "not study"
+
+test-studies: install
+	$(BIN)/python -m pytest -n auto --dist worksteal -m study
 
 bench: install
 	$(BIN)/wl bench

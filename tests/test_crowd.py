@@ -13,6 +13,8 @@ from wlcli.learning import LearnConfig, Protocol
 from wlcli.world import kernels as K
 from wlcli.world.engine import HouseBatch
 
+pytestmark = pytest.mark.study  # `make test-studies`: minutes of compiling for one experiment
+
 SMALL = LearnConfig(q_steps=4000, w_steps=2000, house_steps=500)
 PROTOCOL = Protocol(steps=2000, houses=4, repeats=2)
 

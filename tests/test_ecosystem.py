@@ -15,6 +15,8 @@ from wlcli.learning import MAX_ROUNDS, child, root, run_kernel
 from wlcli.selection.registry import NEGOTIATED, WQ
 from wlcli.world.engine import N_EVENTS, HouseBatch
 
+pytestmark = pytest.mark.study  # `make test-studies`: minutes of compiling for one experiment
+
 WORLD = WorldConfig()
 
 
