@@ -15,11 +15,13 @@ $(STAMP): pyproject.toml setup.py
 	$(BIN)/pip install -e '.[test,ray,peers,mo]'
 	touch $(STAMP)
 
-# The suite on every core (pytest-xdist; a worker that runs out of tests takes some of the other's),
-# so the two cores compile kernels side by side, which a single process cannot (docs/dependencies.md).
-# The further-work experiments' own tests (the crowd, the ecosystem: marked `study`) run in `make
-# test-studies`, about 3 minutes of compiling their kernels from nothing; CI runs both (.ci/run).
+# The suite on every core (pytest-xdist; a worker that runs out of tests takes some of the other's).
+# First the kernels are compiled once, half in each of two processes (wlcli/_warm.py), so that the two
+# workers do not both compile the same ones (with a warm cache it takes seconds). The further-work
+# experiments' own tests (the crowd, the ecosystem: marked `study`) run in `make test-studies`, about
+# 3 minutes of compiling their kernels from nothing; CI runs both (.ci/run).
 test: install
+	$(BIN)/python -m wlcli._warm
 	$(BIN)/python -m pytest -n auto --dist worksteal -m "not study"
 
 test-studies: install
