@@ -78,7 +78,7 @@ LAYERS = [
     ["wlcli.learning", "wlcli.settings", "wlcli.recipe"],
     ["wlcli.families", "wlcli.peers", "wlcli.problems"],
     ["wlcli.experiment", "wlcli.results"],
-    ["wlcli.cli", "wlcli.__main__"],
+    ["wlcli.cli", "wlcli.__main__", "wlcli._warm"],
 ]
 """Lowest first; a module may import its own layer and the ones below."""
 
