@@ -1,9 +1,10 @@
 """Compile the kernels once before the suite, half in each of two processes (`make test`).
 
 With a cold cache, both of pytest-xdist's workers reach the same kernels at about the same time and
-compile them side by side, each for itself. Here each part of the engine is compiled by one process
-only, the two parts at once: the house robot's tabular loops, its world and the problems' compiled
-driver in one; the full-space family's nets and tables in the other. numba's cache then serves both
+compile them side by side, each for itself (the house's exploit loop alone is a minute of compiling).
+Here each part of the engine is compiled by one process only, the two parts at once, about three
+minutes each on this project's machine: the house robot's tabular loops, its world's step loops (the
+bench's) and the problems' compiled driver in one; the full-space family's nets and table in the other. numba's cache then serves both
 workers. Nothing is written but the cache (the commands score and print, they save nothing).
 
     python -m wlcli._warm
@@ -17,13 +18,11 @@ import sys
 PARTS = (
     (
         ("evaluate", "--method", "negotiated", "--scale", "quick", "--repeats", "1", "--json"),
-        ("evaluate", "--method", "w-learning", "--scale", "quick", "--repeats", "1", "--json"),
-        ("evaluate", "--method", "hand-coded", "--scale", "quick", "--repeats", "1", "--json"),
+        ("bench", "--json", "--no-methods", "--batches", "1", "--repeats", "1", "--budget", "1000"),
         ("evaluate", "--problem", "ant", "--method", "negotiated", "--episodes", "2"),
     ),
     (
         ("evaluate", "--method", "q", "--scale", "quick", "--repeats", "1", "--json"),
-        ("evaluate", "--method", "hierarchical", "--scale", "quick", "--repeats", "1", "--json"),
         ("evaluate", "--method", "w-learning-full", "--scale", "quick", "--repeats", "1", "--json"),
         ("evaluate", "--method", "q-table", "--scale", "quick", "--repeats", "1", "--json"),
     ),
