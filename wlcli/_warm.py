@@ -4,8 +4,9 @@ With a cold cache, both of pytest-xdist's workers reach the same kernels at abou
 compile them side by side, each for itself (the house's exploit loop alone is a minute of compiling).
 Here each part of the engine is compiled by one process only, the two parts at once, about three
 minutes each on this project's machine: the house robot's tabular loops, its world's step loops (the
-bench's) and the problems' compiled driver in one; the full-space family's nets and table in the other. numba's cache then serves both
-workers. Nothing is written but the cache (the commands score and print, they save nothing).
+bench's) and the problems' compiled driver in one; the full-space family's nets and table in the
+other. numba's cache then serves both workers. Nothing is written but the cache (the commands score
+and print, they save nothing).
 
     python -m wlcli._warm
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 
 PARTS = (
     (
@@ -34,19 +36,30 @@ import sys
 from wlcli.cli import app
 for args in {commands!r}:
     try:
-        app(list(args), standalone_mode=False)
+        code = app(list(args), standalone_mode=False)
     except SystemExit as err:
-        if err.code:
-            sys.exit(err.code)
+        code = err.code
+    if code:
+        sys.exit(code)
 """
 
 
 def main() -> int:
+    """Run the parts side by side; 0, or the first failing part's exit code (its output printed)."""
+    start = time.perf_counter()
+    print("compiling the kernels once, in two processes (minutes from nothing, seconds once cached) ...", flush=True)
     procs = [
-        subprocess.Popen([sys.executable, "-c", _RUN.format(commands=part)], stdout=subprocess.DEVNULL)
+        subprocess.Popen([sys.executable, "-c", _RUN.format(commands=part)], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
         for part in PARTS
-    ]
-    return max(p.wait() for p in procs)
+    ]  # fmt: skip
+    for proc, part in zip(procs, PARTS):
+        _, err = proc.communicate()
+        if proc.returncode:
+            print(f"compiling failed in `wl {' '.join(part[0])}` ...:\n{err[-3000:]}", file=sys.stderr)
+            return proc.returncode
+    print(f"compiled in {time.perf_counter() - start:.0f} s", flush=True)
+    return 0
 
 
 if __name__ == "__main__":
