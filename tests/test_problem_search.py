@@ -112,8 +112,22 @@ def test_a_search_killed_at_every_record_resumes_to_the_unbroken_one(tmp_path):
     Path(f).write_text(Path(f).read_text().replace("episode_steps=12)", "episode_steps=12, q_steps=301)"))
     before = disk(cut)
     refused(["evolve", "--resume", str(cut)], "made with learn.q_steps = 300, but problem", "now has 301")
-    refused(["evolve", "--resume", str(cut), "--workers", "2"], "--workers: a house robot option")
+    refused(["evolve", "--resume", str(cut), "--workers", "2"], "now has 301")  # checked before a worker starts
     assert disk(cut) == before
+
+
+def test_worker_processes_give_the_in_process_search_and_resume(tmp_path):
+    f = problem_file(tmp_path, "PROBLEM = tiny(episode_steps=12)")  # the workers load it again by its path
+    one, two, cut = tmp_path / "one", tmp_path / "two", tmp_path / "cut"
+    done = runner.invoke(app, [*EVOLVE, "--problem", f, "--out", str(one)])
+    assert done.exit_code == 0, done.output
+    spread = runner.invoke(app, [*EVOLVE, "--problem", f, "--out", str(two), "--workers", "2"])
+    assert spread.exit_code == 0, spread.output
+    assert records(two) == records(one)
+    wl([*EVOLVE, "--problem", f, "--out", str(cut)], kill="evolve.checkpoint#2")
+    resumed = runner.invoke(app, ["evolve", "--resume", str(cut), "--workers", "3"])
+    assert resumed.exit_code == 0, resumed.output
+    assert records(cut) == records(one)
 
 
 def test_bad_inputs_are_one_line_and_exit_2_before_any_work(tmp_path):
@@ -131,7 +145,8 @@ def test_bad_inputs_are_one_line_and_exit_2_before_any_work(tmp_path):
         (["--finalists", "-1"], "finalists -1 is out of range"),
         (["--method", "q-table"], "--method q-table: on problem corridor allowed are wq, w-learning"),
         (["--share-q"], "--share-q: a house robot option"),
-        (["--workers", "2"], "--workers: a house robot option"),
+        (["--executor", "dask"], "--executor 'dask': allowed are local, ray"),
+        (["--ray-address", "10.0.0.1:6379"], "--ray-address 10.0.0.1:6379: an address of a Ray cluster"),
         (["--out", str(a_file / "sub")], "is a file"),
     ]
     for extra, message in cases:

@@ -65,14 +65,15 @@ def evolve(
         from wlcli.cli.problem import evolve_problem, refuse_house_options
         from wlcli.problems.registry import resolve
 
+        options.check_executor(executor, workers, ray_address, local_workers=True)
         found = resolve(problem)
         refuse_house_options(
-            problem, recipe=recipe, set=sets, world=world, defaults=defaults, workers=workers,
-            ray_address=ray_address, share_q=share_q, rescore=rescore, scale=None if scale == "paper" else scale,
-            executor=None if executor == "local" else executor,
+            problem, recipe=recipe, set=sets, world=world, defaults=defaults, share_q=share_q, rescore=rescore,
+            scale=None if scale == "paper" else scale,
         )  # fmt: skip
         evolve_problem(found, problem, method, seed, out, population=population, generations=generations,
-                       finalists=finalists, rank=rank, fitness_repeats=fitness_repeats)  # fmt: skip
+                       finalists=finalists, rank=rank, fitness_repeats=fitness_repeats, workers=workers,
+                       executor=executor, ray_address=ray_address)  # fmt: skip
         return
     from wlcli.experiment import evolve as core
     from wlcli.experiment import pipeline
@@ -88,8 +89,8 @@ def evolve(
         if is_problem(state):  # a problem's search: its own executor, the same loop
             from wlcli.cli.problem import resume_problem
 
-            resume_problem(folder, state, workers=workers, executor=None if executor == "local" else executor,
-                           ray_address=ray_address, rescore=rescore)  # fmt: skip
+            resume_problem(folder, state, workers=workers, executor=executor, ray_address=ray_address,
+                           rescore=rescore)  # fmt: skip
             return
     else:
         plan = resolve(method, recipe=recipe, seed=seed, scale=scale, sets=sets, world=world, defaults=defaults)

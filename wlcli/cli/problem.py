@@ -156,9 +156,13 @@ def evolve_problem(
     finalists: int | None = None,
     rank: str | None = None,
     fitness_repeats: int | None = None,
+    workers: int = 0,
+    executor: str = "local",
+    ray_address: str | None = None,
 ) -> None:
     """`wl evolve --problem P --method M`: the house robot's search over the problem's strengths
-    (`wlcli.experiment.problem_search`) into a run folder, the pick held out; every input checked first."""
+    (`wlcli.experiment.problem_search`) into a run folder, the pick held out; every input checked first.
+    `workers` processes (or Ray tasks) score each generation, the same scores as in-process."""
     from datetime import datetime
 
     from wlcli.experiment import problem_search
@@ -170,31 +174,36 @@ def evolve_problem(
                                       finalists=finalists, rank=rank, fitness_repeats=fitness_repeats)  # fmt: skip
     folder = out or Path("runs") / f"evolve-{safe_name(problem.name)}-{method}-{datetime.now():%Y%m%d-%H%M%S}"
     state = problem_search.start(folder, problem, spec, method, seed=seed, ga=ga)
-    _search(folder, state, problem)
+    _search(folder, state, problem, workers=workers, executor=executor, ray_address=ray_address)
 
 
-def resume_problem(folder: Path, state, **house) -> None:
-    """`wl evolve --resume F` where F holds a problem's search: its problem, checked unchanged, carries on."""
+def resume_problem(folder: Path, state, *, workers: int = 0, executor: str = "local", ray_address: str | None = None,
+                   **house) -> None:  # fmt: skip
+    """`wl evolve --resume F` where F holds a problem's search: its problem, checked unchanged, carries on
+    (on `workers` processes or Ray tasks if given: the same result)."""
     from wlcli.experiment import problem_search
     from wlcli.problems.registry import resolve
 
     refuse_house_options(state.world_name, **house)
     problem = resolve(state.world_name)
     problem_search.check_problem(state, problem, folder)
-    _search(folder, state, problem)
+    _search(folder, state, problem, workers=workers, executor=executor, ray_address=ray_address)
 
 
-def _search(folder: Path, state, problem) -> None:
+def _search(folder: Path, state, problem, *, workers: int, executor: str, ray_address: str | None) -> None:
     from rich.table import Table
 
     from wlcli.cli.console import run_with_progress
     from wlcli.experiment import problem_search
 
-    executor = problem_search.Executor(problem)
-    state = run_with_progress(folder, state, executor, f"{problem.name}: evolve {state.method}")
-    protocol = state.protocol
-    with console.status(f"scoring the pick on {protocol['held_out_episodes']} held-out episodes"):
-        found = problem_search.finish(folder, state, problem, executor)
+    scorer = problem_search.Executor(problem, workers, executor, ray_address, spec=state.world_name)
+    try:
+        state = run_with_progress(folder, state, scorer, f"{problem.name}: evolve {state.method}")
+        protocol = state.protocol
+        with console.status(f"scoring the pick on {protocol['held_out_episodes']} held-out episodes"):
+            found = problem_search.finish(folder, state, problem, scorer)
+    finally:
+        scorer.close()
     best, held = found["best"], found["held_out"]
     table = Table(title=f"{state.method} on {problem.name}: best of {state.ga['generations']} generations "
                         f"x {state.ga['population']}")  # fmt: skip

@@ -263,6 +263,11 @@ class Executor:
     the same fitness, since each individual's seeds depend only on (generation, individual).
     """
 
+    fitness = staticmethod(fitness_of)
+    """What a chunk of a generation runs, in a worker process or a Ray task: fitness(method, genes,
+    individuals, **self.fixed(...)). A module-level function, so that it pickles by name (a problem's
+    search gives its own, `problem_search.Executor`)."""
+
     def __init__(self, workers: int = 0, kind: str = "local", ray_address: str | None = None) -> None:
         if kind not in ("local", "ray"):
             raise WlError(f"--executor {kind!r}: allowed are local, ray")
@@ -271,7 +276,7 @@ class Executor:
         self._pool = None
         self._remote = None
         if kind == "ray":
-            self._remote, self.workers = _start_ray(workers, ray_address)
+            self._remote, self.workers = _start_ray(self.fitness, workers, ray_address)
         elif workers > 1:
             # spawn, not fork: a forked child would inherit the engine's thread pool without its threads
             context = multiprocessing.get_context("spawn")
@@ -289,44 +294,50 @@ class Executor:
         individuals: list[int] | None = None,
     ) -> np.ndarray:
         """Fitness of `genes` as `individuals` (default 0..P-1) of `generation` (default: the state's next one)."""
-        repeats = repeats or state.ga.get("fitness_repeats", 1)
-        share = state.ga.get("share_q", False)
-        g = state.generation if generation is None else generation
-        rest = dict(
-            generation=g,
-            seed=state.seed,
-            world=state.world,
-            learning=state.learn,
-            protocol=state.protocol,
-            repeats=repeats,
-            share_q=share,
-            houses=houses,
-            per_repeat=per_repeat,
-        )
+        rest = self.fixed(state, generation=generation, repeats=repeats, houses=houses, per_repeat=per_repeat)
         P = genes.shape[0]
         ids = np.arange(P) if individuals is None else np.asarray(individuals, dtype=np.int64)
         if self._pool is None and self._remote is None:
-            return fitness_of(state.method, genes, ids.tolist(), **rest)
+            return self.in_process(state.method, genes, ids.tolist(), **rest)
         chunks = [c for c in np.array_split(np.arange(P), max(1, self.workers)) if c.size]
         if self._remote is not None:
             import ray
 
             refs = [self._remote.remote(state.method, genes[c], ids[c].tolist(), **rest) for c in chunks]
             return np.concatenate(ray.get(refs))
-        futures = [self._pool.submit(fitness_of, state.method, genes[c], ids[c].tolist(), **rest) for c in chunks]
+        futures = [self._pool.submit(self.fitness, state.method, genes[c], ids[c].tolist(), **rest) for c in chunks]
         return np.concatenate([f.result() for f in futures])
+
+    def fixed(self, state: State, *, generation: int | None, repeats: int | None, houses: int | None,
+              per_repeat: bool) -> dict:  # fmt: skip
+        """The keyword arguments of `fitness` that every chunk of the call shares."""
+        return dict(
+            generation=state.generation if generation is None else generation,
+            seed=state.seed,
+            world=state.world,
+            learning=state.learn,
+            protocol=state.protocol,
+            repeats=repeats or state.ga.get("fitness_repeats", 1),
+            share_q=state.ga.get("share_q", False),
+            houses=houses,
+            per_repeat=per_repeat,
+        )
+
+    def in_process(self, method: str, genes: np.ndarray, individuals: list[int], **rest) -> np.ndarray:
+        """A generation scored in this process (no workers): `fitness`'s call."""
+        return self.fitness(method, genes, individuals, **rest)
 
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown()
 
 
-def _start_ray(workers: int, address: str | None):
+def _start_ray(fitness, workers: int, address: str | None):
     from wlcli.experiment.cluster import connect
 
     ray = connect(address)
     cpus = int(ray.cluster_resources().get("CPU", 1))
-    return ray.remote(num_cpus=1)(fitness_of), (workers or cpus)
+    return ray.remote(num_cpus=1)(fitness), (workers or cpus)
 
 
 def run(

@@ -30,6 +30,7 @@ episodes (`core.evaluate` at seed 1000 + seed), which no choice has seen.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from pathlib import Path
 
@@ -164,10 +165,10 @@ def with_strengths(problem: Problem, strengths) -> Problem:
     return dataclasses.replace(problem, agents=agents)
 
 
-class Executor:
-    """Scores a problem's genotypes as `evolve.Executor` scores the house robot's: the same call, the
-    house's seeds mapped to the problem's (the module's docstring). In-process, one individual after
-    another; each individual's score depends only on (seed, generation, individual, its genes)."""
+class Scorer:
+    """Scores a problem's genotypes as `evolve.fitness_of` scores the house robot's, the house's seeds
+    mapped to the problem's (the module's docstring). Each individual's score depends only on (seed,
+    generation, individual, its genes), so any split of a generation gives the same scores."""
 
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
@@ -187,34 +188,67 @@ class Executor:
         start_q = [t * r for t, r in zip(self.unit_q(seed, generation), strengths, strict=True)]
         return p, learn(p, method, seed=[seed, 10, generation, individual], start_q=start_q)
 
-    def __call__(
-        self,
-        state: evolve.State,
-        genes: np.ndarray,
-        *,
-        generation: int | None = None,
-        repeats: int | None = None,
-        houses: int | None = None,
-        per_repeat: bool = False,
-        individuals: list[int] | None = None,
-    ) -> np.ndarray:
-        """Fitness of `genes` as `individuals` (default 0..P-1) of `generation` (default: the state's next
-        one): the mean return over `repeats` repetitions of the episodes of generation `houses`."""
-        repeats = repeats or state.ga.get("fitness_repeats", 1)
-        g = state.generation if generation is None else generation
-        h = g if houses is None else houses
-        ids = list(range(len(genes))) if individuals is None else list(individuals)
-        episodes, max_steps = state.protocol["episodes"], state.protocol["max_steps"]
-        scores = np.empty((len(ids), repeats))
-        for row, (i, genotype) in enumerate(zip(ids, np.asarray(genes), strict=True)):
-            p, learnt = self.learnt(state.method, state.seed, genotype, g, i)
+    def score(self, method: str, genes, individuals: list[int], *, seed: int, generation: int, houses: int,
+              repeats: int, protocol: dict, per_repeat: bool) -> np.ndarray:  # fmt: skip
+        """The mean return of each genotype over `repeats` repetitions of the episodes of generation
+        `houses` ([seed, 11, houses, k]); with `per_repeat`, each repetition's."""
+        scores = np.empty((len(individuals), repeats))
+        for row, (i, genotype) in enumerate(zip(individuals, np.asarray(genes), strict=True)):
+            p, learnt = self.learnt(method, seed, genotype, generation, i)
             for k in range(repeats):
-                returns = play(p, learnt, [state.seed, 11, h, k], episodes=episodes, max_steps=max_steps)[0]
+                returns = play(p, learnt, [seed, 11, houses, k], episodes=protocol["episodes"],
+                               max_steps=protocol["max_steps"])[0]  # fmt: skip
                 scores[row, k] = np.mean(returns)
         return scores if per_repeat else scores.mean(axis=1)
 
-    def close(self) -> None:
-        pass
+
+@functools.lru_cache(maxsize=4)
+def _scorer(spec: str) -> Scorer:
+    """This process's Scorer of the problem `--problem` names `spec` (resolved once a process)."""
+    from wlcli.problems.registry import resolve
+
+    return Scorer(resolve(spec))
+
+
+def problem_fitness(method: str, genes, individuals: list[int], *, spec: str, **rest) -> np.ndarray:
+    """A chunk of a problem's generation in a worker process or a Ray task (`Executor.fitness`): the
+    problem resolved from `spec` in that process, then scored as in-process (`Scorer.score`)."""
+    return _scorer(spec).score(method, genes, individuals, **rest)
+
+
+class Executor(evolve.Executor):
+    """Scores a problem's generations with the house robot's executor: in-process, over `workers`
+    spawned processes, or as Ray tasks (kind "ray"), the same scores for every split. Workers and
+    tasks resolve the problem again from `spec`, how `--problem` names it (a problem file must lie
+    at that path on every node of a cluster); in-process, `problem` itself is scored."""
+
+    fitness = staticmethod(problem_fitness)
+
+    def __init__(self, problem: Problem, workers: int = 0, kind: str = "local", ray_address: str | None = None,
+                 *, spec: str | None = None) -> None:  # fmt: skip
+        if (workers > 1 or kind == "ray") and spec is None:
+            raise ValueError("a problem's search on workers needs the problem's spec (how --problem names it)")
+        self.spec = spec
+        self.scorer = Scorer(problem)
+        super().__init__(workers, kind, ray_address)
+
+    @property
+    def problem(self) -> Problem:
+        return self.scorer.problem
+
+    def fixed(self, state: evolve.State, *, generation: int | None, repeats: int | None, houses: int | None,
+              per_repeat: bool) -> dict:  # fmt: skip
+        g = state.generation if generation is None else generation
+        return dict(spec=self.spec, seed=state.seed, generation=g, houses=g if houses is None else houses,
+                    repeats=repeats or state.ga.get("fitness_repeats", 1), protocol=state.protocol,
+                    per_repeat=per_repeat)  # fmt: skip
+
+    def in_process(self, method: str, genes, individuals: list[int], *, spec: str | None, **rest) -> np.ndarray:
+        return self.scorer.score(method, genes, individuals, **rest)
+
+    def learnt(self, method: str, seed: int, genes, generation: int, individual: int):
+        """(the problem at these strengths, what individual `individual` of `generation` learnt)."""
+        return self.scorer.learnt(method, seed, genes, generation, individual)
 
 
 def finish(folder, state: evolve.State, problem: Problem, executor: Executor | None = None) -> dict:
@@ -245,10 +279,15 @@ def finish(folder, state: evolve.State, problem: Problem, executor: Executor | N
 
 
 def search(folder, problem: Problem, spec: str, method: str, *, seed: int = 1, ga: GAConfig | None = None,
-           resume: bool = False, on_generation=None, **protocol) -> dict:  # fmt: skip
-    """A whole search into `folder` (or, with `resume`, the one there carried on): result.json's record."""
+           resume: bool = False, on_generation=None, workers: int = 0, executor: str = "local",
+           ray_address: str | None = None, **protocol) -> dict:  # fmt: skip
+    """A whole search into `folder` (or, with `resume`, the one there carried on): result.json's record.
+    `workers` processes (or Ray tasks, `executor` "ray") score each generation; the record is the same."""
     ga = search_config(problem, method) if ga is None else ga
     state = start(folder, problem, spec, method, seed=seed, ga=ga, resume=resume, **protocol)
-    executor = Executor(problem)
-    state = evolve.run(Path(folder), state, executor, on_generation)
-    return finish(folder, state, problem, executor)
+    scorer = Executor(problem, workers, executor, ray_address, spec=spec)
+    try:
+        state = evolve.run(Path(folder), state, scorer, on_generation)
+        return finish(folder, state, problem, scorer)
+    finally:
+        scorer.close()
