@@ -130,7 +130,9 @@ map: install
 
 # The fit of the map to the paper's table (issue 37, docs/map.md "The fit to the paper's table"):
 # results/tables/map_fit.{md,csv} and map_loo.{md,csv} from the map's records and, where a cell has
-# them, its independent runs under FIT_RUNS (`make map-runs`). Tables only: nothing is run.
+# them, its independent runs under FIT_RUNS (`make map-runs`), and those runs' across-runs and claims
+# tables per cell (FIT_TABLES/map-runs, figure FIT_FIGURES/map-runs/runs_claims_map.png). Tables only:
+# nothing is run.
 FIT_GRID ?= recipes/map/grid.toml
 FIT_OUT ?= results/map
 FIT_RUNS ?= results/map-runs
@@ -139,6 +141,8 @@ FIT_FIGURES ?= results/figures
 map-fit: install
 	$(BIN)/wl map --grid $(FIT_GRID) --out $(FIT_OUT) --steps tables --tables $(FIT_TABLES) \
 		--figures $(FIT_FIGURES) $(if $(wildcard $(FIT_RUNS)),--cell-runs $(FIT_RUNS))
+	$(if $(wildcard $(FIT_RUNS)),$(BIN)/wl runs --out $(FIT_RUNS) --steps tables --tables $(FIT_TABLES)/map-runs \
+		--figures $(FIT_FIGURES)/map-runs)
 
 # The finer grid near the fit (issue 37, docs/map.md): recipes/map/fine.toml's 40 cells calibrated by
 # the plain program alone, into results/map-fine, resumable cell by cell (a calibrated cell is read,

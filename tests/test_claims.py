@@ -341,3 +341,29 @@ def test_similar_methods_are_not_separated_and_the_bootstrap_iqm_is_the_iqm():
     assert row.verdict == "not separated" and row.runs_to_decide > 6
     sample = np.random.default_rng(0).normal(size=(50, 12))
     assert np.allclose(S._batched("iqm", sample), [S.iqm(r) for r in sample])
+
+
+def test_the_claims_map_has_every_world_and_ran_ordering_and_draws_them(tmp_path):
+    import pandas as pd
+
+    from wlcli.results.figures import claims_grid, claims_map
+
+    rows = []
+    for world in ("cell-b", "cell-a", C.ALL_WORLDS):
+        rows += [
+            {"world": world, "claim": "negotiated > wq", "comparisons": 1,
+             "p_improve": 0.9 if world == "cell-a" else 0.2, "verdict": "too few runs"},
+            {"world": world, "claim": "wq > w-learning-full", "comparisons": 1, "p_improve": None,
+             "verdict": "not run"},
+            {"world": world, "claim": "hand-coded > q", "comparisons": 1, "p_improve": 1.0,
+             "verdict": "not run" if world == "cell-b" else "holds"},
+            {"world": world, "claim": "every W-method > hand-coded", "comparisons": 4, "p_improve": 1.0,
+             "verdict": "holds"},
+        ]  # fmt: skip
+    grid, verdict = claims_grid(pd.DataFrame(rows))
+    assert list(grid.index) == ["cell-b", "cell-a"]  # in the table's order, the pooled world left out
+    assert list(grid.columns) == ["negotiated > wq", "hand-coded > q"]  # run somewhere, single orderings
+    assert grid.loc["cell-a", "negotiated > wq"] == 0.9 and verdict.loc["cell-b", "hand-coded > q"] == "not run"
+    assert claims_map(pd.DataFrame(rows), tmp_path / "m.png").stat().st_size > 0
+    nothing = pd.DataFrame(rows[1:2])
+    assert claims_map(nothing, tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()

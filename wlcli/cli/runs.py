@@ -90,7 +90,8 @@ def runs(
 
 
 def write_runs_tables(out: str | Path, tables: str | Path, figures: str | Path | None) -> list[Path]:
-    """across_runs.{md,csv}, claims.{md,csv}, claims_pairs.csv and the figures from every world under `out`."""
+    """across_runs.{md,csv}, claims.{md,csv}, claims_pairs.csv and the figures from every world under `out`
+    (for more than `figures.MANY_WORLDS` worlds, a map's cells, one figure of every world's claims)."""
     from wlcli.experiment.runs import read_runs, worlds_in
     from wlcli.results.claims import across_runs_tidy, claims_tidy, runs_markdown
     from wlcli.results.store import write_text_atomic
@@ -102,7 +103,7 @@ def write_runs_tables(out: str | Path, tables: str | Path, figures: str | Path |
         raise WlError(f"--out {out}: no finished runs to tabulate (run `wl runs` first)")
     table = across_runs_tidy(by_world)
     pairs, claims = claims_tidy(by_world)
-    runs_md, claims_md = runs_markdown(table, pairs, claims)
+    runs_md, claims_md = runs_markdown(table, pairs, claims, f"`wl runs --out {out} --steps tables`")
     tables = Path(tables)
     tables.mkdir(parents=True, exist_ok=True)
     files = {
@@ -117,9 +118,13 @@ def write_runs_tables(out: str | Path, tables: str | Path, figures: str | Path |
         write_text_atomic(tables / name, text)
         written.append(tables / name)
     if figures is not None:
-        from wlcli.results.figures import runs_figures
+        from wlcli.results.figures import MANY_WORLDS, claims_map, runs_figures
 
-        written += runs_figures(by_world, table, pairs, Path(figures))
+        if len(by_world) > MANY_WORLDS:  # a map's cells: one picture of every cell's claims
+            made = claims_map(claims, Path(figures) / "runs_claims_map.png")
+            written += [made] if made is not None else []
+        else:
+            written += runs_figures(by_world, table, pairs, Path(figures))
     return written
 
 

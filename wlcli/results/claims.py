@@ -205,8 +205,8 @@ def _ci(point, lo, hi, digits: int = 2) -> str:
     return f"{point:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def runs_markdown(table: pd.DataFrame, pairs: pd.DataFrame, claims: pd.DataFrame) -> tuple[str, str]:
-    """(across_runs.md, claims.md) for reading."""
+def runs_markdown(table: pd.DataFrame, pairs: pd.DataFrame, claims: pd.DataFrame, made_by: str) -> tuple[str, str]:
+    """(across_runs.md, claims.md) for reading; `made_by`: the command that made them, as they say."""
     from wlcli.selection.registry import METHODS
 
     lines = [
@@ -214,7 +214,7 @@ def runs_markdown(table: pd.DataFrame, pairs: pd.DataFrame, claims: pd.DataFrame
         "Each run is a whole pipeline at its own seed (learning, search and held-out houses); a run's score",
         "is its held-out mean over 20 repetitions. Intervals: stratified bootstrap over runs, 95%",
         "(docs/claims.md). *best run*: the highest run, which is what the paper reported; *run 1*: the",
-        "single-run table (`results/tables/house_robot.md`). Made by `make runs-presets`.\n",
+        f"single-run table (`results/tables/house_robot.md`). Made by {made_by}.\n",
     ]
     for world, group in table.groupby("world", sort=False):
         lines.append(f"## {world}\n")
@@ -245,7 +245,7 @@ def runs_markdown(table: pd.DataFrame, pairs: pd.DataFrame, claims: pd.DataFrame
         "claim holds when all its comparisons hold, is reversed when one is,",
         "and shows its weakest comparison. *runs to decide*: runs per method that would clear 1/2 were",
         "P and its spread what they are now (empty where decided, or where P is 1/2 exactly).",
-        f"World *{ALL_WORLDS}*: every world at once, worlds as strata. Made by `make runs-presets`.\n",
+        f"World *{ALL_WORLDS}*: every world at once, worlds as strata. Made by {made_by}.\n",
     ]
     for world, group in claims.groupby("world", sort=False):
         lines.append(f"## {world}\n")

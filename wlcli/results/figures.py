@@ -403,6 +403,51 @@ def runs_figures(by_world: dict, table: pd.DataFrame, pairs: pd.DataFrame, out: 
     return written
 
 
+MANY_WORLDS = 8
+"""Beyond this many worlds the per-world panels of `runs_figures` cannot be read; `claims_map` draws them."""
+
+VERDICT_MARK = {"holds": "+", "reversed": "-", "undecided": "?", "differs": "+", "not separated": "?",
+                "too few runs": "", "not run": "n/a"}  # fmt: skip
+
+
+def claims_grid(claims: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(P(X > Y), verdict), each worlds x the paper's single orderings, from claims.csv's rows, in their
+    order; without the pooled world (`claims.ALL_WORLDS`) and the orderings that no world ran."""
+    from wlcli.results.claims import ALL_WORLDS
+
+    single = claims[(claims.comparisons == 1) & (claims.world != ALL_WORLDS)]
+    ran = single.groupby("claim", sort=False).verdict.apply(lambda v: (v != "not run").any())
+    single = single[single.claim.map(ran).astype(bool)]
+    worlds, names = list(dict.fromkeys(single.world)), list(dict.fromkeys(single.claim))
+    grid = single.pivot(index="world", columns="claim", values="p_improve").reindex(index=worlds, columns=names)
+    verdict = single.pivot(index="world", columns="claim", values="verdict").reindex(index=worlds, columns=names)
+    return grid, verdict
+
+
+def claims_map(claims: pd.DataFrame, path: Path) -> Path | None:
+    """runs_claims_map.png: worlds (rows) x the paper's single orderings (columns), each cell coloured
+    by P(X > Y) across runs and marked by its verdict (+ holds, - reversed, ? undecided, blank: too few
+    runs to decide, n/a: a method not run there); for many worlds, where `runs_figures`' panels are
+    unreadable. The pooled world (`claims.ALL_WORLDS`) and orderings that no world ran are left out."""
+    grid, verdict = claims_grid(claims)
+    if grid.empty:
+        return None
+    worlds, names = list(grid.index), list(grid.columns)
+    fig, ax = plt.subplots(figsize=(1.1 * len(names) + 3.0, 0.32 * len(worlds) + 1.6))
+    image = ax.imshow(grid.to_numpy(dtype=float), cmap="RdBu", vmin=0.0, vmax=1.0, aspect="auto")
+    for i in range(len(worlds)):
+        for j in range(len(names)):
+            mark = VERDICT_MARK.get(str(verdict.iat[i, j]), "")
+            if mark:
+                ax.text(j, i, mark, ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(len(names)), names, rotation=30, ha="right", fontsize=8)
+    ax.set_yticks(range(len(worlds)), worlds, fontsize=7)
+    fig.colorbar(image, ax=ax, label="P(X > Y) across runs")
+    ax.set_title("The paper's orderings across runs, per world (+ holds, - reversed, ? undecided, blank: too few runs)",
+                 fontsize=9)  # fmt: skip
+    return _save(fig, path)
+
+
 def run_strips(panels: list[tuple[str, dict[str, dict[str, np.ndarray]], str]], path: Path, title: str) -> Path:
     """One panel per (title, {group: {label: values across runs}}, y label): every run a dot, its mean a
     bar with the 95% stratified-bootstrap interval, the groups (worlds, or crowds whole and reduced)
