@@ -161,6 +161,19 @@ def test_the_across_runs_table_and_all_worlds():
     assert both.p_improve == pytest.approx(per.p_improve.mean()) and both.runs_x == 10
 
 
+def test_over_every_world_a_pair_run_too_few_times_everywhere_is_too_few_runs_not_not_run():
+    a = fake_runs({"hand-coded": [8.0, 9.0, 10.0], "wq": [10.0, 12.0, 11.0]})  # 3 runs: fewer than MIN_RUNS
+    b = fake_runs({"hand-coded": [1.0, 2.0, 1.5], "wq": [3.0, 2.0, 4.0]})
+    pairs, claims = C.claims_tidy({"cell-a": a, "cell-b": b}, resamples=300)
+    pooled = claims[claims.world == C.ALL_WORLDS].set_index("claim")
+    assert pooled.loc["wq > hand-coded", "verdict"] == "too few runs"  # both ran, in no world 5 times
+    assert pooled.loc["wq > hand-coded", "runs_to_decide"] == C.MIN_RUNS
+    assert pooled.loc["negotiated > wq", "verdict"] == "not run"  # negotiated ran nowhere
+    assert pooled.loc["every W-method > hand-coded", "verdict"] == "not run"  # not every W-method ran
+    per = claims[(claims.world == "cell-a") & (claims.claim == "wq > hand-coded")].iloc[0]
+    assert per.verdict == "too few runs" and per.p_improve == pytest.approx(8.5 / 9)  # one tie, counted half
+
+
 def test_runs_jobs_seed_run_k_at_k_in_its_own_folder(tmp_path):
     jobs = R.runs_jobs("default", 2, tmp_path, ["hand-coded", "wq"], first=3)
     assert [(Path(j.folder).relative_to(tmp_path).as_posix(), j.seed) for j in jobs] == [

@@ -123,7 +123,7 @@ def claims_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 20_00
     its verdict and the runs that would decide it. claims: one row per world x claim, with the
     verdict of all its comparisons together and its weakest comparison. World "all" judges each
     comparison over every world where both methods have at least MIN_RUNS runs (worlds as strata;
-    `worlds` counts them)."""
+    `worlds` counts them); where both ran in some world but in none so often, *too few runs*."""
     worlds = sorted(by_world)
     scopes = [(w, [w]) for w in worlds]
     if len(worlds) > 1:
@@ -135,8 +135,10 @@ def claims_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 20_00
                 comparison = f"{x} {rel} {y}"
                 row = {"world": scope, "claim": claim, "comparison": comparison, "x": x, "y": y, "relation": rel}
                 used = _ran_both(by_world, x, y, ws, MIN_RUNS if scope == ALL_WORLDS else 1)
-                if not used:
-                    pairs.append({**row, "worlds": 0, "verdict": "not run"})
+                if not used:  # over every world, one where both ran but fewer than MIN_RUNS times is too few
+                    few = scope == ALL_WORLDS and _ran_both(by_world, x, y, ws, 1)
+                    pairs.append({**row, "worlds": 0, "verdict": "too few runs" if few else "not run",
+                                  "runs_to_decide": MIN_RUNS if few else None})  # fmt: skip
                     continue
                 sx, sy = _scores_by_world(by_world, x, used), _scores_by_world(by_world, y, used)
                 rng = _rng(seed + 1, scope, comparison)
@@ -174,7 +176,8 @@ def claims_tidy(by_world: dict[str, dict], seed: int = 0, resamples: int = 20_00
     for (scope, claim), group in pairs_df.groupby(["world", "claim"], sort=False):
         verdict = _general_verdict(list(group["verdict"]))
         ran = group[group["verdict"] != "not run"]
-        weakest = ran.loc[ran["p_improve"].idxmin()] if len(ran) else None
+        measured = ran[ran["p_improve"].notna()]
+        weakest = measured.loc[measured["p_improve"].idxmin()] if len(measured) else None
         need = ran[ran["verdict"].isin(["undecided", "not separated", "too few runs"])]["runs_to_decide"]
         claims.append(
             {
