@@ -51,7 +51,7 @@ def test_every_agent_present_is_the_method_itself(method):
     scores = loops.Scores(np.zeros(B), np.zeros((B, N_AGENTS), np.int64), np.zeros(B, np.int64),
                           np.zeros((B, MAX_ROUNDS), np.int64), np.zeros(B, np.int64), np.zeros((B, 0), np.int64),
                           np.zeros((B, 0), np.int64), np.zeros((B, N_EVENTS), np.int64))  # fmt: skip
-    args = (method, np.full(B, 600), batch.worlds, q, np.zeros((1, 160)), np.zeros(B, np.int64), rng,
+    args = (method, np.full(B, 600), batch.worlds, None, q, np.zeros((1, 160)), np.zeros(B, np.int64), rng,
             np.zeros((B, N_AGENTS), np.int64), scores)  # fmt: skip
     run_kernel(loops.exploit_range, batch, args)
     assert np.allclose(windows.sum(axis=1), scores.totals)

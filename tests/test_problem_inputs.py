@@ -298,7 +298,7 @@ def test_a_crowd_of_a_billion_is_refused_with_its_memory_before_any_allocation()
     from wlcli.experiment.crowd import MAX_CROWD, crowd_spec
 
     tracemalloc.start()
-    with pytest.raises(WlError, match=r"size 1,000,000,000 would take about 27\.3 TB; allowed is 1 or more agents, at"):
+    with pytest.raises(WlError, match=r"size 1,000,000,000 would take about 28\.5 TB; allowed is 1 or more agents, at"):
         crowd_spec(10**9, np.random.default_rng(0))
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
@@ -307,7 +307,7 @@ def test_a_crowd_of_a_billion_is_refused_with_its_memory_before_any_allocation()
         with pytest.raises(WlError, match="allowed is 1 or more agents, at most 10,000"):
             crowd_spec(n, np.random.default_rng(0))
     assert crowd_spec(MAX_CROWD, np.random.default_rng(0)).n == MAX_CROWD
-    refused(["probe", "crowd", "--size", "1000000000"], "27.3 TB")
+    refused(["probe", "crowd", "--size", "1000000000"], "28.5 TB")
 
 
 def test_the_ecosystem_probes_sizes_are_bounded_before_the_learning(monkeypatch):

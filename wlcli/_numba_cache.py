@@ -21,8 +21,8 @@ from pathlib import Path
 
 COMPILED = (
     "agents/collection.py",
+    "agents/layout.py",
     "agents/tables.py",
-    "experiment/crowd.py",
     "experiment/ecosystem.py",
     "families/fullspace/kernels.py",
     "families/fullspace/lanes.py",

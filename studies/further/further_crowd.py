@@ -39,7 +39,7 @@ for k in MORE_RUNS:
     single = C.single_spec()
     held_out = child(seq, 62)
     learnt = C.learn_crowd("negotiated", single, world, learning, child(seq, 61))
-    ev = C.evaluate_crowd("negotiated", single, learnt, world, protocol, held_out)
+    ev = C.evaluate_crowd("negotiated", single, learnt, world, protocol, seed=held_out)
     rows.append({"run": k, "crowd": "single Q-learner", "size": 1, "method": "-", "agents": "all",
                  "score": ev["score"].mean(), "fire_score": ev["fire_score"].mean(), "unexpressed": 0.0})  # fmt: skip
     for n in SIZES:
@@ -51,7 +51,7 @@ for k in MORE_RUNS:
         for method in C.METHODS:
             learnt = C.learn_crowd(method, spec, world, learning, child(seq, 61))
             for agents, mask in (("all", None), ("a quarter removed", present)):
-                ev = C.evaluate_crowd(method, spec, learnt, world, protocol, held_out, present=mask)
+                ev = C.evaluate_crowd(method, spec, learnt, world, protocol, seed=held_out, present=mask)
                 share = ev["win_share"] if mask is None else ev["win_share"][present]
                 rows.append({"run": k, "crowd": f"{method}, {n} agents", "size": n, "method": method, "agents": agents,
                              "score": ev["score"].mean(), "fire_score": ev["fire_score"].mean(),

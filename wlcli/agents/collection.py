@@ -7,9 +7,10 @@ its own reward, r_i times an indicator. A collection's tables for a batch of C c
     w[C, W_SIZE]   every agent's W table (the W methods), agent i at W_OFFSET[i]
     r[C, N_AGENTS] the strengths r_i in (0, 1]
 
-`agent_state` and `agent_signal` are numba functions the learning loops call inside their
-compiled code; they are written as one switch so that a loop can run over agents. The tables'
-arithmetic is `wlcli.agents.tables`', for every problem; this module gives it the house's layout.
+The agents are one layout (`HOUSE`, a `wlcli.agents.layout.Agents`: the components each senses, the
+event each is rewarded for, where its tables lie), which the compiled loops take as an argument;
+`agent_state` and `agent_signal` read that layout for the house's other compiled code. The tables'
+arithmetic is `wlcli.agents.tables`', for every problem.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from wlcli.agents import tables
+from wlcli.agents.layout import layout, n_states, signal, sizes_of, state
 from wlcli.world import kernels as K
 
 AGENT_NAMES = ("A_d", "A_p", "A_c", "A_w", "A_u", "A_s", "A_m", "A_f")
@@ -36,11 +38,20 @@ REWARDED_FOR = (
 )
 N_AGENTS = 8
 N_ACTIONS = K.N_ACTIONS
-N_STATES = np.array([20, 10, 10, 10, 30, 30, 30, 20], dtype=np.int64)
-Q_OFFSET = np.concatenate([[0], np.cumsum(N_STATES * N_ACTIONS)[:-1]]).astype(np.int64)
-W_OFFSET = np.concatenate([[0], np.cumsum(N_STATES)[:-1]]).astype(np.int64)
-Q_SIZE = int((N_STATES * N_ACTIONS).sum())  # 1440
-W_SIZE = int(N_STATES.sum())  # 160
+_COMPONENTS = ("d", "i", "p", "w", "h", "c", "f", "w_f")  # the state x of SPEC §3, as obs[b] holds it
+HOUSE = layout(
+    senses=[[_COMPONENTS.index(c) for c in s] for s in SENSES],
+    sizes=K.STATE_NVEC,
+    event=[K.E_PICKED_DIRT, K.E_ARRIVED_PLUG, K.E_LOST_SIGHT_OF_WALL, K.E_WALL_SAME_DIRECTION, K.E_MADE_ID,
+           K.E_STRANGER_VISIBLE, K.E_FAMILY_HERE, K.E_PUT_OUT_FIRE],
+    on_zero=[False, False, False, False, False, False, True, False],
+    n_actions=N_ACTIONS,
+)  # fmt: skip
+"""The house robot's agents as a `wlcli.agents.layout.Agents`: what the compiled loops take."""
+N_STATES = n_states(HOUSE.senses, HOUSE.n_senses, HOUSE.sizes)  # [20, 10, 10, 10, 30, 30, 30, 20]
+Q_OFFSET = HOUSE.q_off
+W_OFFSET = HOUSE.w_off
+Q_SIZE, W_SIZE = sizes_of(HOUSE, N_ACTIONS)  # 1440, 160
 
 HIERARCHICAL_AGENTS = (0, 1, 5, 6, 7)
 """A_d, A_p, A_s, A_m, A_f: the five of Hierarchical Q-learning (the paper's §4), rewards 1/0."""
@@ -48,39 +59,17 @@ HIERARCHICAL_AGENTS = (0, 1, 5, 6, 7)
 
 @njit(cache=True, inline="always")
 def agent_state(i, obs, b):
-    """Index of agent i's subspace state x_i in world b's state obs[b]."""
-    if i == 0:
-        return obs[b, K.S_D] * 2 + obs[b, K.S_I]
-    if i == 1:
-        return obs[b, K.S_P]
-    if i == 2 or i == 3:
-        return obs[b, K.S_W]
-    if i <= 6:
-        return obs[b, K.S_H] * 3 + obs[b, K.S_C]
-    return obs[b, K.S_F] * 2 + obs[b, K.S_WF]
+    """Index of agent i's subspace state x_i in world b's state obs[b] (`layout.state` over HOUSE)."""
+    return state(HOUSE, i, obs, b)
 
 
 @njit(cache=True, inline="always")
 def agent_signal(i, events, b):
     """1.0 if agent i's reward condition held in world b's last step, else 0.0 (reward = r_i * this)."""
-    if i == 0:
-        return 1.0 if events[b, K.E_PICKED_DIRT] > 0 else 0.0
-    if i == 1:
-        return 1.0 if events[b, K.E_ARRIVED_PLUG] > 0 else 0.0
-    if i == 2:
-        return 1.0 if events[b, K.E_LOST_SIGHT_OF_WALL] > 0 else 0.0
-    if i == 3:
-        return 1.0 if events[b, K.E_WALL_SAME_DIRECTION] > 0 else 0.0
-    if i == 4:
-        return 1.0 if events[b, K.E_MADE_ID] > 0 else 0.0
-    if i == 5:
-        return 1.0 if events[b, K.E_STRANGER_VISIBLE] > 0 else 0.0
-    if i == 6:
-        return 1.0 if events[b, K.E_FAMILY_HERE] == 0 else 0.0
-    return 1.0 if events[b, K.E_PUT_OUT_FIRE] > 0 else 0.0
+    return signal(HOUSE, i, events, b)
 
 
-ALL_PRESENT = np.ones(N_AGENTS, dtype=np.bool_)
+ALL_PRESENT = HOUSE.present
 """Every agent takes part (the arbiters' `present`, `wlcli.selection.arbiters`)."""
 
 

@@ -370,11 +370,11 @@ def crowd(
         single = C.single_spec()
         one = C.evaluate_crowd(
             "negotiated", single, C.learn_crowd("negotiated", single, plan.world, plan.learn, child(seq, 61)),
-            plan.world, Protocol(), held_out,
+            plan.world, Protocol(), seed=held_out,
         )  # fmt: skip
         learnt = C.learn_crowd(method, spec, plan.world, plan.learn, child(seq, 61))
-        full = C.evaluate_crowd(method, spec, learnt, plan.world, Protocol(), held_out)
-        part = C.evaluate_crowd(method, spec, learnt, plan.world, Protocol(), held_out, present=present)
+        full = C.evaluate_crowd(method, spec, learnt, plan.world, Protocol(), seed=held_out)
+        part = C.evaluate_crowd(method, spec, learnt, plan.world, Protocol(), seed=held_out, present=present)
     table = Table(title=f"{method}, {size} agents, seed {seed}: the goal's score (fire points per 100 steps)")
     for col in ("who", "goal's score", "global score", "unexpressed (< 1% of steps)"):
         table.add_column(col, justify="right")

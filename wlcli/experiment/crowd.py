@@ -3,7 +3,7 @@ all after one goal, putting out fire, with different reward functions and senses
 
     spec = crowd_spec(16, np.random.default_rng(1))          # 16 agents: kinds and strengths
     learnt = learn_crowd("w-learning", spec, world, learning, seed)
-    ev = evaluate_crowd("w-learning", spec, learnt, world, protocol, seed, present)
+    ev = evaluate_crowd("w-learning", spec, learnt, world, protocol, seed=seed, present=present)
 
 Every agent is a tabular Q-learner over its own subspace, as the house robot's agents are (SPEC
 §5), and the collection is arbitrated by W-learning (W tables learnt as in §5) or negotiated
@@ -26,21 +26,26 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from wlcli.agents.layout import Agents, layout
 from wlcli.errors import WlError
+from wlcli.families import loops
 from wlcli.learning import LearnConfig, Protocol, child, root, run_kernel, threads
 from wlcli.results.stats import split_steps
-from wlcli.selection import arbiters
 from wlcli.selection.registry import NEGOTIATED, W_LEARNING
 from wlcli.world import kernels as K
 from wlcli.world.engine import HouseBatch
 
 SENSES = ("(f, w_f)", "(f)", "(f, w_f, w)", "(f, w_f, p)")
-SENSE_STATES = np.array([20, 10, 200, 200], dtype=np.int64)
+SENSED = ((K.S_F, K.S_WF), (K.S_F,), (K.S_F, K.S_WF, K.S_W), (K.S_F, K.S_WF, K.S_P))
+"""The components each sense reads, in the order of its states (mixed radix, `wlcli.agents.layout`)."""
+SENSE_STATES = np.array([int(np.prod(K.STATE_NVEC[list(c)])) for c in SENSED], dtype=np.int64)  # 20, 10, 200, 200
 REWARDS = ("put out fire", "no large fire")
+REWARDED = ((K.E_PUT_OUT_FIRE, False), (K.E_FIRE_LARGE, True))
+"""Each reward's event, and whether it is paid when the event did not happen (`layout.Agents.on_zero`)."""
 KINDS = len(SENSES) * len(REWARDS)
 METHODS = ("w-learning", "negotiated")
+_ID = {"w-learning": W_LEARNING, "negotiated": NEGOTIATED}
 
 
 @dataclass(frozen=True)
@@ -56,15 +61,6 @@ class CrowdSpec:
         return int(self.sense.size)
 
     @property
-    def q_off(self) -> np.ndarray:
-        sizes = SENSE_STATES[self.sense] * K.N_ACTIONS
-        return np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-
-    @property
-    def w_off(self) -> np.ndarray:
-        return np.concatenate([[0], np.cumsum(SENSE_STATES[self.sense])[:-1]]).astype(np.int64)
-
-    @property
     def q_size(self) -> int:
         return int((SENSE_STATES[self.sense] * K.N_ACTIONS).sum())
 
@@ -74,6 +70,21 @@ class CrowdSpec:
 
     def kind(self, j: int) -> str:
         return f"{SENSES[self.sense[j]]}, {REWARDS[self.reward[j]]}"
+
+    def agents(self, present: np.ndarray | None = None) -> Agents:
+        """The crowd as a layout the compiled loops run (`wlcli.families.loops`), over the agents
+        `present` (default: all; checked: a mask of n with one present at least)."""
+        mask = np.ones(self.n, np.bool_) if present is None else np.asarray(present, np.bool_)
+        if mask.shape != (self.n,) or not mask.any():
+            raise WlError(f"present: a mask of {self.n} agents with at least one present is needed")
+        return layout(
+            senses=[SENSED[s] for s in self.sense],
+            sizes=K.STATE_NVEC,
+            event=[REWARDED[r][0] for r in self.reward],
+            on_zero=[REWARDED[r][1] for r in self.reward],
+            n_actions=K.N_ACTIONS,
+            present=mask,
+        )
 
 
 MAX_CROWD = 10_000
@@ -85,10 +96,11 @@ _HOUSES = 150
 
 def crowd_bytes(n: int) -> int:
     """About the memory a crowd of n takes at its peak: its Q and W tables (each drawn with a
-    temporary as large), and every agent's state and wins in each of the protocol's worlds."""
+    temporary as large), and every agent's state and wins in each of the protocol's worlds, and the
+    competitions' lengths (negotiated's, up to n + 1 rounds) in each."""
     per_sense = [(n + 3 - s) // 4 for s in range(len(SENSES))]  # agent j senses j mod 4
     states = sum(c * int(m) for c, m in zip(per_sense, SENSE_STATES, strict=True))
-    return states * K.N_ACTIONS * 8 * 3 + states * 8 * 2 + n * _HOUSES * 16
+    return states * K.N_ACTIONS * 8 * 3 + states * 8 * 2 + n * _HOUSES * 24
 
 
 def crowd_spec(n: int, rng: np.random.Generator) -> CrowdSpec:
@@ -111,93 +123,6 @@ def single_spec() -> CrowdSpec:
     return CrowdSpec(np.zeros(1, np.int64), np.zeros(1, np.int64), np.ones(1))
 
 
-@njit(cache=True, inline="always")
-def crowd_state(sense, obs, b):
-    """The index of a sense's state in world b's state obs[b]."""
-    fx = obs[b, K.S_F] * 2 + obs[b, K.S_WF]
-    if sense == 0:
-        return fx
-    if sense == 1:
-        return obs[b, K.S_F]
-    if sense == 2:
-        return fx * 10 + obs[b, K.S_W]
-    return fx * 10 + obs[b, K.S_P]
-
-
-@njit(cache=True, inline="always")
-def crowd_signal(reward, events, b):
-    if reward == 0:
-        return 1.0 if events[b, K.E_PUT_OUT_FIRE] > 0 else 0.0
-    return 1.0 if events[b, K.E_FIRE_LARGE] == 0 else 0.0
-
-
-@K.hot
-def crowd_learn_range(lo, hi, learns_w, phases, world, q, wt, spec, rates, rng, xs, ys, sig):
-    """World b learns collection b: a Q phase of uniform random actions (every agent updates its Q),
-    then for W-learning a W phase (the highest W_i(x_i) is obeyed; every other agent moves W_i(x_i)
-    toward what it lost, Q_i(x_i, a_i) - (r_i s_i + gamma max Q_i(y_i)); every Q keeps learning)."""
-    q_steps, w_steps, house_steps = phases
-    sense, reward, r, q_off, w_off, present = spec
-    alpha, beta, gamma = rates
-    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
-    n = xs.shape[1]
-    total = q_steps + (w_steps if learns_w else 0)
-    for b in range(lo, hi):
-        for t in range(total):
-            if t > 0 and t % house_steps == 0:
-                if not K.reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
-                    return b
-            for i in range(n):
-                xs[b, i] = crowd_state(sense[i], obs, b)
-            k = -1
-            if t < q_steps:
-                action = K.rand_int(rng, b, K.N_ACTIONS)
-            else:
-                action, k, _ = arbiters.decide(W_LEARNING, q, wt, b, q_off, w_off, K.N_ACTIONS, xs, b, present, 0)
-            K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
-            for i in range(n):
-                ys[b, i] = crowd_state(sense[i], obs, b)
-                sig[b, i] = crowd_signal(reward[i], events, b)
-            arbiters.learn_step(
-                W_LEARNING, q, wt, b, q_off, w_off, K.N_ACTIONS, xs, ys, b, k, action, r, sig, alpha, beta, gamma
-            )
-    return -1
-
-
-@K.hot
-def crowd_exploit_range(lo, hi, method, steps, world, q, wt, cid, spec, rng, xs, totals, fire, wins):
-    """Worlds lo..hi-1 run collection cid[b] with no learning for steps[b] steps, over the present
-    agents. totals[b]: the global reward; fire[b]: its fire terms; wins[b, i]: steps agent i decided."""
-    sense, reward, r, q_off, w_off, present = spec
-    w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr = world
-    n = xs.shape[1]
-    n_present = 0
-    for i in range(n):
-        if present[i]:
-            n_present += 1
-    for b in range(lo, hi):
-        c = cid[b]
-        for _t in range(steps[b]):
-            for i in range(n):
-                xs[b, i] = crowd_state(sense[i], obs, b)
-            leader = -1
-            if method == NEGOTIATED:
-                leader = arbiters.nth_present(present, K.rand_int(rng, b, n_present))
-            action, k, _ = arbiters.decide(method, q, wt, c, q_off, w_off, K.N_ACTIONS, xs, b, present, leader)
-            wins[b, k] += 1
-            totals[b] += K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
-            fire[b] += gr[2] * events[b, K.E_PUT_OUT_FIRE] + gr[5] * events[b, K.E_FIRE_EXISTS]
-            fire[b] += gr[6] * events[b, K.E_FIRE_LARGE]
-    return -1
-
-
-def _spec_tuple(spec: CrowdSpec, present: np.ndarray | None = None):
-    mask = np.ones(spec.n, np.bool_) if present is None else np.asarray(present, np.bool_)
-    if mask.shape != (spec.n,) or not mask.any():
-        raise WlError(f"present: a mask of {spec.n} agents with at least one present is needed")
-    return (spec.sense, spec.reward, spec.r.astype(np.float64)[None].copy(), spec.q_off, spec.w_off, mask)
-
-
 @dataclass
 class CrowdLearnt:
     q: np.ndarray  # [1, q_size]
@@ -218,29 +143,27 @@ def learn_crowd(method: str, spec: CrowdSpec, world, learning: LearnConfig, seed
     rng = np.array([child(seq, 1).generate_state(1, np.uint64)[0]], dtype=np.uint64)
     xs = np.zeros((1, spec.n), np.int64)
     args = (
-        method == "w-learning",
-        (learning.q_steps, learning.w_steps, learning.house_steps),
+        _ID[method],
+        loops.Phases(learning.q_steps, learning.w_steps, learning.house_steps),
         batch.worlds,
-        q,
-        w,
-        _spec_tuple(spec),
-        (learning.alpha, learning.beta, learning.gamma),
-        rng,
-        xs,
-        np.zeros_like(xs),
-        np.zeros((1, spec.n)),
+        spec.agents(),
+        loops.Tables(q, w, spec.r.astype(np.float64)[None].copy()),
+        loops.Rates(learning.alpha, learning.beta, learning.gamma),
+        loops.Scratch(rng, xs, np.zeros_like(xs), np.zeros((1, spec.n))),
+        np.zeros((1, 4), np.int64),
     )
-    run_kernel(crowd_learn_range, batch, args)
+    run_kernel(loops.learn_range, batch, args)
     if not (np.isfinite(q).all() and np.isfinite(w).all()):
         raise WlError("a crowd's Q or W became NaN or infinite while learning; lower the rates")
     return CrowdLearnt(q, w)
 
 
-def evaluate_crowd(method: str, spec: CrowdSpec, learnt: CrowdLearnt, world, protocol: Protocol, seed, present=None):
+def evaluate_crowd(method: str, spec: CrowdSpec, learnt: CrowdLearnt, world, protocol: Protocol, *, seed, present=None):
     """The paper's protocol (K repetitions x houses) for one crowd over its present agents.
     Returns per-repetition global and fire scores per 100 steps [K], and each agent's share of steps won."""
     if method not in METHODS:
         raise WlError(f"method {method!r}: a crowd is arbitrated by {' or '.join(METHODS)}")
+    agents = spec.agents(present)  # the mask checked before any work
     K_, H = protocol.repeats, protocol.houses
     seq = root(seed)
     house_seeds = [child(seq, 1, j) for j in range(K_ * H)]
@@ -249,15 +172,18 @@ def evaluate_crowd(method: str, spec: CrowdSpec, learnt: CrowdLearnt, world, pro
     steps = np.tile(split_steps(protocol.steps, H), K_)
     rng = np.array([child(h, 0).generate_state(1, np.uint64)[0] for h in house_seeds], dtype=np.uint64)
     xs = np.zeros((B, spec.n), np.int64)
-    totals, fire = np.zeros(B), np.zeros(B)
     wins = np.zeros((B, spec.n), np.int64)
-    mid = W_LEARNING if method == "w-learning" else NEGOTIATED
-    args = (mid, steps, batch.worlds, learnt.q, learnt.w, np.zeros(B, np.int64), _spec_tuple(spec, present),
-            rng, xs, totals, fire, wins)  # fmt: skip
-    run_kernel(crowd_exploit_range, batch, args)
+    events = np.zeros((B, K.N_EVENTS), np.int64)
+    none = np.zeros((B, 0), np.int64)  # no trace
+    rounds = np.zeros((B, spec.n + 2), np.int64)  # negotiated's competitions: 1 to n + 1 rounds
+    scores = loops.Scores(np.zeros(B), wins, np.zeros(B, np.int64), rounds, np.zeros(B, np.int64), none, none, events)
+    args = (_ID[method], steps, batch.worlds, agents, learnt.q, learnt.w, np.zeros(B, np.int64), rng, xs, scores)
+    run_kernel(loops.exploit_range, batch, args)
+    gr = batch.worlds.points
+    fire = gr[2] * events[:, K.E_PUT_OUT_FIRE] + gr[5] * events[:, K.E_FIRE_EXISTS] + gr[6] * events[:, K.E_FIRE_LARGE]
     per_rep = steps.reshape(K_, H).sum(axis=1)
     return {
-        "score": totals.reshape(K_, H).sum(axis=1) / per_rep * 100.0,
+        "score": scores.totals.reshape(K_, H).sum(axis=1) / per_rep * 100.0,
         "fire_score": fire.reshape(K_, H).sum(axis=1) / per_rep * 100.0,
         "win_share": wins.sum(axis=0) / steps.sum(),
     }

@@ -71,6 +71,7 @@ class Stepper:
             method.id,
             np.ones(1, np.int64),
             self.batch.worlds,
+            None,  # the house robot's agents
             self.q[:1],
             self.w[:1],
             cid,

@@ -18,15 +18,8 @@ from collections import namedtuple
 
 from numba import njit
 
-from wlcli.agents.collection import (
-    ALL_PRESENT,
-    N_ACTIONS,
-    N_AGENTS,
-    Q_OFFSET,
-    W_OFFSET,
-    agent_signal,
-    agent_state,
-)
+from wlcli.agents import layout
+from wlcli.agents.collection import HOUSE, N_ACTIONS
 from wlcli.selection import agent_hierarchy, arbiters, hand_coded, hand_coded_plus, random_policy
 from wlcli.selection.registry import (
     AGENT_HIERARCHY,
@@ -40,22 +33,27 @@ from wlcli.selection.registry import (
 from wlcli.world import kernels as K
 
 # The loops' arguments come in named bundles, so that a call site says what it passes; world is
-# `wlcli.world.engine.Worlds` (HouseBatch.worlds).
+# `wlcli.world.engine.Worlds` (HouseBatch.worlds), agents a `wlcli.agents.layout.Agents` (the house
+# robot's `wlcli.agents.collection.HOUSE`, or a crowd's). The house robot's callers pass None for it:
+# numba then compiles the loop for HOUSE as constants (its eight agents' loops unrolled, their
+# offsets folded), which the house's learning runs about 12% faster for than for the same layout
+# passed as arrays (`wl bench`); the arithmetic, and so every bit, is the same either way.
 Phases = namedtuple("Phases", "q_steps w_steps house_steps")
 """Learning's length: steps of the Q phase, of the W phase, and steps per house."""
 Rates = namedtuple("Rates", "alpha beta gamma")
 """Q-learning's rate, W-learning's rate, the discount."""
 Tables = namedtuple("Tables", "q w r")
-"""The collections' Q tables [C, Q_SIZE], W tables [C, W_SIZE] and strengths [C, 8]."""
+"""The collections' Q tables [C, Q entries], W tables [C, W entries] and strengths [C, agents]."""
 Scratch = namedtuple("Scratch", "rng xs ys signals")
-"""Per-world generator state [B] and agent states before / after and signals [B, 8]."""
+"""Per-world generator state [B] and agent states before / after and signals [B, agents]."""
 Scores = namedtuple("Scores", "totals wins switches comp_hist updates trace_winner trace_action event_totals")
 """What exploiting counts per world (see `exploit_range`)."""
 
 
 @K.hot
-def learn_range(lo, hi, method, phases, world, tables, rates, scratch, counts):
-    """Worlds lo..hi-1 each learn their own collection b.
+def learn_range(lo, hi, method, phases, world, lay, tables, rates, scratch, counts):
+    """Worlds lo..hi-1 each learn their own collection b, of the layout `lay` (None: the house robot's,
+    `HOUSE`, compiled as constants: see the module).
 
     Q phase (q_steps): uniform random actions (a behaviour that ignores r); every agent updates
     its Q. W phase (w_steps, W methods only): the method picks the winner from W, every agent
@@ -67,6 +65,8 @@ def learn_range(lo, hi, method, phases, world, tables, rates, scratch, counts):
     q, wt, r = tables
     alpha, beta, gamma = rates
     rng, xs, ys, signals = scratch
+    agents = HOUSE if lay is None else lay
+    n = agents.q_off.shape[0]
     learns_w = method == W_LEARNING or method == COLLECTIVE_UNHAPPINESS
     total = q_steps + (w_steps if learns_w else 0)
     for b in range(lo, hi):
@@ -74,21 +74,24 @@ def learn_range(lo, hi, method, phases, world, tables, rates, scratch, counts):
             if t > 0 and t % house_steps == 0:
                 if not K.reset_world(b, w, prm, off_dr, off_dc, off_index, dir_code, obs):
                     return b
-            for i in range(N_AGENTS):
-                xs[b, i] = agent_state(i, obs, b)
+            for i in range(n):
+                xs[b, i] = layout.state(agents, i, obs, b)
             in_w_phase = t >= q_steps
             k = -1
             if not in_w_phase:
                 action = K.rand_int(rng, b, K.N_ACTIONS)
             else:
-                action, k, _ = arbiters.decide(method, q, wt, b, Q_OFFSET, W_OFFSET, N_ACTIONS, xs, b, ALL_PRESENT, 0)
+                action, k, _ = arbiters.decide(
+                    method, q, wt, b, agents.q_off, agents.w_off, N_ACTIONS, xs, b, agents.present, 0
+                )
             K.step_world(b, action, w, prm, off_dr, off_dc, off_index, dir_code, obs, events, gr)
-            for i in range(N_AGENTS):
-                ys[b, i] = agent_state(i, obs, b)
-                signals[b, i] = agent_signal(i, events, b)
+            for i in range(n):
+                ys[b, i] = layout.state(agents, i, obs, b)
+                signals[b, i] = layout.signal(agents, i, events, b)
             made = arbiters.learn_step(
-                method, q, wt, b, Q_OFFSET, W_OFFSET, N_ACTIONS, xs, ys, b, k, action, r, signals, alpha, beta, gamma
-            )
+                method, q, wt, b, agents.q_off, agents.w_off, N_ACTIONS, xs, ys, b, k, action, r, signals, alpha, beta,
+                gamma,
+            )  # fmt: skip
             if not in_w_phase:
                 counts[b, 0] += 1
                 counts[b, 1] += made
@@ -118,8 +121,11 @@ def exploited_step(b, t, k, prev, action, world, scores):
 
 
 @K.hot
-def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
-    """Worlds lo..hi-1 run collection cid[b] with no learning for steps[b] steps.
+def exploit_range(lo, hi, method, steps, world, lay, q, wt, cid, rng, xs, scores):
+    """Worlds lo..hi-1 run collection cid[b] (of the layout `lay`, None for the house robot's, over its
+    present agents) with no
+    learning for steps[b] steps. The fixed programs (random, hand-coded, hand-coded-plus, the agent
+    hierarchy) are the house robot's and read its state.
 
     Writes totals[b] (summed global reward), wins[b, i] (steps agent i was obeyed),
     switches[b] (steps whose winner differs from the step before), comp_hist[b, L]
@@ -129,13 +135,19 @@ def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
     """
     obs = world[6]
     totals, comp_hist, updates = scores.totals, scores.comp_hist, scores.updates
+    agents = HOUSE if lay is None else lay
+    n, present = agents.q_off.shape[0], agents.present
+    n_present = 0
+    for i in range(n):
+        if present[i]:
+            n_present += 1
     for b in range(lo, hi):
         c = cid[b]
         prev = -2
         total = 0.0
         for t in range(steps[b]):
-            for i in range(N_AGENTS):
-                xs[b, i] = agent_state(i, obs, b)
+            for i in range(n):
+                xs[b, i] = layout.state(agents, i, obs, b)
             upd = 0
             if method == RANDOM:
                 action, k = random_policy.choose(rng, b)
@@ -145,10 +157,10 @@ def exploit_range(lo, hi, method, steps, world, q, wt, cid, rng, xs, scores):
                 action, k = hand_coded_plus.choose(obs, b, rng)
             elif method == AGENT_HIERARCHY:
                 action, k = agent_hierarchy.choose(q, c, xs, obs, b)
-            else:  # the tabular arbiters; negotiated's first leader from the world's stream
-                leader = K.rand_int(rng, b, N_AGENTS) if method == NEGOTIATED else 0
+            else:  # the tabular arbiters; negotiated's first leader (one of the present) from the world's stream
+                leader = arbiters.nth_present(present, K.rand_int(rng, b, n_present)) if method == NEGOTIATED else 0
                 action, k, upd = arbiters.decide(
-                    method, q, wt, c, Q_OFFSET, W_OFFSET, N_ACTIONS, xs, b, ALL_PRESENT, leader
+                    method, q, wt, c, agents.q_off, agents.w_off, N_ACTIONS, xs, b, present, leader
                 )
                 if method == NEGOTIATED:
                     comp_hist[b, upd] += 1

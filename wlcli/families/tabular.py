@@ -62,6 +62,7 @@ def learn(
         method.id,
         loops.Phases(learning.q_steps, learning.w_steps, learning.house_steps),
         batch.worlds,
+        None,  # the house robot's agents (loops.HOUSE, compiled as constants)
         loops.Tables(q, w, strengths),
         loops.Rates(learning.alpha, learning.beta, learning.gamma),
         loops.Scratch(rng, xs, ys, signals),
@@ -112,7 +113,7 @@ def evaluate(
     ta = np.zeros((B, n_trace), np.int64)
     event_totals = np.zeros((B, N_EVENTS), np.int64)
     scores = loops.Scores(totals, wins, switches, comp, updates, tw, ta, event_totals)
-    args = (method.id, steps, batch.worlds, q, w, cid, rng, xs, scores)
+    args = (method.id, steps, batch.worlds, None, q, w, cid, rng, xs, scores)  # None: the house's agents
     run_kernel(loops.exploit_range, batch, args)
     return gather(method, protocol, C, steps, scores)
 

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from wlcli.agents import tables as agent_tables
+from wlcli.agents.layout import offsets
 from wlcli.problems.boundary import RESET_API, STEP_API, ProblemError, _call, _shown, objectives, open_env  # noqa: F401
 from wlcli.selection import arbiters
 
@@ -710,8 +711,7 @@ class Layout:
     @staticmethod
     def of(problem: Problem, n_actions: int) -> Layout:
         sizes = problem.subspace_sizes()
-        w_off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        q_off = np.concatenate([[0], np.cumsum(sizes * n_actions)[:-1]]).astype(np.int64)
+        q_off, w_off = offsets(sizes, n_actions)
         return Layout(q_off, w_off, np.ones(len(sizes), np.bool_))
 
     @staticmethod
