@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from wlcli.agents.collection import N_AGENTS, N_STATES, Q_OFFSET, Q_SIZE, agent_signal, agent_state, q_update
+from wlcli.agents.layout import states_of
 from wlcli.experiment.house_problem import hand_coded, house_problem
 from wlcli.problems import learn
-from wlcli.problems.core import _index
+from wlcli.problems.core import _layout
 from wlcli.world.engine import EVENT_NAMES, N_ACTIONS
 
 STEPS = 3000
@@ -38,14 +39,14 @@ def test_the_agents_sense_and_are_rewarded_as_the_compiled_agents_are(trajectory
     from wlcli.problems.core import Step
 
     p = house_problem()
-    comps = p.components
+    lay = _layout(p, N_ACTIONS)
     seen = np.zeros(N_AGENTS)
     for x, a, y, info in trajectory:
         obs = np.array([x], dtype=np.int64)
         events = np.array([[info[name] for name in EVENT_NAMES]], dtype=np.int64)
         s = Step(x, a, y, 0.0, False, False, info)
         for i, agent in enumerate(p.agents):
-            assert _index(agent.senses, comps, x) == agent_state(i, obs, 0)
+            assert states_of(lay, x)[i] == agent_state(i, obs, 0)
             signal = float(agent.reward(s))
             assert signal == agent_signal(i, events, 0)
             seen[i] += signal
@@ -55,7 +56,7 @@ def test_the_agents_sense_and_are_rewarded_as_the_compiled_agents_are(trajectory
 
 def test_the_python_q_update_is_the_compiled_one(trajectory):
     p = house_problem()
-    comps, r, alpha, gamma = p.components, np.array([a.strength for a in p.agents]), 0.1, 0.6
+    lay, r, alpha, gamma = _layout(p, N_ACTIONS), np.array([a.strength for a in p.agents]), 0.1, 0.6
     g = np.random.default_rng(2)
     tables = [g.uniform(0, 0.1, (n, N_ACTIONS)) for n in N_STATES]
     start = [t.copy() for t in tables]
@@ -65,8 +66,7 @@ def test_the_python_q_update_is_the_compiled_one(trajectory):
 
     for x, a, y, info in trajectory:
         s = Step(x, a, y, 0.0, False, False, info)
-        xs = [_index(agent.senses, comps, x) for agent in p.agents]
-        ys = [_index(agent.senses, comps, y) for agent in p.agents]
+        xs, ys = states_of(lay, x), states_of(lay, y)
         signals = [float(agent.reward(s)) for agent in p.agents]
         for i, t in enumerate(tables):  # the update as the paper writes it, in numpy (the reference)
             t[xs[i], a] += alpha * (r[i] * signals[i] + gamma * t[ys[i]].max() - t[xs[i], a])

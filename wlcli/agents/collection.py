@@ -48,6 +48,8 @@ HOUSE = layout(
     n_actions=N_ACTIONS,
 )  # fmt: skip
 """The house robot's agents as a `wlcli.agents.layout.Agents`: what the compiled loops take."""
+WHOLE = layout([tuple(range(len(_COMPONENTS)))], K.STATE_NVEC, n_actions=N_ACTIONS)
+"""The whole state x as one agent's (the full-space methods' index, 0..1,199,999)."""
 N_STATES = n_states(HOUSE.senses, HOUSE.n_senses, HOUSE.sizes)  # [20, 10, 10, 10, 30, 30, 30, 20]
 Q_OFFSET = HOUSE.q_off
 W_OFFSET = HOUSE.w_off

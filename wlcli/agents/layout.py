@@ -19,6 +19,7 @@ compiled loops (`wlcli.families.loops`) run either.
 
 from __future__ import annotations
 
+import math
 from collections import namedtuple
 from collections.abc import Sequence
 
@@ -35,14 +36,19 @@ agent's state, 0 in the padding), event [n], on_zero [n] (bool), q_off [n], w_of
 def layout(
     senses: Sequence[Sequence[int]],
     sizes: Sequence[int],
-    event: Sequence[int],
-    on_zero: Sequence[bool],
+    event: Sequence[int] | None = None,
+    on_zero: Sequence[bool] | None = None,
+    *,
     n_actions: int,
     present: Sequence[bool] | None = None,
 ) -> Agents:
     """The layout of n agents, agent i sensing the components senses[i] (of sizes `sizes`), rewarded
-    for event[i] (its absence where on_zero[i]), its Q table n_states_i x n_actions after agent i-1's."""
+    for event[i] (its absence where on_zero[i]), its Q table n_states_i x n_actions after agent i-1's.
+    Without events (a problem's agents, rewarded by its own functions or kernels) event is -1 for
+    every agent, and `signal` is not for them."""
     n = len(senses)
+    event = [-1] * n if event is None else event
+    on_zero = [False] * n if on_zero is None else on_zero
     if n < 1 or len(event) != n or len(on_zero) != n or min(len(s) for s in senses) < 1:
         raise ValueError(f"a layout needs n >= 1 agents, each sensing a component, with an event each; got {n}")
     sizes = np.asarray(sizes, np.int64)
@@ -54,8 +60,8 @@ def layout(
     q_off, w_off = offsets(states, n_actions)
     strides = np.zeros_like(padded)
     for i, k in enumerate(n_senses):
-        for s in range(k):
-            strides[i, s] = int(np.prod(sizes[padded[i, s + 1 : k]]))
+        for s in range(k):  # Python's integers: a place value too large for int64 is an OverflowError
+            strides[i, s] = math.prod(int(v) for v in sizes[padded[i, s + 1 : k]])
     return Agents(
         senses=padded,
         n_senses=n_senses,
@@ -72,7 +78,7 @@ def layout(
 def offsets(states: np.ndarray, n_actions: int) -> tuple[np.ndarray, np.ndarray]:
     """(q_off, w_off): where each agent's Q table (states_i x n_actions) and W table (states_i) start in a
     collection's flat rows, agent after agent. Every layout's offsets, the house's, a crowd's and a
-    problem's (`wlcli.problems.core.Layout`), are these."""
+    problem's, are these."""
     states = np.asarray(states, np.int64)
     return (
         np.concatenate([[0], np.cumsum(states * n_actions)[:-1]]).astype(np.int64),
@@ -82,13 +88,25 @@ def offsets(states: np.ndarray, n_actions: int) -> tuple[np.ndarray, np.ndarray]
 
 def n_states(senses: np.ndarray, n_senses: np.ndarray, sizes: np.ndarray) -> np.ndarray:
     """Each agent's number of subspace states: the product of the sizes of the components it senses."""
-    return np.array([int(np.prod(sizes[senses[i, :k]])) for i, k in enumerate(n_senses)], np.int64)
+    return np.array([math.prod(int(v) for v in sizes[senses[i, :k]]) for i, k in enumerate(n_senses)], np.int64)
 
 
 def sizes_of(agents: Agents, n_actions: int) -> tuple[int, int]:
     """(Q entries, W entries) of one collection of this layout."""
     states = n_states(agents.senses, agents.n_senses, agents.sizes)
     return int(states.sum() * n_actions), int(states.sum())
+
+
+def states_of(agents: Agents, x) -> np.ndarray:
+    """Every agent's subspace state for one observation's components x (Python's drivers, a step at a
+    time): what `state` gives each agent, from the same place values."""
+    return (np.asarray(x, np.int64)[agents.senses] * agents.strides).sum(axis=1)
+
+
+def flat(tables: Sequence[np.ndarray]) -> np.ndarray:
+    """The agents' tables (one array each, agent after agent) as one row [1, total], copied: the row
+    q_off and w_off point into."""
+    return np.concatenate([np.asarray(t).ravel() for t in tables])[None, :].copy()
 
 
 @njit(cache=True, inline="always")

@@ -17,16 +17,17 @@ seed (after a termination or the env's TimeLimit) leaves drawing on."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numba import njit, types
 
-from wlcli.agents import tables
+from wlcli.agents import layout, tables
 from wlcli.problems.ant_kernels import RNG_SIZE, integers, rng_from, rng_into, seed_into
 from wlcli.selection import arbiters
 from wlcli.selection.registry import AGENT_HIERARCHY, HAND_CODED, NEGOTIATED, RANDOM
 
 _I1, _U1, _F1 = types.int64[::1], types.uint64[::1], types.float64[::1]
-_I2, _F2 = types.int64[:, ::1], types.float64[:, ::1]
+_F2 = types.float64[:, ::1]
 RESET = types.FunctionType(types.none(_I1, _U1))
 """reset(state, rng): a fresh episode's world in `state` (int64), drawing from `rng` (a PCG64 state)."""
 STEP = types.FunctionType(types.Tuple((types.float64, types.boolean))(_I1, _U1, types.int64, _F1))
@@ -62,16 +63,15 @@ ROUNDS, STATUS, AT, WHICH = 1, 2, 3, 4
 INFO = 5
 
 
+_AGENTS = numba.typeof(layout.layout([(0,)], [1], n_actions=1))
+"""The numba type of a problem's `wlcli.agents.layout.Agents` (how `core._layout` builds it)."""
+
+
 @njit(cache=True, inline="always")
-def _states(senses, n_senses, comps, x, xs):
-    """Each agent's subspace state from the components x (mixed radix over its senses, as
-    `core._index`) into xs[0]."""
-    for i in range(senses.shape[0]):
-        v = 0
-        for s in range(n_senses[i]):
-            j = senses[i, s]
-            v = v * comps[j] + x[j]
-        xs[0, i] = v
+def _states(agents, X, xs):
+    """Each agent's subspace state from the components X[0] into xs[0] (`layout.state`)."""
+    for i in range(agents.q_off.shape[0]):
+        xs[0, i] = layout.state(agents, i, X, 0)
 
 
 @njit(cache=True, inline="always")
@@ -89,8 +89,8 @@ def _stop(info, bad, status, t, which, value):
     bad[0] = value
 
 
-_LEARN = types.none(RESET, STEP, OBSERVE, SIGNALS, types.int64, types.int64, types.int64, _F2, _F2, _I1, _I1,
-                    types.int64, _I2, _I1, _I1, _F2, types.float64, types.float64, types.float64, types.int64,
+_LEARN = types.none(RESET, STEP, OBSERVE, SIGNALS, types.int64, types.int64, types.int64, _F2, _F2, _AGENTS,
+                    types.int64, _F2, types.float64, types.float64, types.float64, types.int64,
                     _I1, _U1, _U1, types.int64, _I1, _F1)  # fmt: skip
 
 
@@ -105,12 +105,8 @@ def learn_loop(
     w_steps,
     Q,
     W,
-    q_off,
-    w_off,
+    agents,
     n_actions,
-    senses,
-    n_senses,
-    comps,
     R,
     alpha,
     beta,
@@ -127,11 +123,12 @@ def learn_loop(
     choice (W-learning's, Minimize Collective Unhappiness's W phase), every step teaching the
     agents by `arbiters.learn_step` (gamma 0 where the episode terminated); a reset where it
     terminated or ran `limit` steps (0: no limit). info[UPDATES]: the per-agent updates made."""
-    n = senses.shape[0]
-    x, y = np.zeros(comps.shape[0], np.int64), np.zeros(comps.shape[0], np.int64)
+    q_off, w_off, comps, present = agents.q_off, agents.w_off, agents.sizes, agents.present
+    n = q_off.shape[0]
+    X, Y = np.zeros((1, comps.shape[0]), np.int64), np.zeros((1, comps.shape[0]), np.int64)
+    x, y = X[0], Y[0]  # the rows the problem's kernels write (views)
     xs, ys, sig = np.zeros((1, n), np.int64), np.zeros((1, n), np.int64), np.zeros((1, n))
     events = np.zeros(max(1, n_events))
-    present = np.ones(n, np.bool_)
     reset(state, env_rng)
     observe(state, x)
     j = _bad_x(x, comps)
@@ -140,7 +137,7 @@ def learn_loop(
         return
     since, updates = 0, 0
     for t in range(q_steps + w_steps):
-        _states(senses, n_senses, comps, x, xs)
+        _states(agents, X, xs)
         k = -1
         if t < q_steps:
             action = integers(act_rng, n_actions)
@@ -155,7 +152,7 @@ def learn_loop(
         if j >= 0:
             _stop(info, bad, BAD_X, t + 1, j, y[j])
             return
-        _states(senses, n_senses, comps, y, ys)
+        _states(agents, Y, ys)
         signals(events, x, y, sig[0])
         for i in range(n):
             if not np.isfinite(sig[0, i]):
@@ -178,25 +175,24 @@ def learn_loop(
     info[UPDATES] = updates
 
 
-_EVALUATE = types.none(RESET, STEP, OBSERVE, PROGRAM, HIERARCHY, types.int64, _F2, _F2, _I1, _I1, types.int64,
-                       _I2, _I1, _I1, _I1, types.int64, types.int64, _I1, _U1, _U1, types.int64, _F1, _F1, _I1,
-                       _F1)  # fmt: skip
+_EVALUATE = types.none(RESET, STEP, OBSERVE, PROGRAM, HIERARCHY, types.int64, _F2, _F2, _AGENTS, types.int64,
+                       _I1, types.int64, types.int64, _I1, _U1, _U1, types.int64, _F1, _F1, _I1, _F1)  # fmt: skip
 
 
 @njit(_EVALUATE, cache=True)
-def evaluate_loop(reset, step, observe, program, hierarchy, method, Q, W, q_off, w_off, n_actions, senses,
-                  n_senses, comps, seeds, max_steps, limit, state, env_rng, act_rng, n_events, returns, wins,
-                  info, bad):  # fmt: skip
+def evaluate_loop(reset, step, observe, program, hierarchy, method, Q, W, agents, n_actions, seeds, max_steps,
+                  limit, state, env_rng, act_rng, n_events, returns, wins, info, bad):  # fmt: skip
     """`core.evaluate`'s loop: episode e from the world's seed seeds[e], at most max_steps greedy
     steps (fewer where it terminates or reaches `limit`, 0: none) of `method` (RANDOM, HAND_CODED:
     the problem's program, AGENT_HIERARCHY: its switch over the agents, or an arbiter's id), nothing
     learning. returns[e], wins[i] (the steps agent i was obeyed), info[STEPS], info[ROUNDS]
     (negotiated's competitions' lengths)."""
-    n = senses.shape[0]
-    x = np.zeros(comps.shape[0], np.int64)
+    q_off, comps, present = agents.q_off, agents.sizes, agents.present
+    n = q_off.shape[0]
+    X = np.zeros((1, comps.shape[0]), np.int64)
+    x = X[0]
     xs = np.zeros((1, n), np.int64)
     events = np.zeros(max(1, n_events))
-    present = np.ones(n, np.bool_)
     steps, rounds = 0, 0
     for e in range(seeds.shape[0]):
         seed_into(env_rng, seeds[e])
@@ -221,12 +217,13 @@ def evaluate_loop(reset, step, observe, program, hierarchy, method, Q, W, q_off,
                 if k < 0 or k >= n:
                     _stop(info, bad, BAD_AGENT, steps, -1, k)
                     return
-                _states(senses, n_senses, comps, x, xs)
+                _states(agents, X, xs)
                 action, _ = tables.best(Q, 0, q_off[k] + xs[0, k] * n_actions, n_actions)
             else:
-                _states(senses, n_senses, comps, x, xs)
+                _states(agents, X, xs)
                 leader = integers(act_rng, n) if method == NEGOTIATED else 0
-                action, k, made = arbiters.decide(method, Q, W, 0, q_off, w_off, n_actions, xs, 0, present, leader)
+                action, k, made = arbiters.decide(method, Q, W, 0, q_off, agents.w_off, n_actions, xs, 0, present,
+                                                  leader)  # fmt: skip
                 if method == NEGOTIATED:
                     rounds += made
             if k >= 0:
@@ -330,15 +327,6 @@ _SHAPES = {
 }
 
 
-def _senses(problem) -> tuple[np.ndarray, np.ndarray]:
-    """The agents' senses as a padded [agents, most senses] array and each agent's count."""
-    n_senses = np.array([len(a.senses) for a in problem.agents], np.int64)
-    senses = np.zeros((len(problem.agents), int(n_senses.max())), np.int64)
-    for i, a in enumerate(problem.agents):
-        senses[i, : len(a.senses)] = a.senses
-    return senses, n_senses
-
-
 def _raise(problem, n_actions: int, info: np.ndarray, bad: np.ndarray) -> None:
     """A ProblemError for what a loop stopped at (info[STATUS] not OK), naming the kernel and value."""
     from wlcli.problems.boundary import ProblemError
@@ -361,19 +349,18 @@ def _raise(problem, n_actions: int, info: np.ndarray, bad: np.ndarray) -> None:
     raise ProblemError(f"problem {name}: its kernels' {why}")
 
 
-def learn(problem, method_id: int, Q, W, layout, n_actions: int, limit: int, q_steps: int, w_steps: int, R,
+def learn(problem, method_id: int, Q, W, lay, n_actions: int, limit: int, q_steps: int, w_steps: int, R,
           env_seed: int, rng: np.random.Generator) -> int:  # fmt: skip
-    """`core.learn`'s loop in `learn_loop`, on its tables Q and W (one row each, learnt in place):
+    """`core.learn`'s loop in `learn_loop`, on its tables Q and W (one row each, learnt in place) laid
+    out as `lay` (the agents' `wlcli.agents.layout.Agents`):
     the world seeded as Gymnasium's reset(seed=env_seed), the actions drawn from `rng` (left as the
     Python loop leaves it). Returns the per-agent updates made."""
     k = problem.kernels
-    senses, n_senses = _senses(problem)
-    comps = np.array(problem.components, np.int64)
     env_rng, act_rng = np.zeros(RNG_SIZE, np.uint64), rng_from(rng)
     seed_into(env_rng, env_seed)
     info, bad = np.zeros(INFO, np.int64), np.zeros(1)
-    learn_loop(k.reset, k.step, k.observe, k.signals, method_id, q_steps, w_steps, Q, W, layout.q_off,
-               layout.w_off, n_actions, senses, n_senses, comps, np.ascontiguousarray(R, np.float64),
+    learn_loop(k.reset, k.step, k.observe, k.signals, method_id, q_steps, w_steps, Q, W, lay, n_actions,
+               np.ascontiguousarray(R, np.float64),
                float(problem.alpha), float(problem.beta), float(problem.gamma), limit,
                np.zeros(k.state_size, np.int64), env_rng, act_rng, k.events, info, bad)  # fmt: skip
     _raise(problem, n_actions, info, bad)
@@ -384,18 +371,16 @@ def learn(problem, method_id: int, Q, W, layout, n_actions: int, limit: int, q_s
 def evaluate(problem, learnt, seeds: list[int], rng: np.random.Generator, *, max_steps: int, n_actions: int,
              limit: int, lay, method_id: int, Q: np.ndarray, W: np.ndarray) -> tuple:  # fmt: skip
     """`core.evaluate`'s episodes in `evaluate_loop`: episode e from the world's seed seeds[e], the
-    actions (and negotiated's first leaders) drawn from `rng`; `lay` the agents' `core.Layout`, Q and W
+    actions (and negotiated's first leaders) drawn from `rng`; `lay` the agents' layout, Q and W
     their tables as one row each, `method_id` the arbiter's id. (returns, wins per agent, steps,
     negotiated's rounds)."""
     k, m = problem.kernels, learnt.method
     method = {"random": RANDOM, "program": HAND_CODED, "agent-hierarchy": AGENT_HIERARCHY}.get(m)
     method = method_id if method is None else method
-    senses, n_senses = _senses(problem)
     returns, wins = np.zeros(len(seeds)), np.zeros(len(problem.agents))
     info, bad, act_rng = np.zeros(INFO, np.int64), np.zeros(1), rng_from(rng)
     evaluate_loop(k.reset, k.step, k.observe, k.program or _no_program, k.hierarchy or _no_hierarchy, method, Q, W,
-                  lay.q_off, lay.w_off, n_actions, senses, n_senses, np.array(problem.components, np.int64),
-                  np.array(seeds, np.int64), max_steps, limit, np.zeros(k.state_size, np.int64),
+                  lay, n_actions, np.array(seeds, np.int64), max_steps, limit, np.zeros(k.state_size, np.int64),
                   np.zeros(RNG_SIZE, np.uint64), act_rng, k.events, returns, wins, info, bad)  # fmt: skip
     _raise(problem, n_actions, info, bad)
     rng_into(act_rng, rng)

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from wlcli.agents import tables as agent_tables
-from wlcli.agents.layout import offsets
+from wlcli.agents.layout import flat, layout, states_of
 from wlcli.problems.boundary import RESET_API, STEP_API, ProblemError, _call, _shown, objectives, open_env  # noqa: F401
 from wlcli.selection import arbiters
 
@@ -490,13 +490,6 @@ def _takes_rng(program) -> bool:
     return sum(1 for p in params if p.kind in kinds and p.default is inspect.Parameter.empty) >= 2
 
 
-def _index(senses: tuple[int, ...], components: tuple[int, ...], x: tuple[int, ...]) -> int:
-    i = 0
-    for j in senses:
-        i = i * components[j] + x[j]
-    return i
-
-
 class _Nets:
     """One small net per output (the paper's §3.2 design): the components one-hot in, `hidden` tanh
     units, one linear value out; plain SGD on the squared error of the output that acted."""
@@ -612,7 +605,7 @@ def learn(
         A = env.n_actions
     rng = np.random.default_rng(act_seq)
     init = np.random.default_rng(init_seq)
-    comps, agents = tuple(problem.components), problem.agents
+    agents = problem.agents
     check_memory(problem, method, A)
     sizes = problem.subspace_sizes()
     # Hierarchical Q-learning's agents learn at reward 1 (§4); its switch weighs them.
@@ -640,8 +633,8 @@ def learn(
     if method == "q":
         nets, steps = _learn_nets(problem, env, rng, init, A)
         return Learnt(method, [], [], None, steps, steps, nets)
-    lay = Layout.of(problem, A)
-    Q, W = Layout.flat(q), Layout.flat(w)  # one row each: the arbiters' kernels read q_off, w_off
+    lay = _layout(problem, A)
+    Q, W = flat(q), flat(w)  # one row each: the arbiters' kernels read q_off, w_off
     q, w = _views(Q, lay.q_off, sizes, A), _views(W, lay.w_off, sizes, 1)  # Learnt's tables: views of the rows
     g, alpha, beta = problem.gamma, problem.alpha, problem.beta
     mid = _method_id(method)
@@ -656,12 +649,12 @@ def learn(
     if fast:
         updates = compiled.learn(problem, mid, Q, W, lay, A, limit, q_steps, phase, R, env_seed, rng)
         return Learnt(method, q, w, None, q_steps + phase, updates)
-    full = tuple(range(len(comps)))
+    whole = _whole(problem, A) if method in ("q-table", "w-learning-full") else None
     xs, ys, sig = np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)))
     updates = 0
     remembered = []  # w-learning-full's steps, replayed once its phase is over
     for t in range(q_steps + phase):
-        xs[0] = [_index(a.senses, comps, env.x) for a in agents]
+        xs[0] = states_of(lay, env.x)
         k = -1
         if t < q_steps:
             action = int(rng.integers(A))
@@ -670,15 +663,15 @@ def learn(
             action = int(np.argmax(q[k][xs[0, k]]))
         else:  # the W methods' winner, by the arbiters' kernel
             action, k, _ = arbiters.decide(mid, Q, W, 0, lay.q_off, lay.w_off, A, xs, 0, lay.present, 0)
-        fx = _index(full, comps, env.x) if method in ("q-table", "w-learning-full") else 0
+        fx = int(states_of(whole, env.x)[0]) if whole is not None else 0
         s = env.step(action)
         cont = 0.0 if s.terminated else g
         if method == "q-table":  # the agents play no part
-            fy = _index(full, comps, s.y)
+            fy = int(states_of(whole, s.y)[0])
             agent_tables.update(table, 0, fx * A, action, s.env_reward, fy * A, alpha, cont, A)
             updates += 1
             continue
-        ys[0] = [_index(a.senses, comps, s.y) for a in agents]
+        ys[0] = states_of(lay, s.y)
         sig[0] = env.signals(s)
         if k >= 0 and method == "w-learning-full":  # its W learns in the replays below; the agents' Q now
             remembered.append((fx, k, xs[0].copy(), ys[0].copy(), sig[0].copy(), cont))
@@ -699,25 +692,16 @@ def learn(
     return Learnt(method, q, w, table, q_steps + phase, updates)
 
 
-@dataclass(frozen=True)
-class Layout:
-    """Where each agent's tables lie in one flat row, for the arbiters' kernels (`wlcli.selection.arbiters`):
-    agent i's Q_i(x, a) at q_off[i] + x * actions + a, its W_i(x) at w_off[i] + x."""
+def _layout(problem: Problem, n_actions: int):
+    """The problem's agents as a `wlcli.agents.layout.Agents` (the house's and a crowd's kind): the
+    components each senses, their place values in its state, where its tables lie in one flat row
+    (agent i's Q_i(x, a) at q_off[i] + x * actions + a, its W_i(x) at w_off[i] + x), all present."""
+    return layout([a.senses for a in problem.agents], problem.components, n_actions=n_actions)
 
-    q_off: np.ndarray
-    w_off: np.ndarray
-    present: np.ndarray
 
-    @staticmethod
-    def of(problem: Problem, n_actions: int) -> Layout:
-        sizes = problem.subspace_sizes()
-        q_off, w_off = offsets(sizes, n_actions)
-        return Layout(q_off, w_off, np.ones(len(sizes), np.bool_))
-
-    @staticmethod
-    def flat(tables: list[np.ndarray]) -> np.ndarray:
-        """The agents' tables as one row [1, total] (copied), `Learnt.q` or `Learnt.w`'s layout."""
-        return np.concatenate([t.ravel() for t in tables])[None, :].copy()
+def _whole(problem: Problem, n_actions: int):
+    """The whole observation as one agent's state (q-table's and w-learning-full's index)."""
+    return layout([tuple(range(len(problem.components)))], problem.components, n_actions=n_actions)
 
 
 def _method_id(method: str) -> int:
@@ -742,7 +726,7 @@ def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, *, tabs=No
     remembered and replayed backward `sweeps` times, every target from the nets as they stand (Lin's
     backward replay). `q`'s nets have an output per action; hierarchical's switch (given the agents'
     tables `q` and strengths `r`) an output per agent: the obeyed agent's best action is taken, and
-    every agent keeps learning its table from what happens (§4); `tabs` is the agents' (Layout, Q, W,
+    every agent keeps learning its table from what happens (§4); `tabs` is the agents' (layout, Q, W,
     strengths, actions), their tables as the arbiters' kernels hold them. Returns (nets, steps)."""
     comps, g, lr, agents = tuple(problem.components), problem.gamma, problem.net_lr, problem.agents
     nets = _Nets(comps, outputs, problem.net_hidden, init)
@@ -758,13 +742,13 @@ def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, *, tabs=No
             if tabs is None:
                 action = o
             else:
-                xs[0] = [_index(a.senses, comps, x) for a in agents]
+                xs[0] = states_of(lay, x)
                 k = problem.switch[o]
                 action, _ = agent_tables.best(Q, 0, lay.q_off[k] + xs[0, k] * A, A)
             s = env.step(action)
             cont = 0.0 if s.terminated else g
             if tabs is not None:  # every agent learns its table, whoever was obeyed
-                ys[0] = [_index(a.senses, comps, s.y) for a in agents]
+                ys[0] = states_of(lay, s.y)
                 sig[0] = env.signals(s)
                 arbiters.learn_step(-1, Q, W, 0, lay.q_off, lay.w_off, A, xs, ys, 0, -1, action, R, sig,
                                     problem.alpha, problem.beta, cont)  # fmt: skip
@@ -788,17 +772,18 @@ class _Chooser:
 
     def __init__(self, problem: Problem, learnt: Learnt, n_actions: int) -> None:
         self.problem, self.learnt, self.A, m = problem, learnt, n_actions, learnt.method
-        self.comps, n = tuple(problem.components), len(problem.agents)
-        self.full = tuple(range(len(self.comps)))
+        n = len(problem.agents)
+        self.whole = _whole(problem, n_actions) if m in ("q-table", "w-learning-full") else None
+        self.lay = _layout(problem, n_actions)
         self.xs = np.zeros((1, n), np.int64)
         if m in ARBITERS and m != "w-learning-full":
-            self.lay, self.mid = Layout.of(problem, n_actions), _method_id(m)
-            self.Q = Layout.flat(learnt.q)
-            self.W = Layout.flat(learnt.w) if m in ("w-learning", "collective-unhappiness") else np.zeros((1, 1))
+            self.mid = _method_id(m)
+            self.Q = flat(learnt.q)
+            self.W = flat(learnt.w) if m in ("w-learning", "collective-unhappiness") else np.zeros((1, 1))
 
     def __call__(self, x: tuple[int, ...], rng: np.random.Generator):
         problem, learnt, m, A = self.problem, self.learnt, self.learnt.method, self.A
-        agents, comps, q = problem.agents, self.comps, learnt.q
+        agents, q = problem.agents, learnt.q
         if m == "random":
             return int(rng.integers(A)), -1, 0
         if m == "program":
@@ -808,11 +793,11 @@ class _Chooser:
                 raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{A - 1}")
             return int(action), -1, 0
         if m == "q-table":
-            return int(np.argmax(learnt.table[_index(self.full, comps, x)])), -1, 0
+            return int(np.argmax(learnt.table[int(states_of(self.whole, x)[0])])), -1, 0
         if m == "q":
             return int(np.argmax(learnt.nets.values(x))), -1, 0
         xs = self.xs
-        xs[0] = [_index(a.senses, comps, x) for a in agents]
+        xs[0] = states_of(self.lay, x)
         if m in ARBITERS and m != "w-learning-full":  # negotiated's first leader from the evaluation's stream
             leader = int(rng.integers(len(agents))) if m == "negotiated" else 0
             lay = self.lay
@@ -828,7 +813,7 @@ class _Chooser:
         elif m == "hierarchical":
             k = problem.switch[int(np.argmax(learnt.nets.values(x)))]
         else:  # w-learning-full: the highest W_i over the whole observation
-            fx = _index(self.full, comps, x)
+            fx = int(states_of(self.whole, x)[0])
             k = int(np.argmax([learnt.w[i][fx] for i in range(len(agents))]))
         return int(np.argmax(q[k][xs[0, k]])), int(k), 0
 
@@ -915,10 +900,10 @@ def play(problem: Problem, learnt: Learnt, seed: int, *, episodes: int, max_step
 
     A, limit = compiled.prepare(problem)
     m, none = learnt.method, np.zeros((1, 1))
-    Q = Layout.flat(learnt.q) if m not in ("random", "program") else none
-    W = Layout.flat(learnt.w) if m in ("w-learning", "collective-unhappiness") else none
+    Q = flat(learnt.q) if m not in ("random", "program") else none
+    W = flat(learnt.w) if m in ("w-learning", "collective-unhappiness") else none
     return compiled.evaluate(problem, learnt, episode_seeds, rng, max_steps=max_steps, n_actions=A, limit=limit,
-                             lay=Layout.of(problem, A), method_id=_method_id(m), Q=Q, W=W)  # fmt: skip
+                             lay=_layout(problem, A), method_id=_method_id(m), Q=Q, W=W)  # fmt: skip
 
 
 def _episodes(problem: Problem, learnt: Learnt, episode_seeds: list[int], rng, max_steps: int):

@@ -28,7 +28,17 @@ import numpy as np
 from numba import njit
 
 from wlcli.agents import tables
-from wlcli.agents.collection import N_ACTIONS, N_AGENTS, Q_OFFSET, agent_signal, agent_state, best_action, q_update
+from wlcli.agents.collection import (
+    N_ACTIONS,
+    N_AGENTS,
+    Q_OFFSET,
+    WHOLE,
+    agent_signal,
+    agent_state,
+    best_action,
+    q_update,
+)
+from wlcli.agents.layout import state
 from wlcli.families.fullspace.lanes import LANES, lane_dot, lane_errors, lane_rows_sum, lane_step
 from wlcli.families.fullspace.tanh32 import tanh32
 from wlcli.families.loops import exploited_step
@@ -346,11 +356,8 @@ def w_targets_range(lo, hi, q, XS, YS, SIG, r, gamma, D):
 
 @njit(cache=True, inline="always")
 def full_index(obs, b):
-    """Index of world b's full state x in 0..1,199,999 (mixed radix over the 8 components)."""
-    x = 0
-    for j in range(8):
-        x = x * K.STATE_NVEC[j] + obs[b, j]
-    return x
+    """Index of world b's full state x in 0..1,199,999 (mixed radix over the 8 components: `WHOLE`)."""
+    return state(WHOLE, 0, obs, b)
 
 
 @K.hot
