@@ -73,7 +73,8 @@ def test_there_is_no_import_circle():
 
 
 LAYERS = [
-    ["wlcli.errors", "wlcli.paths", "wlcli._gym", "wlcli._numba_cache", "wlcli.config", "wlcli.timing"],
+    ["wlcli.errors", "wlcli.paths", "wlcli._gym", "wlcli._numba_cache", "wlcli.config", "wlcli.timing"]
+    + ["wlcli.defaults"],
     ["wlcli.world", "wlcli.agents", "wlcli.selection", "wlcli.results.stats"],
     ["wlcli.learning", "wlcli.settings", "wlcli.recipe"],
     ["wlcli.families", "wlcli.peers", "wlcli.problems"],

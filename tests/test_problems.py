@@ -54,6 +54,8 @@ def corridor(**over) -> Problem:
         ),
         q_steps=4000,
         w_steps=2000,
+        alpha=0.1,  # the toy's rates: its short phases learn the goals' values at these
+        beta=0.1,
         program=lambda x: LEFT,
         hierarchy=lambda x: 0,
     )

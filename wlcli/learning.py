@@ -16,6 +16,7 @@ from typing import Protocol as Interface
 
 import numpy as np
 
+from wlcli import defaults as D
 from wlcli.agents.collection import AGENT_KEYS, N_AGENTS
 from wlcli.config import WorldConfig
 from wlcli.errors import ConfigError, WlError
@@ -52,38 +53,38 @@ LEARN_BOUNDS = (
 class LearnConfig:
     """How a collection learns. The paper leaves all but gamma open; defaults measured in docs/methods.md."""
 
-    gamma: float = 0.6
+    gamma: float = D.GAMMA
     """Discount (the paper's §3.2)."""
-    alpha: float = 0.05
+    alpha: float = D.ALPHA
     """Q-learning rate [ours]."""
     q_steps: int = 200_000
     """Steps of the Q phase: uniform random actions, every agent learns its Q [ours]."""
     w_steps: int = 50_000
     """Steps of the W phase, for the methods that learn W tables [ours]."""
-    beta: float = 0.05
+    beta: float = D.BETA
     """W-learning's own rate [ours]."""
     house_steps: int = 1000
     """A new house every this many learning steps [ours]."""
-    q_init: float = 0.1
+    q_init: float = D.Q_INIT
     """Q tables start uniform in [0, q_init) times r_i [ours]."""
-    w_init: float = 0.1
+    w_init: float = D.W_INIT
     """W tables start uniform in (-w_init, 0] [ours]."""
     # -- the full-space methods (q, hierarchical, w-learning-full, q-table; docs/neural.md) --
-    hidden: int = 10
+    hidden: int = D.HIDDEN
     """Hidden units per net (the paper's §3.2: 10)."""
     activation: str = "relu"
     """Hidden units' activation, tanh or relu [ours]; outputs are linear."""
     net_init: float = 0.3
     """Net weights start uniform in [-net_init, net_init] [ours]."""
-    net_lr: float = 0.005
+    net_lr: float = D.NET_LR
     """SGD step of every replayed update [ours]."""
-    epsilon: float = 0.5
+    epsilon: float = D.EPSILON
     """Exploration while a net acts in its trials: a random action (or agent) with this chance [ours]."""
     trials: int = 100
     """Trials of `q` and of the `hierarchical` switch (the paper's §3.2: 100)."""
-    trial_steps: int = 1400
+    trial_steps: int = D.TRIAL_STEPS
     """Interactions per trial, remembered then replayed (the paper: 1400)."""
-    sweeps: int = 30
+    sweeps: int = D.SWEEPS
     """Backward replays of each trial's experiences (the paper: 30)."""
     memory_trials: int = 1
     """`q`, `hierarchical`: the trials whose experiences each replay goes over, the last one and those

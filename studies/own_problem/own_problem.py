@@ -101,6 +101,15 @@ PROBLEM = Problem(
     gamma=0.6,
     q_steps=20_000,
     w_steps=10_000,
+    # The problem interface's own defaults when this problem's tables were made; since issue 36 a
+    # problem that sets none learns with the house robot's (wlcli/defaults.py). Kept, so that the
+    # committed tables stand.
+    alpha=0.1,
+    beta=0.1,
+    epsilon=0.1,
+    net_lr=0.01,
+    trial_steps=1000,
+    sweeps=10,
     program=program,
 )
 

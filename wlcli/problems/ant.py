@@ -251,6 +251,15 @@ ANT = Problem(
     # state-action. At 30,000 (the Q phase's length, tried first) q-table, q, hierarchical and
     # w-learning-full all scored far below the plain program and most below -30 (docs/antworld.md).
     full_steps=100_000,
+    # The problem interface's own defaults when this problem's tables were made; since issue 36 a
+    # problem that sets none learns with the house robot's (wlcli/defaults.py). Kept, so that the
+    # committed tables stand.
+    alpha=0.1,
+    beta=0.1,
+    epsilon=0.1,
+    net_lr=0.01,
+    trial_steps=1000,
+    sweeps=10,
     program=program,
     hierarchy=hierarchy,
     # The same rules compiled: the tabular methods learn and score in the compiled driver

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from wlcli import defaults as D
 from wlcli.agents import tables as agent_tables
 from wlcli.agents.layout import flat, layout, states_of
 from wlcli.problems.boundary import RESET_API, STEP_API, ProblemError, _call, _shown, objectives, open_env  # noqa: F401
@@ -198,17 +199,17 @@ class Problem:
     observe: Callable[[Any, Any], Sequence[int]]
     """observation, env -> the components' values (each 0 <= v < components[j])."""
     agents: tuple[Agent, ...]
-    gamma: float = 0.6
+    gamma: float = D.GAMMA
     episode_steps: int = 200
     """Steps at most in a held-out episode, where a command is given none (`--steps`)."""
     q_steps: int = 50_000
     """The Q phase: steps of uniform random actions in which every agent learns its table."""
     w_steps: int = 20_000
     """W-learning's W phase."""
-    alpha: float = 0.1
-    beta: float = 0.1
-    q_init: float = 0.1
-    w_init: float = 0.1
+    alpha: float = D.ALPHA
+    beta: float = D.BETA
+    q_init: float = D.Q_INIT
+    w_init: float = D.W_INIT
     program: Callable[..., int] | None = None
     """A fixed program that calibrates the problem, if it has one: components -> action, or
     (components, rng) -> action for one that draws at random (the evaluation's numpy Generator)."""
@@ -221,15 +222,15 @@ class Problem:
     full_steps: int | None = None
     """Steps of experience of the learners over the whole observation (`FULL_SPACE`): q-table's
     random actions, q's trials, hierarchical's switch phase, w-learning-full's W phase. None: q_steps."""
-    epsilon: float = 0.1
+    epsilon: float = D.EPSILON
     """Exploration while acting (q's trials, hierarchical's switch): a random action (agent) with this chance."""
-    net_hidden: int = 10
+    net_hidden: int = D.HIDDEN
     """q and hierarchical's switch: one net per output, the one-hot components in, this many tanh
     units, one value out (§3.2)."""
-    net_lr: float = 0.01
-    trial_steps: int = 1000
+    net_lr: float = D.NET_LR
+    trial_steps: int = D.TRIAL_STEPS
     """The nets' full_steps come in trials of this many steps, each replayed backward `sweeps` times (Lin)."""
-    sweeps: int = 10
+    sweeps: int = D.SWEEPS
     weights: tuple[float, ...] | None = None
     """For an env with a vector reward (MO-Gymnasium's convention: a `reward_space` Box of one value
     per objective): the weight of each objective in the env's reward (`Step.env_reward`), which the
