@@ -205,6 +205,8 @@ LISTED = [
     (["runs", "--workers", "2", "--steps", "run", "--executor", "local"], "--workers"),
     (["map", "--grid", GRID, "--steps", "tables", "--workers", "3"], "--workers"),
     (["compare", "--workers", "2"], "--workers"),
+    (["evolve", "--method", "wq", "--workers", "100000"], "worker processes on this machine"),
+    (["evolve", "--problem", "ant", "--method", "wq", "--workers", "100000"], "worker processes on this machine"),
     (["compare", "--scale", "quick"], "--scale"),
     (["evolve", "--method", "wq", "--ray-address", "127.0.0.1:1"], "--ray-address"),
     (["evolve", "--resume", "{runs}", "--seed", "3"], "--seed"),

@@ -83,16 +83,29 @@ def parse_methods(text: str | None, allowed, option: str = "--methods", what: st
     return names
 
 
+LOCAL_WORKERS_PER_CORE = 4
+"""A search's worker processes on this machine (`wl evolve --workers N`, local): at most this many a core;
+more would only queue for the cores (and each holds a learning's tables)."""
+
+
 def check_executor(executor: str, workers: int, ray_address: str | None = None, local_workers: bool = False) -> None:
     """--executor, --workers and --ray-address together: local runs one job at a time (--workers and
-    --ray-address belong to ray, unless `local_workers`: a search's worker processes), ray takes any.
-    One WlError for a combination that would be ignored."""
+    --ray-address belong to ray, unless `local_workers`: a search's worker processes, at most
+    LOCAL_WORKERS_PER_CORE a core), ray takes any. One WlError for a combination that would be ignored."""
+    import os
+
     from wlcli.experiment.jobs import EXECUTORS
 
     if executor not in EXECUTORS:
         raise WlError(f"--executor {executor!r}: allowed are {', '.join(EXECUTORS)}")
     if executor == "local" and workers and not local_workers:
         raise WlError(f"--workers {workers}: the local executor runs one job at a time; give --executor ray")
+    most = LOCAL_WORKERS_PER_CORE * (os.cpu_count() or 1)
+    if executor == "local" and local_workers and workers > most:
+        raise WlError(
+            f"--workers {workers:,}: allowed are up to {most} worker processes on this machine "
+            f"({LOCAL_WORKERS_PER_CORE} a core, {os.cpu_count() or 1} cores); for more, give --executor ray"
+        )
     if executor == "local" and ray_address:
         raise WlError(f"--ray-address {ray_address}: an address of a Ray cluster; give --executor ray")
 
