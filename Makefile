@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-runs map-inferred probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-runs map-inferred stage-finished probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -201,6 +201,14 @@ map-inferred: install
 		$(BIN)/wl runs --world $$w --n $(INFER_N) --out results/inferred --steps run --executor $(EXECUTOR) || exit 1; \
 	done
 	$(BIN)/wl runs --out results/inferred --steps tables --tables results/tables/inferred --figures results/figures/inferred
+
+# Issue 37's long runs, while they go on: stage for git every finished job's folder (one with its
+# result.json) under the map's, the finer grid's and the inferred world's run folders, so a session can
+# commit what has landed and leave the jobs in flight (their checkpoints stay out of git: .gitignore).
+RUN_FOLDERS = results/map-fine/cells results/map-runs results/map-fine-runs results/inferred
+stage-finished:
+	@n=0; for r in $$(find $(wildcard $(RUN_FOLDERS)) -name result.json 2>/dev/null | sort); do \
+		git add "$$(dirname "$$r")"; n=$$((n + 1)); done; echo "stage-finished: $$n finished jobs staged"
 
 # The probes of the nets (issue 21, docs/neural.md): the procedure's variants as learning curves of
 # q and hierarchical, from their recipes as they stood before the replay was tuned
