@@ -115,6 +115,22 @@ def test_the_house_problem_counts_memory_as_the_compiled_methods_do():
     assert memory(p, "wq", 9) == 1440 and memory(p, "w-learning", 9) == 1600
     assert memory(p, "hierarchical", 9) == 6_000_990 and memory(p, "q", 9) == 10_800_000
     assert p.switch == (0, 1, 5, 6, 7)
+    # and every method the two share counts the same through the house's families (one rule,
+    # wlcli.selection.memory), the fixed program named `program` on a problem, `hand-coded` here
+    from wlcli.experiment.collection import family_of
+    from wlcli.problems import METHODS
+    from wlcli.selection.registry import get_method
+
+    for name in METHODS:
+        m = get_method("hand-coded" if name == "program" else name)
+        assert family_of(m).memory(m, None) == memory(p, name, 9), name
+
+
+def test_a_memory_count_names_what_it_cannot_count():
+    from wlcli.selection.memory import stored_values
+
+    with pytest.raises(ValueError, match="no memory count"):
+        stored_values("telepathy", states=[2], n_actions=2, full_states=2, switch=[0])
 
 
 def test_the_house_problem_learns_through_the_interface():

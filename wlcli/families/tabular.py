@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from wlcli.agents.collection import N_AGENTS, W_SIZE, init_tables
+from wlcli.agents.collection import HIERARCHICAL_AGENTS, N_AGENTS, N_STATES, W_SIZE, init_tables
 from wlcli.config import WorldConfig
 from wlcli.errors import WlError
 from wlcli.families import loops
@@ -28,8 +28,9 @@ from wlcli.learning import (
     threads,
 )
 from wlcli.results.stats import split_steps
+from wlcli.selection.memory import stored_values
 from wlcli.selection.registry import Method
-from wlcli.world.engine import N_EVENTS, HouseBatch
+from wlcli.world.engine import N_ACTIONS, N_EVENTS, STATE_NVEC, HouseBatch
 
 
 def learn(
@@ -126,6 +127,13 @@ def _check_finite(method: Method, q: np.ndarray, w: np.ndarray, learning: LearnC
         )
 
 
+def house_memory(method: Method) -> int:
+    """The values `method` stores on the house robot: `selection.memory.stored_values` over its eight
+    agents, its 1,200,000 full states and hierarchical's switch over five of them (the families' `memory`)."""
+    return stored_values(method.name, states=N_STATES, n_actions=N_ACTIONS, full_states=int(np.prod(STATE_NVEC)),
+                         switch=HIERARCHICAL_AGENTS)  # fmt: skip
+
+
 class Tabular:
     """Subspace tables (the paper's §4-§6 methods) and, learning nothing, the fixed programs."""
 
@@ -138,7 +146,7 @@ class Tabular:
         return evaluate(method, learnt, world, protocol, seed, trace_steps=trace_steps)
 
     def memory(self, method, learnt) -> int:
-        return self.parameters(method, learnt)
+        return house_memory(method)
 
     def parameters(self, method, learnt) -> int:
         return int(learnt.q.shape[1] if method.uses_q else 0) + int(learnt.w.shape[1] if method.uses_w else 0)

@@ -851,14 +851,10 @@ def memory(problem: Problem, method: str, n_actions: int) -> int:
     """The values a method stores, counted as for the house robot (`wl methods`): the agents' Q tables,
     their W, and for a switch or a monolithic learner the state-action space it covers (the paper's
     measure for nets; q's and the switch's weights are fewer)."""
-    sizes = problem.subspace_sizes()
-    q, wsub, states = int(sizes.sum()) * n_actions, int(sizes.sum()), problem.states
-    n, sw = len(problem.agents), problem.switch
-    switch = int(sizes[list(sw)].sum()) * n_actions + states * len(sw)  # the switch's agents, and its Q(x, i)
-    return {"random": 0, "program": 0, "agent-hierarchy": q, "q-table": states * n_actions,
-            "q": states * n_actions, "hierarchical": switch, "wq": q, "w-learning": q + wsub,
-            "w-learning-full": q + states * n, "negotiated": q, "collective-happiness": q,
-            "collective-unhappiness": q + wsub}[method]  # fmt: skip
+    from wlcli.selection.memory import stored_values
+
+    return stored_values(method, states=problem.subspace_sizes(), n_actions=n_actions, full_states=problem.states,
+                         switch=problem.switch)  # fmt: skip
 
 
 def evaluate(

@@ -40,6 +40,7 @@ from wlcli.errors import WlError
 from wlcli.families.fullspace import kernels as FK
 from wlcli.families.fullspace.nets import NetStack, hot_indices
 from wlcli.families.loops import Scores
+from wlcli.families.tabular import house_memory
 from wlcli.learning import MAX_ROUNDS, Learnt, child, gather, root
 from wlcli.learning import threads as n_threads
 from wlcli.selection.registry import HIERARCHICAL, Q_NET, Q_TABLE, W_FULL, Method
@@ -49,15 +50,6 @@ from wlcli.world.engine import N_ACTIONS, STATE_NVEC, HouseBatch, compiled_entry
 FULL_STATES = int(np.prod(STATE_NVEC))  # 1,200,000
 HIER = np.array(HIERARCHICAL_AGENTS, dtype=np.int64)
 NET_PREFIX = "net_"
-
-
-def paper_memory(method: Method) -> int:
-    """The size of the state-action space a method covers, counted from its structure (the paper's measure)."""
-    if method.id in (Q_NET, Q_TABLE):
-        return FULL_STATES * N_ACTIONS
-    if method.id in (HIERARCHICAL, W_FULL):
-        return agent_table_values(method) + n_nets(method) * FULL_STATES
-    raise ValueError(method.name)
 
 
 def agent_table_values(method: Method) -> int:
@@ -477,7 +469,7 @@ class FullSpace:
         return evaluate_full(method, learnt, world, protocol, seed, trace_steps=trace_steps, device=device)
 
     def memory(self, method, learnt) -> int:
-        return paper_memory(method)
+        return house_memory(method)
 
     def parameters(self, method, learnt) -> int:
         n = agent_table_values(method) if method.uses_q else 0  # hierarchical's switch reads 5 of the 8 tables
@@ -489,4 +481,4 @@ class FullSpace:
 
 FULL_SPACE = FullSpace()
 
-__all__ = ["FULL_SPACE", "learn_full", "evaluate_full", "paper_memory", "Policy", "FULL_STATES", "world_ranges"]
+__all__ = ["FULL_SPACE", "learn_full", "evaluate_full", "Policy", "FULL_STATES", "world_ranges"]
