@@ -211,24 +211,21 @@ class AntWorldEnv(gym.Env):
         return "\n".join(rows)
 
 
+_NO_DRAWS = np.zeros(kernels.RNG_SIZE, np.uint64)
+"""The compiled program's generator: it draws nothing."""
+
+
 def program(x: tuple[int, ...]) -> int:
     """The plain strict hierarchy (Ant World's calibrating program): away from a near predator; else
-    home when carrying; else toward the food seen; else north (the torus brings food into sight)."""
-    if x[PREDATOR_NEAR] and x[PREDATOR_DIR] < 8:
-        return (x[PREDATOR_DIR] + 4) % 8
-    if x[CARRYING]:
-        return x[NEST_DIR]
-    if x[FOOD_DIR] < 9:
-        return x[FOOD_DIR]
-    return 0
+    home when carrying; else toward the food seen; else north (the torus brings food into sight).
+    The rule is the compiled one (`ant_kernels.program`), written once, called here for the Python loops."""
+    return int(kernels.program(np.asarray(x, dtype=np.int64), _NO_DRAWS))
 
 
 def hierarchy(x: tuple[int, ...]) -> int:
     """The program's order as a fixed switch over the agents (`agent-hierarchy`): A_predator when the
-    predator is near, else A_home when carrying, else A_food."""
-    if x[PREDATOR_NEAR] and x[PREDATOR_DIR] < 8:
-        return 2
-    return 1 if x[CARRYING] else 0
+    predator is near, else A_home when carrying, else A_food (`ant_kernels.hierarchy`, the one rule)."""
+    return int(kernels.hierarchy(np.asarray(x, dtype=np.int64)))
 
 
 ANT = Problem(
