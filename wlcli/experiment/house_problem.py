@@ -19,54 +19,42 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from wlcli.agents.collection import AGENT_NAMES, SENSES
+from wlcli.agents.collection import AGENT_NAMES, HOUSE, SENSES
 from wlcli.problems.core import Agent, Problem
-from wlcli.world.engine import STATE_NVEC
+from wlcli.selection import agent_hierarchy
+from wlcli.selection import hand_coded as _hand_coded
+from wlcli.world.engine import EVENT_NAMES, STATE_NVEC
 
 COMPONENT_NAMES = ("d", "i", "p", "w", "h", "c", "f", "w_f")
 """The state x of SPEC §3, in the env's observation order."""
 
-CONDITIONS = {
-    "A_d": lambda s: s.info["picked_up_dirt"] > 0,
-    "A_p": lambda s: s.info["arrived_at_plug"] > 0,
-    "A_c": lambda s: s.info["lost_sight_of_wall"] > 0,
-    "A_w": lambda s: s.info["wall_same_direction"] > 0,
-    "A_u": lambda s: s.info["made_id"] > 0,
-    "A_s": lambda s: s.info["stranger_visible"] > 0,
-    "A_m": lambda s: s.info["family_here"] == 0,
-    "A_f": lambda s: s.info["put_out_fire"] > 0,
-}
-"""Each agent's reward condition (SPEC §5): its reward is r_i when it holds, else 0."""
 
-HERE, NONE = 8, 9
-D, I, P, W, H, C, F, WF = range(8)
+def _condition(event: str, on_zero: bool):
+    """A reward function of a Step: whether the env's `info` counted `event` (its absence where `on_zero`)."""
+    return lambda s: (s.info[event] > 0) != on_zero
+
+
+CONDITIONS = {
+    name: _condition(EVENT_NAMES[int(e)], bool(z))
+    for name, e, z in zip(AGENT_NAMES, HOUSE.event, HOUSE.on_zero, strict=True)
+}
+"""Each agent's reward condition (SPEC §5), read from the house's layout (`collection.HOUSE`: its event, or
+that event's absence for A_m), the compiled loops' own: its reward is r_i when it holds, else 0."""
 
 
 def hand_coded(x: tuple[int, ...], rng: np.random.Generator) -> int:
-    """The paper's strict hierarchy (§3.2, SPEC §8), as `wlcli.selection.hand_coded` has it: fire, then
-    humans (away from family), then the plug with a full bag, then dirt; else a uniform move."""
-    if x[F] != NONE:
-        return 8 if x[F] == HERE else x[F]
-    if x[H] != NONE:
-        if x[C] == 1:
-            return int(rng.integers(8)) if x[H] == HERE else (x[H] + 4) % 8
-        return 8 if x[H] == HERE else x[H]
-    if x[I] == 1:
-        return x[P] if x[P] < 8 else int(rng.integers(8))
-    if x[D] < 8:
-        return x[D]
-    return int(rng.integers(8))
+    """The paper's strict hierarchy (§3.2, SPEC §8): fire, then humans (away from family), then the plug
+    with a full bag, then dirt; else a uniform move, drawn from the evaluation's `rng`. The rule is the
+    compiled loops' own (`wlcli.selection.hand_coded.rule`), written once."""
+    action, _ = _hand_coded.rule(np.asarray(x, dtype=np.int64)[None], 0)
+    return int(rng.integers(8)) if action == _hand_coded.UNIFORM else int(action)
 
 
 def agent_order(x: tuple[int, ...]) -> int:
-    """The plain hierarchy's order as a fixed switch (`agent-hierarchy`, as `wlcli.selection.agent_hierarchy`):
-    fire sensed: A_f; else a human visible: A_m if identified family, else A_s; else the bag full: A_p;
-    else A_d."""
-    if x[F] != NONE:
-        return 7
-    if x[H] != NONE:
-        return 6 if x[C] == 1 else 5
-    return 1 if x[I] == 1 else 0
+    """The plain hierarchy's order as a fixed switch (`agent-hierarchy`): fire sensed: A_f; else a human
+    visible: A_m if identified family, else A_s; else the bag full: A_p; else A_d
+    (`wlcli.selection.agent_hierarchy.winner`, the compiled loops' own)."""
+    return int(agent_hierarchy.winner(np.asarray(x, dtype=np.int64)[None], 0))
 
 
 def house_problem(strengths=None, world=None) -> Problem:
