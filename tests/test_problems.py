@@ -419,3 +419,15 @@ def test_wl_methods_lists_a_problems_methods_and_what_each_needs(tmp_path, monke
     assert "Min Collective Unhappiness" in r.output and "left (senses (0,), r 1)" in r.output
     r = CliRunner().invoke(app, ["methods", "--problem", str(good), "--world", "open"])
     assert r.exit_code == 2 and "--world: a house robot option" in r.output
+
+
+def test_a_problems_methods_are_the_registrys_and_its_full_space_ones_are_marked_there():
+    # One list of methods: every method a problem runs is the registry's (its fixed program, `program`,
+    # standing for the house's hand-coded one), and the registry says which learn over the whole
+    # observation.
+    from wlcli.problems.core import FULL_SPACE
+    from wlcli.selection.registry import METHODS as REGISTRY
+
+    assert set(METHODS) - set(REGISTRY) == {"program"}
+    assert FULL_SPACE == ("q-table", "q", "hierarchical", "w-learning-full")
+    assert all(REGISTRY[m].full_space == (m in FULL_SPACE) for m in METHODS if m != "program")

@@ -17,6 +17,7 @@ from wlcli.agents import tables as agent_tables
 from wlcli.agents.layout import flat, layout, states_of
 from wlcli.problems.boundary import RESET_API, STEP_API, ProblemError, _call, _shown, objectives, open_env  # noqa: F401
 from wlcli.selection import arbiters
+from wlcli.selection.registry import METHODS as REGISTRY
 
 METHODS = (
     "random",
@@ -39,8 +40,9 @@ reward, in a lookup table (`q-table`) and in nets (`q`, the paper's §3); Hierar
 its switch in nets over the whole observation); and the arbiters over the agents (§5-§10), W-learning
 also over the whole observation (`w-learning-full`, §7, its W in lookup tables)."""
 
-FULL_SPACE = ("q-table", "q", "hierarchical", "w-learning-full")
-"""The methods that learn over the whole observation (their experience: `Problem.full_steps`)."""
+FULL_SPACE = tuple(m for m in METHODS if m in REGISTRY and REGISTRY[m].full_space)
+"""The methods that learn over the whole observation (their experience: `Problem.full_steps`), as the
+registry marks them (`Method.full_space`): q-table, q, hierarchical, w-learning-full."""
 
 
 MAX_STEPS = 10_000_000
