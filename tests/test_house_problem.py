@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from wlcli.agents.collection import N_AGENTS, N_STATES, Q_OFFSET, Q_SIZE, agent_signal, agent_state, q_update
-from wlcli.agents.layout import states_of
+from wlcli.agents.layout import places, states_of
 from wlcli.experiment.house_problem import hand_coded, house_problem
 from wlcli.problems import learn
 from wlcli.problems.core import _layout
@@ -46,7 +46,7 @@ def test_the_agents_sense_and_are_rewarded_as_the_compiled_agents_are(trajectory
         events = np.array([[info[name] for name in EVENT_NAMES]], dtype=np.int64)
         s = Step(x, a, y, 0.0, False, False, info)
         for i, agent in enumerate(p.agents):
-            assert states_of(lay, x)[i] == agent_state(i, obs, 0)
+            assert states_of(places(lay), x)[i] == agent_state(i, obs, 0)
             signal = float(agent.reward(s))
             assert signal == agent_signal(i, events, 0)
             seen[i] += signal
@@ -66,7 +66,7 @@ def test_the_python_q_update_is_the_compiled_one(trajectory):
 
     for x, a, y, info in trajectory:
         s = Step(x, a, y, 0.0, False, False, info)
-        xs, ys = states_of(lay, x), states_of(lay, y)
+        xs, ys = states_of(places(lay), x), states_of(places(lay), y)
         signals = [float(agent.reward(s)) for agent in p.agents]
         for i, t in enumerate(tables):  # the update as the paper writes it, in numpy (the reference)
             t[xs[i], a] += alpha * (r[i] * signals[i] + gamma * t[ys[i]].max() - t[xs[i], a])

@@ -97,10 +97,24 @@ def sizes_of(agents: Agents, n_actions: int) -> tuple[int, int]:
     return int(states.sum() * n_actions), int(states.sum())
 
 
-def states_of(agents: Agents, x) -> np.ndarray:
-    """Every agent's subspace state for one observation's components x (Python's drivers, a step at a
-    time): what `state` gives each agent, from the same place values."""
-    return (np.asarray(x, np.int64)[agents.senses] * agents.strides).sum(axis=1)
+def places(agents: Agents) -> tuple[tuple[tuple[int, int], ...], ...]:
+    """Each agent's (component, place value) pairs as Python integers, read once from the layout: what
+    `state` sums, for a Python loop (`states_of`)."""
+    pairs = zip(agents.senses.tolist(), agents.strides.tolist(), agents.n_senses.tolist(), strict=True)
+    return tuple(tuple(zip(senses[:k], strides[:k], strict=True)) for senses, strides, k in pairs)
+
+
+def states_of(place_values: tuple[tuple[tuple[int, int], ...], ...], x) -> list[int]:
+    """Every agent's subspace state for one observation's components x, from `places(agents)`: what
+    `state` gives each agent, a step of the Python loops at a time (plain integers: a numpy call per
+    step would cost the Python driver about a third of its speed)."""
+    out = []
+    for pairs in place_values:  # plain loops: faster than sum() over a comprehension at these sizes
+        v = 0
+        for j, s in pairs:
+            v += x[j] * s
+        out.append(v)
+    return out
 
 
 def flat(tables: Sequence[np.ndarray]) -> np.ndarray:

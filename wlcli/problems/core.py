@@ -14,7 +14,7 @@ import numpy as np
 
 from wlcli import defaults as D
 from wlcli.agents import tables as agent_tables
-from wlcli.agents.layout import flat, layout, states_of
+from wlcli.agents.layout import flat, layout, places, states_of
 from wlcli.problems.boundary import RESET_API, STEP_API, ProblemError, _call, _shown, objectives, open_env  # noqa: F401
 from wlcli.selection import arbiters
 from wlcli.selection.registry import METHODS as REGISTRY
@@ -652,12 +652,13 @@ def learn(
     if fast:
         updates = compiled.learn(problem, mid, Q, W, lay, A, limit, q_steps, phase, R, env_seed, rng)
         return Learnt(method, q, w, None, q_steps + phase, updates)
-    whole = _whole(problem, A) if method in ("q-table", "w-learning-full") else None
+    pl = places(lay)
+    whole = places(_whole(problem, A)) if method in ("q-table", "w-learning-full") else None
     xs, ys, sig = np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)))
     updates = 0
     remembered = []  # w-learning-full's steps, replayed once its phase is over
     for t in range(q_steps + phase):
-        xs[0] = states_of(lay, env.x)
+        xs[0] = states_of(pl, env.x)
         k = -1
         if t < q_steps:
             action = int(rng.integers(A))
@@ -666,15 +667,15 @@ def learn(
             action = int(np.argmax(q[k][xs[0, k]]))
         else:  # the W methods' winner, by the arbiters' kernel
             action, k, _ = arbiters.decide(mid, Q, W, 0, lay.q_off, lay.w_off, A, xs, 0, lay.present, 0)
-        fx = int(states_of(whole, env.x)[0]) if whole is not None else 0
+        fx = states_of(whole, env.x)[0] if whole is not None else 0
         s = env.step(action)
         cont = 0.0 if s.terminated else g
         if method == "q-table":  # the agents play no part
-            fy = int(states_of(whole, s.y)[0])
+            fy = states_of(whole, s.y)[0]
             agent_tables.update(table, 0, fx * A, action, s.env_reward, fy * A, alpha, cont, A)
             updates += 1
             continue
-        ys[0] = states_of(lay, s.y)
+        ys[0] = states_of(pl, s.y)
         sig[0] = env.signals(s)
         if k >= 0 and method == "w-learning-full":  # its W learns in the replays below; the agents' Q now
             remembered.append((fx, k, xs[0].copy(), ys[0].copy(), sig[0].copy(), cont))
@@ -735,6 +736,7 @@ def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, *, tabs=No
     nets = _Nets(comps, outputs, problem.net_hidden, init)
     if tabs is not None:
         lay, Q, W, R, A = tabs
+        pl = places(lay)
         xs, ys, sig = (np.zeros((1, len(agents)), dt) for dt in (np.int64, np.int64, np.float64))
     steps, done = problem.full, 0
     while done < steps:
@@ -745,13 +747,13 @@ def _learn_nets(problem: Problem, env: _Env, rng, init, outputs: int, *, tabs=No
             if tabs is None:
                 action = o
             else:
-                xs[0] = states_of(lay, x)
+                xs[0] = states_of(pl, x)
                 k = problem.switch[o]
                 action, _ = agent_tables.best(Q, 0, lay.q_off[k] + xs[0, k] * A, A)
             s = env.step(action)
             cont = 0.0 if s.terminated else g
             if tabs is not None:  # every agent learns its table, whoever was obeyed
-                ys[0] = states_of(lay, s.y)
+                ys[0] = states_of(pl, s.y)
                 sig[0] = env.signals(s)
                 arbiters.learn_step(-1, Q, W, 0, lay.q_off, lay.w_off, A, xs, ys, 0, -1, action, R, sig,
                                     problem.alpha, problem.beta, cont)  # fmt: skip
@@ -776,8 +778,9 @@ class _Chooser:
     def __init__(self, problem: Problem, learnt: Learnt, n_actions: int) -> None:
         self.problem, self.learnt, self.A, m = problem, learnt, n_actions, learnt.method
         n = len(problem.agents)
-        self.whole = _whole(problem, n_actions) if m in ("q-table", "w-learning-full") else None
+        self.whole = places(_whole(problem, n_actions)) if m in ("q-table", "w-learning-full") else None
         self.lay = _layout(problem, n_actions)
+        self.places = places(self.lay)
         self.xs = np.zeros((1, n), np.int64)
         if m in ARBITERS and m != "w-learning-full":
             self.mid = _method_id(m)
@@ -796,11 +799,11 @@ class _Chooser:
                 raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{A - 1}")
             return int(action), -1, 0
         if m == "q-table":
-            return int(np.argmax(learnt.table[int(states_of(self.whole, x)[0])])), -1, 0
+            return int(np.argmax(learnt.table[states_of(self.whole, x)[0]])), -1, 0
         if m == "q":
             return int(np.argmax(learnt.nets.values(x))), -1, 0
         xs = self.xs
-        xs[0] = states_of(self.lay, x)
+        xs[0] = states_of(self.places, x)
         if m in ARBITERS and m != "w-learning-full":  # negotiated's first leader from the evaluation's stream
             leader = int(rng.integers(len(agents))) if m == "negotiated" else 0
             lay = self.lay
@@ -816,7 +819,7 @@ class _Chooser:
         elif m == "hierarchical":
             k = problem.switch[int(np.argmax(learnt.nets.values(x)))]
         else:  # w-learning-full: the highest W_i over the whole observation
-            fx = int(states_of(self.whole, x)[0])
+            fx = states_of(self.whole, x)[0]
             k = int(np.argmax([learnt.w[i][fx] for i in range(len(agents))]))
         return int(np.argmax(q[k][xs[0, k]])), int(k), 0
 
