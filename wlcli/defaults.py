@@ -23,3 +23,7 @@ TRIAL_STEPS = 1400
 """Steps per trial of acting, remembered, then replayed (the paper's)."""
 SWEEPS = 30
 """Backward replays of each trial (the paper's)."""
+
+PROBLEM_BEFORE_ISSUE_36 = {"alpha": 0.1, "beta": 0.1, "epsilon": 0.1, "net_lr": 0.01, "trial_steps": 1000, "sweeps": 10}
+"""A problem's own defaults until issue 36 gave it the house robot's. The problems whose committed tables
+were made with them (Ant World, the own-problem examples) set them: `Problem(..., **PROBLEM_BEFORE_ISSUE_36)`."""

@@ -22,6 +22,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from wlcli.defaults import PROBLEM_BEFORE_ISSUE_36
 from wlcli.problems import Agent, Problem
 
 SIZE = 8
@@ -101,15 +102,9 @@ PROBLEM = Problem(
     gamma=0.6,
     q_steps=20_000,
     w_steps=10_000,
-    # The problem interface's own defaults when this problem's tables were made; since issue 36 a
-    # problem that sets none learns with the house robot's (wlcli/defaults.py). Kept, so that the
-    # committed tables stand.
-    alpha=0.1,
-    beta=0.1,
-    epsilon=0.1,
-    net_lr=0.01,
-    trial_steps=1000,
-    sweeps=10,
+    # The problem interface's own defaults when this problem's tables were made, kept so that the
+    # committed tables stand (a problem that sets none learns with the house robot's).
+    **PROBLEM_BEFORE_ISSUE_36,
     program=program,
 )
 

@@ -30,6 +30,7 @@ os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # mo_gymnasium imports
 
 import mo_gymnasium  # noqa: E402
 
+from wlcli.defaults import PROBLEM_BEFORE_ISSUE_36
 from wlcli.problems import Agent, Problem  # noqa: E402
 
 ROW, COLUMN, GOLD, GEM = range(4)
@@ -54,13 +55,7 @@ PROBLEM = Problem(
     ),
     gamma=0.9,
     episode_steps=100,
-    # The problem interface's own defaults when this problem's tables were made; since issue 36 a
-    # problem that sets none learns with the house robot's (wlcli/defaults.py). Kept, so that the
-    # committed tables stand.
-    alpha=0.1,
-    beta=0.1,
-    epsilon=0.1,
-    net_lr=0.01,
-    trial_steps=1000,
-    sweeps=10,
+    # The problem interface's own defaults when this problem's tables were made, kept so that the
+    # committed tables stand (a problem that sets none learns with the house robot's).
+    **PROBLEM_BEFORE_ISSUE_36,
 )

@@ -27,6 +27,7 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
+from wlcli.defaults import PROBLEM_BEFORE_ISSUE_36
 from wlcli.problems import ant_kernels as kernels
 from wlcli.problems.ant_kernels import (  # noqa: F401  (the rules' numbers, here for the problem's users)
     CARRYING,
@@ -248,15 +249,9 @@ ANT = Problem(
     # state-action. At 30,000 (the Q phase's length, tried first) q-table, q, hierarchical and
     # w-learning-full all scored far below the plain program and most below -30 (docs/antworld.md).
     full_steps=100_000,
-    # The problem interface's own defaults when this problem's tables were made; since issue 36 a
-    # problem that sets none learns with the house robot's (wlcli/defaults.py). Kept, so that the
-    # committed tables stand.
-    alpha=0.1,
-    beta=0.1,
-    epsilon=0.1,
-    net_lr=0.01,
-    trial_steps=1000,
-    sweeps=10,
+    # The problem interface's own defaults when this problem's tables were made, kept so that the
+    # committed tables stand (a problem that sets none learns with the house robot's).
+    **PROBLEM_BEFORE_ISSUE_36,
     program=program,
     hierarchy=hierarchy,
     # The same rules compiled: the tabular methods learn and score in the compiled driver
