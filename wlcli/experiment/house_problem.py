@@ -6,12 +6,13 @@
 
 This is the same problem the compiled engine runs (`wlcli.world`, `wlcli.families`): the
 components are the state x of SPEC §3, each agent senses the subspace and is rewarded for the
-event SPEC §5 gives it, read from the env's `info` (tests/test_problems.py checks both against the
-compiled `agent_state` and `agent_signal` on one trajectory, and the Python Q update against the
-compiled one). The commands' `--problem house` (the default) keeps the compiled path: the paper's
-tables come from it, about a thousand times faster, and are unchanged by this interface. What differs
-here is the arithmetic's order and the random streams (numpy's Generator, not the engine's), so a
-learning here is another learning of the same problem, not the same bits.
+event SPEC §5 gives it, read from the env's `info`. The commands' `--problem house` (the default)
+keeps the compiled path: the paper's tables come from it, about a thousand times faster. A learning
+here from a seed draws from numpy's Generator and Gymnasium's seeding, not the engine's streams, so
+it is another learning of the same problem. Given the engine's streams (`engine_learning`,
+`engine_episodes`: its houses, its SplitMix64 draws, its starting tables), the problem interface's
+Python driver learns the engine's tables and scores its episodes to the bit, for every tabular method
+(tests/test_house_drivers.py).
 """
 
 from __future__ import annotations
@@ -20,10 +21,13 @@ import gymnasium as gym
 import numpy as np
 
 from wlcli.agents.collection import AGENT_NAMES, HOUSE, SENSES
-from wlcli.problems.core import Agent, Problem
+from wlcli.learning import child
+from wlcli.problems.core import Agent, Problem, ProblemError, Streams
 from wlcli.selection import agent_hierarchy
 from wlcli.selection import hand_coded as _hand_coded
+from wlcli.world import kernels as K
 from wlcli.world.engine import EVENT_NAMES, STATE_NVEC
+from wlcli.world.env import HouseRobotEnv
 
 COMPONENT_NAMES = ("d", "i", "p", "w", "h", "c", "f", "w_f")
 """The state x of SPEC §3, in the env's observation order."""
@@ -103,6 +107,73 @@ def house_problem(strengths=None, world=None) -> Problem:
         trial_steps=nets.trial_steps,
         sweeps=nets.sweeps,
     )
+
+
+class EngineDraws:
+    """The draws of one world's stream of the compiled engine (SplitMix64: `wlcli.world.kernels.rand_int`
+    and `rand_float`), behind the two Generator methods the problem's Python driver calls: the engine
+    draws the Q phase's moves, negotiated's first leaders, random's and the plain program's moves so."""
+
+    def __init__(self, seq: np.random.SeedSequence) -> None:
+        self.state = np.array([seq.generate_state(1, np.uint64)[0]], dtype=np.uint64)
+
+    def integers(self, n) -> int:
+        return int(K.rand_int(self.state, 0, int(n)))
+
+    def random(self) -> float:
+        return float(K.rand_float(self.state, 0))
+
+
+class EngineHouses(gym.Wrapper):
+    """The house robot's env whose houses are the engine's: `reset(seed=j)` starts world j of `seeds` (its
+    stream as `HouseBatch(seeds=...)` starts it), and a reset without a seed draws the next house from the
+    world's stream as it stands, as the engine's learning draws a new house every `house_steps`. (The env's
+    own reset without a seed draws from a fresh SeedSequence spawn, as its vector env does.)"""
+
+    def __init__(self, env: HouseRobotEnv, seeds: list[np.random.SeedSequence]) -> None:
+        super().__init__(env)
+        self.seeds, self.started = list(seeds), False
+
+    def reset(self, *, seed=None, options=None):
+        if seed is None and self.started:
+            batch = self.env.unwrapped.batch
+            if not K.reset_world(0, *batch.kernel_args, batch.obs):
+                raise ProblemError("problem house: no connected house found (the world's house_attempts)")
+            return batch.obs[0].copy(), {}
+        if seed is None or not 0 <= seed < len(self.seeds):
+            raise ProblemError(f"EngineHouses: reset(seed={seed!r}); allowed is a world index 0-{len(self.seeds) - 1}")
+        self.started = True
+        return self.env.reset(options={"seed_sequence": self.seeds[seed]})
+
+
+def _on_engine_houses(problem: Problem, seeds, limit: int, world) -> Problem:
+    import dataclasses
+
+    def make_env():
+        return gym.wrappers.TimeLimit(EngineHouses(HouseRobotEnv(config=world), seeds), max_episode_steps=limit)
+
+    return dataclasses.replace(problem, make_env=make_env)
+
+
+def engine_learning(problem: Problem, seed: np.random.SeedSequence, *, house_steps: int, world=None):
+    """(the problem on the engine's houses, its `Streams`) for the Python driver to learn as the engine's
+    tabular family learns collection c from seeds[c] = `seed` (`wlcli.families.tabular.learn`): its houses
+    from child 0 of the seed, a new one every `house_steps`; its moves from child 1's SplitMix64 stream;
+    its starting tables from a Generator of child 2. Pass both to `wlcli.problems.learn(..., given=)`."""
+    p = _on_engine_houses(problem, [child(seed, 0)], house_steps, world)
+    return p, Streams(0, EngineDraws(child(seed, 1)), np.random.default_rng(child(seed, 2)))
+
+
+def engine_episodes(problem: Problem, seed: np.random.SeedSequence, houses: int, *, steps: int, world=None):
+    """(the problem on the engine's scoring houses, and for each house j (its steps, its `play(..., given=)`
+    pair)) as the engine's tabular family scores one repetition of `houses` houses and `steps` steps from
+    `seed` (`wlcli.families.tabular.evaluate`): house j from child (1, j) of the seed, its draws from that
+    house's child 0, its share of the steps as `split_steps` gives it (a house is never redrawn while scored)."""
+    from wlcli.results.stats import split_steps
+
+    seeds, shares = [child(seed, 1, j) for j in range(houses)], [int(n) for n in split_steps(steps, houses)]
+    p = _on_engine_houses(problem, seeds, max(shares), world)
+    return p, [(n, ([j], EngineDraws(child(h, 0)))) for j, (h, n) in enumerate(zip(seeds, shares, strict=True))]
 
 
 PROBLEM = house_problem()

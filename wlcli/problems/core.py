@@ -582,10 +582,37 @@ def _compiled(problem: Problem, method: str, driver: str) -> bool:
     return covered
 
 
+@dataclass(frozen=True)
+class Streams:
+    """A learning's random streams: the seed of the env's first reset, the generator the driver draws
+    its actions from (`integers(n)`: Q-phase moves, negotiated's first leaders, a program's moves;
+    `random()` for the nets' exploration), and the generator the starting tables are drawn from.
+    `streams(seed)` makes them from one seed; a caller that must reproduce another engine's draws
+    gives its own (`wlcli.experiment.house_problem.engine_streams`: the house robot's compiled engine)."""
+
+    env_seed: int
+    actions: Any
+    init: Any
+
+
+def streams(seed: int) -> Streams:
+    """The streams of a learning from `seed`: children 0, 1, 2 of `SeedSequence(seed)` for the env's
+    seed, the actions and the starting tables (as the house robot's engine spawns its own)."""
+    env_seq, act_seq, init_seq = np.random.SeedSequence(seed).spawn(3)
+    return Streams(int(env_seq.generate_state(1)[0]), np.random.default_rng(act_seq), np.random.default_rng(init_seq))
+
+
 def learn(
-    problem: Problem, method: str, seed: int = 1, start_q: list[np.ndarray] | None = None, driver: str = "auto"
+    problem: Problem,
+    method: str,
+    seed: int = 1,
+    start_q: list[np.ndarray] | None = None,
+    driver: str = "auto",
+    *,
+    given: Streams | None = None,
 ) -> Learnt:
-    """The Q phase, then the method's own learning, from `seed`.
+    """The Q phase, then the method's own learning, from `seed` (or from the streams `given`: `Streams`,
+    which the Python driver draws from; driver auto then takes it).
 
     With `start_q` (one table per agent, as `Learnt.q`) the Q phase is skipped and learning starts
     from copies of those tables: the W or switch phase alone, nothing for the arbiters that read the
@@ -595,10 +622,11 @@ def learn(
     problem.check()
     if method not in METHODS:
         raise ProblemError(f"method {method!r}: allowed are {', '.join(METHODS)}")
-    fast = _compiled(problem, method, driver)
-    seq = np.random.SeedSequence(seed)
-    env_seq, act_seq, init_seq = seq.spawn(3)
-    env_seed = int(env_seq.generate_state(1)[0])
+    fast = _compiled(problem, method, "python" if given is not None and driver == "auto" else driver)
+    if given is not None and fast:
+        raise ProblemError("given streams are the Python driver's; allowed with them is driver 'python'")
+    s = streams(seed) if given is None else given
+    env_seed = s.env_seed
     if fast:  # the world is the kernels', seeded as the env would be
         from wlcli.problems import compiled
 
@@ -606,8 +634,7 @@ def learn(
     else:
         env = _Env(problem, env_seed)
         A = env.n_actions
-    rng = np.random.default_rng(act_seq)
-    init = np.random.default_rng(init_seq)
+    rng, init = s.actions, s.init
     agents = problem.agents
     check_memory(problem, method, A)
     sizes = problem.subspace_sizes()
@@ -886,16 +913,33 @@ def evaluate(
     }
 
 
-def play(problem: Problem, learnt: Learnt, seed: int, *, episodes: int, max_steps: int, driver: str = "auto"):
+def play(
+    problem: Problem,
+    learnt: Learnt,
+    seed: int,
+    *,
+    episodes: int,
+    max_steps: int,
+    driver: str = "auto",
+    given: tuple[list[int], Any] | None = None,
+):
     """`evaluate`'s episodes, by the compiled driver or the Python loop (`DRIVERS`): (the return of
-    each episode, the steps each agent was obeyed, steps, negotiated's rounds)."""
+    each episode, the steps each agent was obeyed, steps, negotiated's rounds). Episode e's env seed
+    and the actions' generator come from `seed`, or, for the Python driver, from `given`: (the
+    episodes' env seeds, the generator), as `learn`'s `Streams`."""
     problem.check()
     check_scoring(episodes, max_steps, ("episodes", "max_steps"))
-    fast = _compiled(problem, learnt.method, driver)
-    seq = np.random.SeedSequence(seed)
-    env_seq, act_seq = seq.spawn(2)
-    episode_seeds = [int(v) for v in env_seq.generate_state(episodes)]
-    rng = np.random.default_rng(act_seq)
+    fast = _compiled(problem, learnt.method, "python" if given is not None and driver == "auto" else driver)
+    if given is not None:
+        if fast:
+            raise ProblemError("given streams are the Python driver's; allowed with them is driver 'python'")
+        episode_seeds, rng = list(given[0]), given[1]
+        if len(episode_seeds) != episodes:
+            raise ProblemError(f"given {len(episode_seeds)} episode seeds for {episodes} episodes; allowed is one each")
+    else:
+        env_seq, act_seq = np.random.SeedSequence(seed).spawn(2)
+        episode_seeds = [int(v) for v in env_seq.generate_state(episodes)]
+        rng = np.random.default_rng(act_seq)
     if not fast:
         return _episodes(problem, learnt, episode_seeds, rng, max_steps)
     from wlcli.problems import compiled
