@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-runs map-inferred stage-finished probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-fine-fit map-runs map-inferred stage-finished probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -155,6 +155,10 @@ map-fine-calibrate: install
 map-fine-run: install
 	$(BIN)/wl map --grid recipes/map/fine.toml --out results/map-fine --steps run,tables --executor $(EXECUTOR) \
 		--tables results/tables/map-fine --figures results/figures/map-fine
+	$(MAKE) map-fine-fit
+
+# The finer grid's fit (as map-fit's, with its independent runs from `make map-runs`). Tables only.
+map-fine-fit: install
 	$(MAKE) map-fit FIT_GRID=recipes/map/fine.toml FIT_OUT=results/map-fine FIT_RUNS=results/map-fine-runs \
 		FIT_TABLES=results/tables/map-fine FIT_FIGURES=results/figures/map-fine
 
@@ -186,7 +190,7 @@ map-runs: install
 
 # The inferred world (issue 37, docs/map.md "The inferred world"): the cell nearest to the paper's table by
 # the fit rule among those with MAP_RUNS_N runs of every mapped method (the map's walled cells and the finer
-# grid's 'within' cells, from their fit tables: after `make map-runs` and `make map-fit`, fine one included),
+# grid's 'within' cells, from their fit tables, which it first makes again from every run landed: map-fit, map-fine-fit),
 # and the runner-up where its distance lies inside the winner's interval (wlcli/results/fit.py `inferred`,
 # committed before any run there). INFER_N runs of every method in each (w-learning-full's search at 60 x 30
 # included), resumable job by job, into results/inferred; then its across-runs and claims tables in
@@ -195,7 +199,7 @@ INFER_N ?= 10
 INFERRED = $(shell $(BIN)/python -c "from wlcli.results.maptables import inferred_worlds; \
 	print(' '.join(map(str, inferred_worlds({'results/map': 'results/tables/map_fit.csv', \
 	'results/map-fine': 'results/tables/map-fine/map_fit.csv'}))))")
-map-inferred: install
+map-inferred: install map-fit map-fine-fit
 	@[ -n "$(INFERRED)" ] || { echo "make map-inferred: no cell has $(MAP_RUNS_N) runs in a fit table yet (make map-runs, make map-fit)"; exit 2; }
 	for w in $(INFERRED); do \
 		$(BIN)/wl runs --world $$w --n $(INFER_N) --out results/inferred --steps run --executor $(EXECUTOR) || exit 1; \
