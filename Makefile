@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-fine-fit map-runs map-inferred stage-finished probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-fine-fit map-runs map-inferred map-inferred-probes stage-finished probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -206,13 +206,33 @@ map-inferred: install map-fit map-fine-fit
 	done
 	$(BIN)/wl runs --out results/inferred --steps tables --tables results/tables/inferred --figures results/figures/inferred
 
+# Hierarchical's probes in the inferred world (issue 37, docs/map.md): its agents' greedy moves (`wl probe
+# agents`) and its switch four ways over the same agents (`wl probe switch`, seeds 1-5, 20 repetitions), as
+# docs/neural.md ran them in the default world: do the agents bound the method below the plain program there
+# too? Resumable probe by probe, into results/inferred-probes/CELL; then results/tables/inferred/probe_switch.
+# {md,csv} beside the default world's (results/probes/switch), each with its plain program over its runs.
+map-inferred-probes: install
+	@[ -n "$(INFERRED)" ] || { echo "make map-inferred-probes: no inferred world yet (make map-runs, make map-fit)"; exit 2; }
+	for w in $(INFERRED); do c=$$(basename $$(dirname $$w)); d=results/inferred-probes/$$c; \
+		[ -f $$d/agents.json ] || $(BIN)/wl probe agents --recipe hierarchical --seed 1 --world $$w --out $$d || exit 1; \
+		for k in 1 2 3 4 5; do [ -f $$d/switch/seed-$$k/switch.json ] || $(BIN)/wl probe switch --seed $$k \
+			--world $$w --set evaluate.repeats=20 --out $$d/switch/seed-$$k || exit 1; done; \
+	done
+	$(BIN)/python -c "from wlcli.results.probetables import write; import sys; w = sys.argv[1:]; \
+		print(*write({'default': 'results/probes/switch', **{c: f'results/inferred-probes/{c}/switch' for c in w}}, \
+		{'default': 'results/independent/default', **{c: f'results/inferred/{c}' for c in w}}, 'results/tables/inferred'), sep=', ')" \
+		$(foreach w,$(INFERRED),$(notdir $(patsubst %/,%,$(dir $(w)))))
+
 # Issue 37's long runs, while they go on: stage for git every finished job's folder (one with its
 # result.json) under the map's, the finer grid's and the inferred world's run folders, so a session can
-# commit what has landed and leave the jobs in flight (their checkpoints stay out of git: .gitignore).
+# commit what has landed and leave the jobs in flight (their checkpoints stay out of git: .gitignore),
+# and the inferred world's probe records (results/inferred-probes).
 RUN_FOLDERS = results/map-fine/cells results/map-runs results/map-fine-runs results/inferred
 stage-finished:
 	@n=0; for r in $$(find $(wildcard $(RUN_FOLDERS)) -name result.json 2>/dev/null | sort); do \
 		git add "$$(dirname "$$r")"; n=$$((n + 1)); done; echo "stage-finished: $$n finished jobs staged"
+	@n=0; for r in $$([ -d results/inferred-probes ] && find results/inferred-probes \( -name switch.json -o -name agents.json \) | sort); do \
+		git add "$$r"; n=$$((n + 1)); done; echo "stage-finished: $$n probe records staged"
 
 # The probes of the nets (issue 21, docs/neural.md): the procedure's variants as learning curves of
 # q and hierarchical, from their recipes as they stood before the replay was tuned
