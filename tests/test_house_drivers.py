@@ -130,3 +130,11 @@ def test_given_streams_are_the_python_drivers():
     env.seeds, env.started = [np.random.SeedSequence(1)], False
     with pytest.raises(ProblemError, match="world index 0-0"):
         env.reset(seed=3)
+
+
+def test_the_bench_times_both_drivers_on_the_same_learning():
+    from wlcli.experiment.house_problem import bench_engine
+
+    out = bench_engine(house_problem(), steps=300, repeats=1, factor=2)
+    assert out["same_tables"] and out["engine_steps"] == 600
+    assert out["python_steps_per_s"] > 0 and out["engine_steps_per_s"] > 0

@@ -193,6 +193,11 @@ def _problem(core, name: str, repeats: int, json_out: bool) -> None:
     found = house_problem() if name == "house" else resolve(name)  # house: its Python problem
     with console.status(f"timing {found.name}'s loops ({repeats} repeats)"):
         out = bench_problem(found, repeats=repeats)
+    if name == "house":
+        from wlcli.experiment.house_problem import bench_engine
+
+        with console.status(f"timing the house's engine against its Python driver ({repeats} repeats)"):
+            out["engine"] = bench_engine(found, repeats=repeats)
     out["machine"] = core.machine()
     if json_out:
         typer.echo(json.dumps(out))
@@ -212,4 +217,12 @@ def _problem(core, name: str, repeats: int, json_out: bool) -> None:
         keys = ("q_phase_steps_per_s", "held_out_steps_per_s", "q_phase_over_python", "held_out_over_python")
         fast.add_row(*(f"{out['compiled_' + k]:,.0f}" for k in keys))
         console.print(fast)
+    if name == "house":  # the same learning by its compiled engine, the same tables to the bit
+        e = out["engine"]
+        table = Table(title=f"house: W=Q's Q phase by both drivers, the same tables (median of {repeats})")
+        for col in ("Python driver", f"engine ({e['engine_steps']:,} steps)", "engine / Python"):
+            table.add_column(col, justify="right")
+        table.add_row(f"{e['python_steps_per_s']:,.0f}", f"{e['engine_steps_per_s']:,.0f}",
+                      f"{e['engine_over_python']:.0f}x")  # fmt: skip
+        console.print(table)
     console.print(f"[dim]{out['machine']}[/]")

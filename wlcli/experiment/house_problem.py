@@ -176,5 +176,45 @@ def engine_episodes(problem: Problem, seed: np.random.SeedSequence, houses: int,
     return p, [(n, ([j], EngineDraws(child(h, 0)))) for j, (h, n) in enumerate(zip(seeds, shares, strict=True))]
 
 
+def bench_engine(problem: Problem, steps: int = 20_000, repeats: int = 3, factor: int = 50) -> dict:
+    """The house robot's learning by both drivers (`wl bench --problem house`): W=Q's Q phase of `steps`
+    steps through the problem interface's Python driver and `factor` x `steps` through the compiled engine
+    (`families.tabular.learn`, one world), steps per second, the medians of `repeats`; each repeat first
+    requires both to learn the same tables from the same streams over `steps` (`engine_learning`)."""
+    import dataclasses
+    import statistics
+    import time
+
+    from wlcli.agents.layout import flat
+    from wlcli.config import WorldConfig
+    from wlcli.families import tabular
+    from wlcli.learning import LearnConfig
+    from wlcli.problems.core import learn
+    from wlcli.selection.registry import get_method
+
+    wq, world, r = get_method("wq"), WorldConfig(), np.array([a.strength for a in problem.agents])[None]
+    p = dataclasses.replace(problem, q_steps=steps, w_steps=0)
+
+    def config(n: int) -> LearnConfig:
+        return LearnConfig(q_steps=n, w_steps=0, alpha=p.alpha, gamma=p.gamma, q_init=p.q_init, w_init=p.w_init)
+
+    tabular.learn(wq, r, world, config(10), [np.random.SeedSequence(0)])  # compiled (or loaded) before timing
+    python, engine = [], []
+    for k in range(repeats):
+        seq = np.random.SeedSequence(k)
+        pp, given = engine_learning(p, seq, house_steps=1000)
+        start = time.perf_counter()
+        ours = learn(pp, "wq", driver="python", given=given)
+        python.append(steps / (time.perf_counter() - start))
+        if not np.array_equal(flat(ours.q), tabular.learn(wq, r, world, config(steps), [seq]).q):
+            raise ProblemError("problem house: the Python driver and the engine learnt different tables")
+        start = time.perf_counter()
+        tabular.learn(wq, r, world, config(steps * factor), [seq])
+        engine.append(steps * factor / (time.perf_counter() - start))
+    py, en = statistics.median(python), statistics.median(engine)
+    return {"steps": steps, "engine_steps": steps * factor, "python_steps_per_s": py, "engine_steps_per_s": en,
+            "engine_over_python": en / py, "same_tables": True}  # fmt: skip
+
+
 PROBLEM = house_problem()
 """As `wl problem wlcli/experiment/house_problem.py` looks for it."""
