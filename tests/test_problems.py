@@ -253,6 +253,24 @@ def test_errors_in_the_users_own_code_are_one_line_and_exit_2(tmp_path):
         learn(corridor(observe=lambda obs, env: (obs + 0.5,)), "wq", seed=1)
 
 
+def _values(nets, x) -> np.ndarray:
+    """The nets' outputs at components x, in numpy: the reference of the compiled `kernels.values`."""
+    h = np.tanh(nets.w1[:, :, nets.offsets + np.asarray(x)].sum(axis=2) + nets.b1)
+    return (h * nets.w2).sum(axis=1) + nets.b2
+
+
+def _update(nets, x, a: int, target: float, lr: float) -> None:
+    """One SGD step of output a toward target on 0.5 err^2, in numpy: the reference of `kernels.replay`."""
+    hot = nets.offsets + np.asarray(x)
+    h = np.tanh(nets.w1[a][:, hot].sum(axis=1) + nets.b1[a])
+    err = float(h @ nets.w2[a] + nets.b2[a]) - target
+    dh = err * nets.w2[a] * (1.0 - h * h)
+    nets.w2[a] -= lr * err * h
+    nets.b2[a] -= lr * err
+    nets.w1[a][:, hot] -= lr * dh[:, None]  # the one-hot inputs are distinct: one write each
+    nets.b1[a] -= lr * dh
+
+
 def test_the_compiled_backward_replay_is_the_python_one():
     # q's nets replay a trial in a compiled loop (wlcli/problems/kernels.py); the numpy reference,
     # step by step, must land on the same weights (to rounding: both in float64).
@@ -269,13 +287,13 @@ def test_the_compiled_backward_replay_is_the_python_one():
     assert compiled.replay(memory, 3, 0.05)
     for _ in range(3):
         for x, a, reward, y, cont in reversed(memory):
-            target = reward + (cont * float(python.values_python(y).max()) if cont else 0.0)
-            python.update(x, a, target, 0.05)
+            target = reward + (cont * float(_values(python, y).max()) if cont else 0.0)
+            _update(python, x, a, target, 0.05)
     for name in ("w1", "b1", "w2", "b2"):
         np.testing.assert_allclose(getattr(compiled, name), getattr(python, name), rtol=0, atol=1e-12)
     assert not np.allclose(compiled.w2, _Nets(comps, 6, 7, np.random.default_rng(1)).w2)  # it learnt
     x = memory[0][0]
-    np.testing.assert_allclose(compiled.values(x), compiled.values_python(x), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(compiled.values(x), _values(compiled, x), rtol=0, atol=1e-12)
 
 
 def test_hierarchicals_agents_learn_at_reward_1_and_the_fixed_switch_is_obeyed():

@@ -526,22 +526,6 @@ class _Nets:
         args = (xs, actions, rewards, ys, conts, sweeps, lr)
         return bool(kernels.replay(self.w1, self.b1, self.w2, self.b2, self.offsets, *args))
 
-    def values_python(self, x) -> np.ndarray:
-        """`values` in numpy (the reference the compiled loop is tested against)."""
-        h = np.tanh(self.w1[:, :, self.offsets + np.asarray(x)].sum(axis=2) + self.b1)
-        return (h * self.w2).sum(axis=1) + self.b2
-
-    def update(self, x, a: int, target: float, lr: float) -> None:
-        """One SGD step of output a toward target, in numpy (the reference of `kernels.replay`)."""
-        hot = self.offsets + np.asarray(x)
-        h = np.tanh(self.w1[a][:, hot].sum(axis=1) + self.b1[a])
-        err = float(h @ self.w2[a] + self.b2[a]) - target
-        dh = err * self.w2[a] * (1.0 - h * h)
-        self.w2[a] -= lr * err * h
-        self.b2[a] -= lr * err
-        self.w1[a][:, hot] -= lr * dh[:, None]  # the one-hot inputs are distinct: one write each
-        self.b1[a] -= lr * dh
-
 
 @dataclass
 class Learnt:
