@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-fine-fit map-runs map-inferred map-inferred-probes stage-finished probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
+.PHONY: install test test-studies bench lint clean reproduce sensitivity profile check-results check-readme check-ray-cluster curves map map-fit map-fine-calibrate map-fine-run map-fine-fit map-runs map-inferred map-inferred-probes headline stage-finished probes probe-q-phase peers runs runs-presets runs-tables opportunism further-runs further-burn ecosystem crowd further ant
 # (sensitivity-WORLD stays out of .PHONY: make does not apply pattern rules to phony targets)
 
 install: $(STAMP)
@@ -204,7 +204,21 @@ map-inferred: install map-fit map-fine-fit
 	for w in $(INFERRED); do \
 		$(BIN)/wl runs --world $$w --n $(INFER_N) --out results/inferred --steps run --executor $(EXECUTOR) || exit 1; \
 	done
+	$(MAKE) headline
+
+# README's headline (issue 37): the paper's table beside ours in the default world (results/tables, `make runs`)
+# and in the inferred world and its runner-up (their tables made again from the runs landed in
+# results/inferred), each across its runs, and each claim's verdict in each: results/tables/headline.{md,csv},
+# headline_claims.csv. Tables only: nothing is run.
+INFERRED_CELLS = $(foreach w,$(INFERRED),$(notdir $(patsubst %/,%,$(dir $(w)))))
+headline: install
+	@[ -n "$(INFERRED)" ] || { echo "make headline: no inferred world yet (make map-runs, make map-fit)"; exit 2; }
 	$(BIN)/wl runs --out results/inferred --steps tables --tables results/tables/inferred --figures results/figures/inferred
+	$(BIN)/python -c "from wlcli.results.headline import write; import sys; c = sys.argv[1:]; \
+		labels = ['inferred'] + [f'runner-up {k}' if k > 1 else 'runner-up' for k in range(1, len(c))]; \
+		worlds = {'default': ('results/tables', 'default'), **{l: ('results/tables/inferred', w) for l, w in zip(labels, c)}}; \
+		titles = {'default': 'default world', **{l: f'{l} ({w})' for l, w in zip(labels, c)}}; \
+		print(*write(worlds, titles, 'results/tables'), sep=', ')" $(INFERRED_CELLS)
 
 # Hierarchical's probes in the inferred world (issue 37, docs/map.md): its agents' greedy moves (`wl probe
 # agents`) and its switch four ways over the same agents (`wl probe switch`, seeds 1-5, 20 repetitions), as
@@ -221,7 +235,7 @@ map-inferred-probes: install
 	$(BIN)/python -c "from wlcli.results.probetables import write; import sys; w = sys.argv[1:]; \
 		print(*write({'default': 'results/probes/switch', **{c: f'results/inferred-probes/{c}/switch' for c in w}}, \
 		{'default': 'results/independent/default', **{c: f'results/inferred/{c}' for c in w}}, 'results/tables/inferred'), sep=', ')" \
-		$(foreach w,$(INFERRED),$(notdir $(patsubst %/,%,$(dir $(w)))))
+		$(INFERRED_CELLS)
 
 # Issue 37's long runs, while they go on: stage for git every finished job's folder (one with its
 # result.json) under the map's, the finer grid's and the inferred world's run folders, so a session can
