@@ -46,7 +46,10 @@ def test_a_missing_table_or_world_is_one_clear_error(tmp_path):
     _tables(tmp_path / "a", "default", {"hand-coded": 8.0}, 10, "holds")
     with pytest.raises(WlError, match="no such table"):
         scores({"x": (tmp_path / "none", "default")})
-    with pytest.raises(WlError, match="no rows for world 'elsewhere'; it has default"):
-        scores({"x": (tmp_path / "a", "elsewhere")})
+    t = scores({"a": (tmp_path / "a", "default"), "x": (tmp_path / "a", "elsewhere")})  # no run there yet
+    assert t.x_mean.isna().all() and t.a_mean.tolist() == [8.0]
+    assert "| negotiated > wq | holds, 0.80 [0.60, 0.90] | - |" in markdown(
+        t, claims({"a": (tmp_path / "a", "default"), "x": (tmp_path / "a", "elsewhere")}), {"a": "a", "x": "x"}
+    )
     with pytest.raises(WlError, match="one title a world"):
         write({"x": (str(tmp_path / "a"), "default")}, {}, str(tmp_path / "out"))

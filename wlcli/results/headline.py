@@ -29,10 +29,7 @@ def _world_rows(folder: Path, world: str, what: str) -> pd.DataFrame:
     if not path.is_file():
         raise WlError(f"{path}: no such table; make it with `wl runs --out RUNS --steps tables --tables {folder}`")
     t = pd.read_csv(path)
-    rows = t[t.world == world]
-    if rows.empty:
-        raise WlError(f"{path}: no rows for world {world!r}; it has {', '.join(sorted(t.world.unique()))}")
-    return rows
+    return t[t.world == world]  # none where no run of the world has landed yet: its columns stay empty
 
 
 def scores(worlds: dict[str, tuple[str | Path, str]]) -> pd.DataFrame:
@@ -42,7 +39,7 @@ def scores(worlds: dict[str, tuple[str | Path, str]]) -> pd.DataFrame:
     out = None
     for label, (folder, world) in worlds.items():
         t = _world_rows(Path(folder), world, "across_runs").set_index("method")
-        program = t["mean"].get(PROGRAM, np.nan)
+        program = t["mean"].get(PROGRAM, np.nan) if not t.empty else np.nan
         part = pd.DataFrame(
             {
                 f"{label}_runs": t["runs"],
