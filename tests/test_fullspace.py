@@ -362,3 +362,33 @@ def test_the_replay_memory_keeps_the_last_trials_oldest_first():
     assert list(memory[1][0]) == [3, 3, 3, 4, 4, 4, 5, 5, 5] and (memory[0][:, -3:] == 5).all()
     one = remember(memory, trial(9), 1)
     assert list(one[1][0]) == [9, 9, 9]
+
+
+@pytest.mark.parametrize("n_hot", [3, 11])
+def test_the_replays_take_any_number_of_hot_units(n_hot):
+    # a problem's nets have a hot unit per component of its own (not the house's 8): the compiled
+    # replays and values loop over them, equal to the torch reference as the house's 8 are
+    rng = np.random.default_rng(n_hot)
+    C, T = 2, 40
+
+    def hot(shape):  # n_hot distinct input rows a step, as the units of n_hot components are
+        return np.stack([rng.choice(N_INPUTS, n_hot, replace=False) for _ in range(int(np.prod(shape)))]).reshape(
+            shape + (n_hot,)
+        )
+
+    X, Y = hot((C, T)), hot((C, T))
+    A, R = rng.integers(0, 9, (C, T)), rng.normal(size=(C, T))
+    for activation in ("tanh", "relu"):
+        a, b = _nets(C, 9, activation=activation), _nets(C, 9, activation=activation)
+        a.replay_q(X, A, R, Y, sweeps=2, lr=0.05, gamma=0.6)
+        b._replay_q_torch(X, A, R, Y, sweeps=2, lr=0.05, gamma=0.6, writes=np.zeros(C, np.int64), status=np.full(C, -1))
+        for p, q in zip((a.W1, a.b1, a.w2, a.b2), (b.W1, b.b1, b.w2, b.b2)):
+            assert (p - q).abs().max() < REPLAY_TOL
+        assert not torch.equal(a.W1, _nets(C, 9, activation=activation).W1)  # it learnt
+        assert (a.values_hot(X) - a.values_torch(torch.from_numpy(X))).abs().max() < REPLAY_TOL
+        KW, D = rng.integers(0, 8, (C, T)), rng.normal(size=(C, T, 8)).astype(np.float32)
+        a, b = _nets(C, 8, activation=activation), _nets(C, 8, activation=activation)
+        a.replay_w(X, KW, D, sweeps=2, lr=0.05)
+        b._replay_w_torch(X, KW, D, sweeps=2, lr=0.05, writes=np.zeros(C, np.int64), status=np.full(C, -1))
+        for p, q in zip((a.W1, a.b1, a.w2, a.b2), (b.W1, b.b1, b.w2, b.b2)):
+            assert (p - q).abs().max() < REPLAY_TOL

@@ -9,7 +9,10 @@ float32, laid out with the nets innermost so that the M nets of one collection a
 A stack of M nets takes L = LANES * ceil(M / LANES) lanes (`lanes.LANES` = 8, one vector), the
 lanes past M zero and unread. An input is given as its 8 hot unit indices of the one-hot code
 (hot[8]), the same product as the 57-vector times W1 without the 49 zeros. The 8 hot units lie
-in 8 different components, so they are 8 different rows.
+in 8 different components, so they are 8 different rows. The replays and `net_values` take any
+number of hot units (one per component, each in its own rows): a problem's nets over its own
+components run the same kernels (the house's 8 are written out, another number loops; the same
+operations in the same order).
 
 Every sum is taken in one fixed order (a hidden unit: its bias, then the hot rows in input
 order; an output: its bias, then the hidden units in order), every operation is a float32 IEEE
@@ -111,7 +114,7 @@ def _forward_one(W1, b1, w2, b2, c, a, hot, za, relu):
     H = W1.shape[2]
     for j in range(H):
         za[j] = b1[c, j, a]
-    for k in range(N_HOT):
+    for k in range(hot.shape[0]):
         row = hot[k]
         for j in range(H):
             za[j] += W1[c, row, j, a]
@@ -182,7 +185,7 @@ def q_replay_range(lo, hi, W1, b1, w2, b2, M, X, A, R, Y, sweeps, lr, gamma, rel
                     b1[c, j, a] += g
                     za[c, j] = g  # from here on, the step of every hot first-layer weight
                 b2[c, a] += step
-                for k in range(N_HOT):
+                for k in range(X.shape[2]):
                     row = X[c, t, k]
                     for j in range(H):
                         W1[c, row, j, a] += za[c, j]

@@ -11,7 +11,8 @@ exactly the order above, with plain IEEE multiplies and adds (no fused multiply-
 result is the same on every CPU: the same bits as the scalar loop would give.
 
 `lane_rows_sum` (the first layer at a one-hot input) and `lane_step` (the W nets' step with the
-first layer's) are loops numba writes too, but LLVM, unable to prove that the 8 hot rows and the
+first layer's) are loops numba writes too, but LLVM, unable to prove that the hot rows (one per
+component: the house robot's 8, written out, or a problem's, in a loop) and the
 other arrays never overlap, guards its vectorised version with run-time overlap checks and runs
 scalar code in part; written here, each block of 8 floats is one vector load, add and store, with
 exactly the scalar loop's operations in its order (docs/engine.md, "Speed work, fifth round").
@@ -52,15 +53,30 @@ def lane_dot(typingctx, w, z, b, v, start, rows, stride):
     return sig, codegen
 
 
+UNROLLED = 8
+"""The number of hot rows (the house robot's 8 components) whose loads the intrinsics write out one by
+one; any other number (a problem's components) runs the same operations in the same order in a loop."""
+
+
+def _hot_base(builder, hot, k, signed, width):
+    """Hot row k's first float: hot[k] * width (hot: a pointer to integers of any width; k an index value)."""
+    index = builder.load(builder.gep(hot, [k]))
+    if index.type.width < width.type.width:
+        index = (builder.sext if signed else builder.zext)(index, width.type)
+    return builder.mul(index, width)
+
+
 def _hot_bases(builder, hot, signed, width):
-    """The 8 hot rows' first float: hot[k] * width, k < 8 (hot: a pointer to integers of any width)."""
-    bases = []
-    for k in range(8):
-        index = builder.load(builder.gep(hot, [ir.Constant(width.type, k)]))
-        if index.type.width < width.type.width:
-            index = (builder.sext if signed else builder.zext)(index, width.type)
-        bases.append(builder.mul(index, width))
-    return bases
+    """The UNROLLED hot rows' first floats: hot[k] * width, k < UNROLLED."""
+    return [_hot_base(builder, hot, ir.Constant(width.type, k), signed, width) for k in range(UNROLLED)]
+
+
+def _n_hot(context, builder, hot_type, hot_value, width):
+    """(the hot array's length, whether it is UNROLLED) as LLVM values."""
+    n = cgutils.unpack_tuple(builder, context.make_array(hot_type)(context, builder, hot_value).shape, 1)[0]
+    if n.type != width.type:
+        n = builder.sext(n, width.type) if n.type.width < width.type.width else builder.trunc(n, width.type)
+    return n, builder.icmp_signed("==", n, ir.Constant(width.type, UNROLLED))
 
 
 def _contiguous(*arrays):
@@ -75,9 +91,11 @@ def lane_rows_sum(typingctx, w, b, z, hot, width):
         z[o:o+8] = b[o:o+8] + w[r0 + o : +8] + w[r1 + o : +8] + ... + w[r7 + o : +8]
 
     with rk = hot[k] * width, summed in that order (the bias, then the hot rows in input order) in
-    one vector. w: a collection's first layer, rows of `width` floats; `width` a multiple of LANES.
-    The same bits as the scalar sum per float; written here because LLVM, not knowing that the 8
-    rows and z never overlap, guards its own vector loop with run-time overlap checks."""
+    one vector, for however many hot rows `hot` holds (the house's 8 written out, any other number in a
+    loop: the same operations in the same order). w: a collection's first layer, rows of `width`
+    floats; `width` a multiple of LANES. The same bits as the scalar sum per float; written here
+    because LLVM, not knowing that the hot rows and z never overlap, guards its own vector loop with
+    run-time overlap checks."""
     if not _contiguous(w, b, z, hot):
         return None
     sig = types.void(w, b, z, hot, types.intp)
@@ -85,18 +103,33 @@ def lane_rows_sum(typingctx, w, b, z, hot, width):
     def codegen(context, builder, signature, args):
         w_, b_, z_, h_ = (context.make_array(t)(context, builder, a).data for t, a in zip(signature.args[:4], args[:4]))
         width = args[4]
-        vec = ir.VectorType(ir.FloatType(), LANES).as_pointer()
+        vt = ir.VectorType(ir.FloatType(), LANES)
+        vec = vt.as_pointer()
 
         def at(ptr, offset):
             return builder.bitcast(builder.gep(ptr, [offset]), vec)
 
-        bases = _hot_bases(builder, h_, hot.dtype.signed, width)
-        with cgutils.for_range(builder, builder.udiv(width, ir.Constant(width.type, LANES))) as loop:
-            o = builder.mul(loop.index, ir.Constant(width.type, LANES))
-            u = builder.load(at(b_, o), align=4)
-            for base in bases:
-                u = builder.fadd(u, builder.load(at(w_, builder.add(base, o)), align=4))
-            builder.store(u, at(z_, o), align=4)
+        n_hot, unrolled = _n_hot(context, builder, signature.args[3], args[3], width)
+        acc = cgutils.alloca_once(builder, vt)
+        blocks = builder.udiv(width, ir.Constant(width.type, LANES))
+        with builder.if_else(unrolled) as (written_out, looped):
+            with written_out:
+                bases = _hot_bases(builder, h_, hot.dtype.signed, width)
+                with cgutils.for_range(builder, blocks) as loop:
+                    o = builder.mul(loop.index, ir.Constant(width.type, LANES))
+                    u = builder.load(at(b_, o), align=4)
+                    for base in bases:
+                        u = builder.fadd(u, builder.load(at(w_, builder.add(base, o)), align=4))
+                    builder.store(u, at(z_, o), align=4)
+            with looped:
+                with cgutils.for_range(builder, blocks) as loop:
+                    o = builder.mul(loop.index, ir.Constant(width.type, LANES))
+                    builder.store(builder.load(at(b_, o), align=4), acc)
+                    with cgutils.for_range(builder, n_hot) as row:
+                        base = _hot_base(builder, h_, row.index, hot.dtype.signed, width)
+                        u = builder.fadd(builder.load(acc), builder.load(at(w_, builder.add(base, o)), align=4))
+                        builder.store(u, acc)
+                    builder.store(builder.load(acc), at(z_, o), align=4)
         return context.get_dummy_value()
 
     return sig, codegen
@@ -109,9 +142,9 @@ def lane_step(typingctx, z, w2, b1, e, w, hot, width, stride, relu):
     (each lane's error times the rate; `stride` = L, the lanes of a stack),
 
         g = E * w2 * slope(h)      slope: 1 - h * h (tanh), or 1 where h > 0 else 0 (relu)
-        w2 += E * h;   b1 += g;   w[rk + o : +8] += g for k = 0..7 (rk = hot[k] * width)
+        w2 += E * h;   b1 += g;   w[rk + o : +8] += g for every hot row k (rk = hot[k] * width)
 
-    each a plain IEEE operation, so the same bits as the scalar loops; the 8 rows are different
+    each a plain IEEE operation, so the same bits as the scalar loops; the hot rows are different
     rows (the hot units lie in 8 different components)."""
     if not _contiguous(z, w2, b1, e, w, hot):
         return None
@@ -130,10 +163,22 @@ def lane_step(typingctx, z, w2, b1, e, w, hot, width, stride, relu):
 
         one = ir.Constant(vt, [1.0] * LANES)
         zero = ir.Constant(vt, [0.0] * LANES)
-        bases = _hot_bases(builder, h_, hot.dtype.signed, width)
+        n_hot, unrolled = _n_hot(context, builder, signature.args[5], args[5], width)
         relu_bit = builder.trunc(relu_, ir.IntType(1)) if relu_.type != ir.IntType(1) else relu_
+        signed = hot.dtype.signed
 
-        def steps(slope_of):
+        def rows_step(g, o, bases):
+            """w[rk + o : +8] += g for every hot row k (written out where `bases` are given, else a loop)."""
+            if bases is not None:
+                for base in bases:
+                    row = at(w_, builder.add(base, o))
+                    builder.store(builder.fadd(builder.load(row, align=4), g), row, align=4)
+                return
+            with cgutils.for_range(builder, n_hot) as k:
+                row = at(w_, builder.add(_hot_base(builder, h_, k.index, signed, width), o))
+                builder.store(builder.fadd(builder.load(row, align=4), g), row, align=4)
+
+        def block_steps(slope_of, bases):
             with cgutils.for_range(builder, builder.udiv(width, ir.Constant(width.type, LANES))) as loop:
                 o = builder.mul(loop.index, ir.Constant(width.type, LANES))
                 E = builder.load(at(e_, builder.urem(o, stride)), align=4)
@@ -143,9 +188,14 @@ def lane_step(typingctx, z, w2, b1, e, w, hot, width, stride, relu):
                 g = builder.fmul(builder.fmul(E, w2v), slope_of(h))
                 builder.store(builder.fadd(w2v, builder.fmul(E, h)), at(w2_, o), align=4)
                 builder.store(builder.fadd(b1v, g), at(b1_, o), align=4)
-                for base in bases:
-                    row = at(w_, builder.add(base, o))
-                    builder.store(builder.fadd(builder.load(row, align=4), g), row, align=4)
+                rows_step(g, o, bases)
+
+        def steps(slope_of):
+            with builder.if_else(unrolled) as (written_out, looped):
+                with written_out:
+                    block_steps(slope_of, _hot_bases(builder, h_, signed, width))
+                with looped:
+                    block_steps(slope_of, None)
 
         with builder.if_else(relu_bit) as (then, otherwise):
             with then:

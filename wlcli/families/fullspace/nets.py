@@ -151,7 +151,7 @@ class NetStack:
         """hot [C, N, 8] (the hot unit indices of `hot_indices`) -> [C, N, M]; compiled on the CPU."""
         C, N = hot.shape[:2]
         if self.on_cpu:
-            flat = np.ascontiguousarray(hot.reshape(C * N, 8), dtype=np.int64)
+            flat = np.ascontiguousarray(hot.reshape(C * N, hot.shape[2]), dtype=np.int64)
             cid = np.repeat(np.arange(C, dtype=np.int64), N)
             out = np.zeros((C * N, self.nets), np.float32)
             z, v = self.scratch(1)
