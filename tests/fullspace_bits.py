@@ -8,8 +8,8 @@ import hashlib
 
 import numpy as np
 
+from wlcli.agents.tanh32 import tanh32_array
 from wlcli.families.fullspace.nets import NetStack, hot_indices
-from wlcli.families.fullspace.tanh32 import tanh32_array
 from wlcli.world.engine import STATE_NVEC
 
 

@@ -253,27 +253,35 @@ def test_errors_in_the_users_own_code_are_one_line_and_exit_2(tmp_path):
         learn(corridor(observe=lambda obs, env: (obs + 0.5,)), "wq", seed=1)
 
 
-def _values(nets, x) -> np.ndarray:
-    """The nets' outputs at components x, in numpy: the reference of the compiled `kernels.values`."""
-    h = np.tanh(nets.w1[:, :, nets.offsets + np.asarray(x)].sum(axis=2) + nets.b1)
-    return (h * nets.w2).sum(axis=1) + nets.b2
+def _reference(nets) -> dict:
+    """The nets' weights as float64 arrays per output (w1 [outputs, hidden, inputs], ...): the numpy reference."""
+    m = nets.outputs
+    arrays = {"w1": nets.W1[0, :, :, :m].transpose(2, 1, 0), "b1": nets.b1[0, :, :m].T, "w2": nets.w2[0, :, :m].T,
+              "b2": nets.b2[0, :m]}  # fmt: skip
+    return {k: v.astype(np.float64) for k, v in arrays.items()}
 
 
-def _update(nets, x, a: int, target: float, lr: float) -> None:
-    """One SGD step of output a toward target on 0.5 err^2, in numpy: the reference of `kernels.replay`."""
-    hot = nets.offsets + np.asarray(x)
-    h = np.tanh(nets.w1[a][:, hot].sum(axis=1) + nets.b1[a])
-    err = float(h @ nets.w2[a] + nets.b2[a]) - target
-    dh = err * nets.w2[a] * (1.0 - h * h)
-    nets.w2[a] -= lr * err * h
-    nets.b2[a] -= lr * err
-    nets.w1[a][:, hot] -= lr * dh[:, None]  # the one-hot inputs are distinct: one write each
-    nets.b1[a] -= lr * dh
+def _values(ref, offsets, x) -> np.ndarray:
+    """The nets' outputs at components x, in numpy float64 (tanh)."""
+    h = np.tanh(ref["w1"][:, :, offsets + np.asarray(x)].sum(axis=2) + ref["b1"])
+    return (h * ref["w2"]).sum(axis=1) + ref["b2"]
 
 
-def test_the_compiled_backward_replay_is_the_python_one():
-    # q's nets replay a trial in a compiled loop (wlcli/problems/kernels.py); the numpy reference,
-    # step by step, must land on the same weights (to rounding: both in float64).
+def _update(ref, offsets, x, a: int, target: float, lr: float) -> None:
+    """One SGD step of output a toward target on 0.5 err^2, in numpy float64: the reference of the replay."""
+    hot = offsets + np.asarray(x)
+    h = np.tanh(ref["w1"][a][:, hot].sum(axis=1) + ref["b1"][a])
+    err = float(h @ ref["w2"][a] + ref["b2"][a]) - target
+    dh = err * ref["w2"][a] * (1.0 - h * h)
+    ref["w2"][a] -= lr * err * h
+    ref["b2"][a] -= lr * err
+    ref["w1"][a][:, hot] -= lr * dh[:, None]  # the one-hot inputs are distinct: one write each
+    ref["b1"][a] -= lr * dh
+
+
+def test_a_problems_nets_replay_as_the_reference_does():
+    # q's nets replay a trial in the house robot's nets' kernels (wlcli/agents/nets.py, float32); the
+    # numpy reference in float64, step by step, lands on the same weights to float32's rounding
     from wlcli.problems.core import _Nets
 
     comps, T = (4, 3, 5), 60
@@ -283,17 +291,21 @@ def test_the_compiled_backward_replay_is_the_python_one():
          tuple(int(g.integers(n)) for n in comps), float(g.choice([0.0, 0.6])))
         for _ in range(T)
     ]  # fmt: skip
-    compiled, python = _Nets(comps, 6, 7, np.random.default_rng(1)), _Nets(comps, 6, 7, np.random.default_rng(1))
-    assert compiled.replay(memory, 3, 0.05)
+    nets = _Nets(comps, 6, 7, np.random.default_rng(1))
+    ref = _reference(nets)
+    x = memory[0][0]
+    np.testing.assert_allclose(nets.values(x), _values(ref, nets.offsets, x), rtol=0, atol=1e-6)
+    assert nets.replay(memory, 3, 0.05)
     for _ in range(3):
         for x, a, reward, y, cont in reversed(memory):
-            target = reward + (cont * float(_values(python, y).max()) if cont else 0.0)
-            _update(python, x, a, target, 0.05)
+            target = reward + (cont * float(_values(ref, nets.offsets, y).max()) if cont else 0.0)
+            _update(ref, nets.offsets, x, a, target, 0.05)
+    learnt = _reference(nets)
     for name in ("w1", "b1", "w2", "b2"):
-        np.testing.assert_allclose(getattr(compiled, name), getattr(python, name), rtol=0, atol=1e-12)
-    assert not np.allclose(compiled.w2, _Nets(comps, 6, 7, np.random.default_rng(1)).w2)  # it learnt
-    x = memory[0][0]
-    np.testing.assert_allclose(compiled.values(x), _values(compiled, x), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(learnt[name], ref[name], rtol=0, atol=1e-5)
+    assert not np.allclose(learnt["w2"], _reference(_Nets(comps, 6, 7, np.random.default_rng(1)))["w2"])  # it learnt
+    assert (nets.W1[..., 6:] == 0).all() and (nets.w2[..., 6:] == 0).all()  # the lanes past the outputs stay 0
+    assert nets.weights == 6 * (12 * 7 + 2 * 7 + 1)
 
 
 def test_hierarchicals_agents_learn_at_reward_1_and_the_fixed_switch_is_obeyed():

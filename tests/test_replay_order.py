@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from numba import njit
 
+from wlcli.agents.tanh32 import tanh32
 from wlcli.families.fullspace.nets import NetStack, hot_indices
-from wlcli.families.fullspace.tanh32 import tanh32
 from wlcli.world.engine import STATE_NVEC
 
 F32 = np.float32

@@ -1,11 +1,11 @@
-"""The nets' own tanh (wlcli.families.fullspace.tanh32): its stated accuracy, oddness, edges and vector loop."""
+"""The nets' own tanh (wlcli.agents.tanh32): its stated accuracy, oddness, edges and vector loop."""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from wlcli.families.fullspace.tanh32 import tanh32, tanh32_array
+from wlcli.agents.tanh32 import tanh32, tanh32_array
 
 F32 = np.float32
 MAX_ULP = 6

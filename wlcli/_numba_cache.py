@@ -21,12 +21,13 @@ from pathlib import Path
 
 COMPILED = (
     "agents/collection.py",
+    "agents/lanes.py",
     "agents/layout.py",
+    "agents/nets.py",
     "agents/tables.py",
+    "agents/tanh32.py",
     "experiment/ecosystem.py",
     "families/fullspace/kernels.py",
-    "families/fullspace/lanes.py",
-    "families/fullspace/tanh32.py",
     "families/loops.py",
     "problems/ant_kernels.py",
     "problems/compiled.py",

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from wlcli.families.fullspace import kernels as FK
-from wlcli.families.fullspace.lanes import lane_dot, lane_rows_sum, lane_step
+from wlcli.agents.lanes import lane_dot, lane_rows_sum, lane_step
 from wlcli.families.fullspace.nets import NetStack, hot_indices
 from wlcli.world.engine import STATE_NVEC
 

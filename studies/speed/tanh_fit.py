@@ -1,4 +1,4 @@
-"""The coefficients of wlcli/families/fullspace/tanh32.py, and its accuracy over every float32 argument.
+"""The coefficients of wlcli/agents/tanh32.py, and its accuracy over every float32 argument.
 
     .venv/bin/python studies/speed/tanh_fit.py               # fit and print the coefficients (a few seconds)
     .venv/bin/python studies/speed/tanh_fit.py --exhaustive  # every float32 in [0, 9.25] against tanh (about a minute)
@@ -34,7 +34,7 @@ def fit(p: int = 5, q: int = 4, X: float = 9.0, iterations: int = 30):
 
 
 def exhaustive() -> None:
-    from wlcli.families.fullspace.tanh32 import tanh32_array
+    from wlcli.agents.tanh32 import tanh32_array
 
     top = np.array([9.25], np.float32).view(np.int32)[0]
     worst, total, n = 0, 0, 0

@@ -495,36 +495,60 @@ def _takes_rng(program) -> bool:
 
 class _Nets:
     """One small net per output (the paper's §3.2 design): the components one-hot in, `hidden` tanh
-    units, one linear value out; plain SGD on the squared error of the output that acted."""
+    units, one linear value out; plain SGD on the squared error of the output that acted. The nets'
+    arithmetic is the house robot's full-space nets' (`wlcli.agents.nets`: float32, one stack of
+    lanes, Lin's backward replay), written once: W1[1, inputs, hidden, lanes], b1[1, hidden, lanes],
+    w2[1, hidden, lanes], b2[1, lanes], the lanes past `outputs` zero and unread."""
 
     def __init__(self, components: tuple[int, ...], outputs: int, hidden: int, rng: np.random.Generator) -> None:
+        from wlcli.agents.lanes import LANES
+
         self.offsets = np.concatenate([[0], np.cumsum(components)[:-1]]).astype(np.int64)
         inputs = int(sum(components))
-        self.w1 = rng.uniform(-0.1, 0.1, (outputs, hidden, inputs))
-        self.b1 = np.zeros((outputs, hidden))
-        self.w2 = rng.uniform(-0.1, 0.1, (outputs, hidden))
-        self.b2 = np.zeros(outputs)
+        self.outputs, self.hidden, self.inputs = outputs, hidden, inputs
+        lanes = LANES * -(-outputs // LANES)
+        w1 = rng.uniform(-0.1, 0.1, (outputs, hidden, inputs))  # drawn as before the nets were the house's
+        w2 = rng.uniform(-0.1, 0.1, (outputs, hidden))
+        self.W1 = np.zeros((1, inputs, hidden, lanes), np.float32)
+        self.W1[0, :, :, :outputs] = w1.transpose(2, 1, 0)
+        self.b1 = np.zeros((1, hidden, lanes), np.float32)
+        self.w2 = np.zeros((1, hidden, lanes), np.float32)
+        self.w2[0, :, :outputs] = w2.T
+        self.b2 = np.zeros((1, lanes), np.float32)
+        self._z, self._v = np.zeros((1, hidden * lanes), np.float32), np.zeros((1, lanes), np.float32)
+        self._za = np.zeros((1, hidden), np.float32)
 
     @property
     def weights(self) -> int:
-        return self.w1.size + self.b1.size + self.w2.size + self.b2.size
+        return self.outputs * (self.inputs * self.hidden + 2 * self.hidden + 1)
+
+    def _arrays(self) -> tuple:
+        return self.W1, self.b1, self.w2, self.b2
 
     def values(self, x) -> np.ndarray:
-        from wlcli.problems import kernels
+        """Every output's value at components x (float32)."""
+        from wlcli.agents import nets
 
-        return kernels.values(self.w1, self.b1, self.w2, self.b2, self.offsets, np.asarray(x, dtype=np.int64))
+        hot = (self.offsets + np.asarray(x, dtype=np.int64))[None]
+        out = np.zeros((1, self.outputs), np.float32)
+        nets.net_values(*self._arrays(), np.zeros(1, np.int64), hot, False, self._z[0], self._v[0], out)
+        return out[0]
 
     def replay(self, memory: list, sweeps: int, lr: float) -> bool:
-        """Lin's backward replay of one trial's (x, a, reward, y, cont) steps, compiled (`kernels.replay`)."""
-        from wlcli.problems import kernels
+        """Lin's backward replay of one trial's (x, a, reward, y, cont) steps (`nets.q_replay_range`);
+        False if an error stopped being finite (the nets diverged)."""
+        from wlcli.agents import nets
 
-        xs = np.array([m[0] for m in memory], dtype=np.int64)
-        ys = np.array([m[3] for m in memory], dtype=np.int64)
-        actions = np.array([m[1] for m in memory], dtype=np.int64)
-        rewards = np.array([m[2] for m in memory], dtype=np.float64)
-        conts = np.array([m[4] for m in memory], dtype=np.float64)
-        args = (xs, actions, rewards, ys, conts, sweeps, lr)
-        return bool(kernels.replay(self.w1, self.b1, self.w2, self.b2, self.offsets, *args))
+        X = (self.offsets + np.array([m[0] for m in memory], dtype=np.int64))[None]
+        Y = (self.offsets + np.array([m[3] for m in memory], dtype=np.int64))[None]
+        A = np.array([[m[1] for m in memory]], dtype=np.int64)
+        R = np.array([[m[2] for m in memory]], dtype=np.float32)
+        G = np.array([[m[4] for m in memory]], dtype=np.float32)
+        frozen = tuple(np.zeros((0, *a.shape[1:]), np.float32) for a in self._arrays())  # live targets
+        writes, status = np.zeros(1, np.int64), np.full(1, -1, np.int64)
+        nets.q_replay_range(0, 1, *self._arrays(), self.outputs, X, A, R, Y, sweeps, np.float32(lr), G, False,
+                            self._z, self._v, self._za, frozen, writes, status)  # fmt: skip
+        return bool(status[0] < 0)
 
 
 @dataclass

@@ -196,7 +196,8 @@ class NetStack:
         scratch = (*self.scratch(C), np.zeros((C, H), np.float32))
         with self.kernel_arrays(write=True) as nets:
             targets = tuple(np.zeros(a.shape if frozen else (0, *a.shape[1:]), np.float32) for a in nets)
-            args = (*nets, M, X, A, R, Y, sweeps, np.float32(lr), np.float32(gamma), self.relu, *scratch, targets)
+            G = np.full(R.shape, np.float32(gamma), np.float32)  # every experience's discount (none ends an episode)
+            args = (*nets, M, X, A, R, Y, sweeps, np.float32(lr), G, self.relu, *scratch, targets)
             _split(FK.q_replay_range, C, (*args, writes, status), threads)
         return writes, status
 
