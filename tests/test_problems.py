@@ -88,6 +88,16 @@ def test_w_learning_learns_what_the_loser_loses():
     assert (learnt.w[0][1:4] > learnt.w[1][1:4]).all()
 
 
+def test_w_learning_full_learns_what_the_loser_loses_in_its_w_nets():
+    # The same over the whole observation: w-learning-full's W is a net per agent (the house robot's W
+    # nets), and the left agent's W net ends above the right's in every inner cell
+    p = corridor(full_steps=6000)
+    learnt = learn(p, "w-learning-full", seed=1)
+    assert learnt.w == [] and learnt.nets.outputs == 2
+    w = np.array([learnt.nets.values((pos,)) for pos in range(1, 4)])
+    assert (w[:, 0] > w[:, 1]).all()
+
+
 def test_learning_is_repeatable_and_seeds_differ():
     p = corridor()
     a, b, c = learn(p, "w-learning", seed=4), learn(p, "w-learning", seed=4), learn(p, "w-learning", seed=5)

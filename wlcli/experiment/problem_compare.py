@@ -25,7 +25,7 @@ NAMES = {
     "hierarchical": "Hierarchical Q-learning (switch in nets)",
     "wq": "W=Q",
     "w-learning": "W-learning (subspaces)",
-    "w-learning-full": "W-learning (full space, lookup tables)",
+    "w-learning-full": "W-learning (full space, nets)",
     "negotiated": "Negotiated W-learning",
     "collective-happiness": "Max Collective Happiness",
     "collective-unhappiness": "Min Collective Unhappiness",

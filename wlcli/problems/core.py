@@ -38,7 +38,7 @@ actions; the problem's fixed program and its fixed switch over the learnt agents
 where the problem gives one); the monolithic Q-learner over the whole observation on the env's own
 reward, in a lookup table (`q-table`) and in nets (`q`, the paper's §3); Hierarchical Q-learning (§4,
 its switch in nets over the whole observation); and the arbiters over the agents (§5-§10), W-learning
-also over the whole observation (`w-learning-full`, §7, its W in lookup tables)."""
+also over the whole observation (`w-learning-full`, §7, its W in nets as the house robot's)."""
 
 FULL_SPACE = tuple(m for m in METHODS if m in REGISTRY and REGISTRY[m].full_space)
 """The methods that learn over the whole observation (their experience: `Problem.full_steps`), as the
@@ -550,6 +550,21 @@ class _Nets:
                             self._z, self._v, self._za, frozen, writes, status)  # fmt: skip
         return bool(status[0] < 0)
 
+    def replay_w(self, xs, winners, targets: np.ndarray, sweeps: int, lr: float) -> bool:
+        """W-learning's replay over the whole observation (`nets.w_replay_range`): `sweeps` backward passes
+        in which every output but the step's winner moves toward its target (targets [T, outputs]: what
+        each agent lost); False if an error stopped being finite."""
+        from wlcli.agents import nets
+
+        X = (self.offsets + np.asarray(xs, dtype=np.int64))[None]
+        KW = np.asarray(winners, dtype=np.int64)[None]
+        D = np.zeros((1, X.shape[1], self.W1.shape[3]), np.float32)  # a target for every lane
+        D[0, :, : self.outputs] = targets
+        err, writes, status = np.zeros((1, self.W1.shape[3]), np.float32), np.zeros(1, np.int64), np.full(1, -1)
+        nets.w_replay_range(0, 1, *self._arrays(), self.outputs, np.ascontiguousarray(X), np.ascontiguousarray(KW), D,
+                            sweeps, np.float32(lr), False, self._z, self._v, err, writes, status)  # fmt: skip
+        return bool(status[0] < 0)
+
 
 @dataclass
 class Learnt:
@@ -557,14 +572,15 @@ class Learnt:
 
     method: str
     q: list[np.ndarray]  # agent i: [states_i, actions]
-    w: list[np.ndarray]  # agent i: [states_i] (w-learning-full: [prod(components)])
+    w: list[np.ndarray]  # agent i: [states_i] (w-learning-full: none, its W is in `nets`)
     table: np.ndarray | None = None  # q-table's [prod(components), actions]
     steps: int = 0
     updates: int = 0
     """Value updates made while learning, counted per agent as the paper counts them (its table of
     the methods: an agent's Q write is 1, W-learning's loser writes its Q and its W, 2)."""
     nets: _Nets | None = None
-    """q's nets (an output per action), hierarchical's switch (an output per agent it chooses among)."""
+    """q's nets (an output per action), hierarchical's switch (an output per agent it chooses among),
+    w-learning-full's W nets (an output per agent)."""
     program_rng: bool = False
     """`program`: whether the problem's program takes the evaluation's rng (`_takes_rng`)."""
 
@@ -676,11 +692,11 @@ def learn(
     q, w = _views(Q, lay.q_off, sizes, A), _views(W, lay.w_off, sizes, 1)  # Learnt's tables: views of the rows
     g, alpha, beta = problem.gamma, problem.alpha, problem.beta
     mid = _method_id(method)
-    table = None
+    table, wnets = None, None
     if method == "q-table":  # one table over the whole observation, on the env's reward
         table, q_steps = np.zeros((1, problem.states * A)), problem.full
-    elif method == "w-learning-full":
-        W = -np.stack([init.uniform(0.0, problem.w_init, size=problem.states) for _ in agents])
+    elif method == "w-learning-full":  # its W: a net per agent over the whole observation, as the house's (§7)
+        wnets = _Nets(tuple(problem.components), len(agents), problem.net_hidden, init)
     phase = {"w-learning": problem.w_steps, "collective-unhappiness": problem.w_steps,
              "w-learning-full": problem.full}.get(method, 0)  # fmt: skip
     R = r[None].astype(np.float64)
@@ -688,7 +704,7 @@ def learn(
         updates = compiled.learn(problem, mid, Q, W, lay, A, limit, q_steps, phase, R, env_seed, rng)
         return Learnt(method, q, w, None, q_steps + phase, updates)
     pl = places(lay)
-    whole = places(_whole(problem, A)) if method in ("q-table", "w-learning-full") else None
+    whole = places(_whole(problem, A)) if method == "q-table" else None
     xs, ys, sig = np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)), np.int64), np.zeros((1, len(agents)))
     updates = 0
     remembered = []  # w-learning-full's steps, replayed once its phase is over
@@ -713,17 +729,21 @@ def learn(
         ys[0] = states_of(pl, s.y)
         sig[0] = env.signals(s)
         if k >= 0 and method == "w-learning-full":  # its W learns in the replays below; the agents' Q now
-            remembered.append((fx, k, xs[0].copy(), ys[0].copy(), sig[0].copy(), cont))
+            remembered.append((s.x, k, xs[0].copy(), ys[0].copy(), sig[0].copy(), cont))
             k = -1
             updates += 1 if len(agents) > 1 else 0  # a loser writes its W, in the replays below
         updates += arbiters.learn_step(mid, Q, W, 0, lay.q_off, lay.w_off, A, xs, ys, 0, k, action, R, sig,
                                        alpha, beta, cont)  # fmt: skip
-    if remembered:  # w-learning-full: backward over what it saw, with the tables as they ended
+    if remembered:  # w-learning-full: every loser's W net backward toward what it lost, the tables as they ended
         from wlcli.problems import kernels
 
-        FX, KS, XS, YS, SIG, CONT = (np.array(v) for v in zip(*remembered, strict=True))
-        kernels.w_full_replay(Q, lay.q_off, A, W, FX, KS, XS, YS, SIG, CONT, R[0], beta, problem.sweeps)
-    w = list(W) if method == "w-learning-full" else w
+        X, KS, XS, YS, SIG, CONT = (np.array(v) for v in zip(*remembered, strict=True))
+        D = np.zeros((len(remembered), len(agents)), np.float32)
+        kernels.w_full_targets(Q, lay.q_off, A, XS, YS, SIG, CONT, R[0], D)
+        if not wnets.replay_w(X, KS, D, problem.sweeps, problem.net_lr):
+            raise ProblemError(f"problem {problem.name}: the W nets diverged (net_lr {problem.net_lr}); lower net_lr")
+    if method == "w-learning-full":
+        return Learnt(method, q, [], None, q_steps + phase, updates, wnets)
     if method == "hierarchical":  # the switch, in nets over the whole observation (§4), learnt as q's
         nets, steps = _learn_nets(problem, env, rng, init, len(problem.switch), tabs=(lay, Q, W, R, A))
         return Learnt(method, q, w, None, q_steps + steps, updates + 2 * steps, nets)
@@ -813,7 +833,7 @@ class _Chooser:
     def __init__(self, problem: Problem, learnt: Learnt, n_actions: int) -> None:
         self.problem, self.learnt, self.A, m = problem, learnt, n_actions, learnt.method
         n = len(problem.agents)
-        self.whole = places(_whole(problem, n_actions)) if m in ("q-table", "w-learning-full") else None
+        self.whole = places(_whole(problem, n_actions)) if m == "q-table" else None
         self.lay = _layout(problem, n_actions)
         self.places = places(self.lay)
         self.xs = np.zeros((1, n), np.int64)
@@ -853,9 +873,8 @@ class _Chooser:
                 )
         elif m == "hierarchical":
             k = problem.switch[int(np.argmax(learnt.nets.values(x)))]
-        else:  # w-learning-full: the highest W_i over the whole observation
-            fx = states_of(self.whole, x)[0]
-            k = int(np.argmax([learnt.w[i][fx] for i in range(len(agents))]))
+        else:  # w-learning-full: the highest W_i over the whole observation, from its W nets
+            k = int(np.argmax(learnt.nets.values(x)))
         return int(np.argmax(q[k][xs[0, k]])), int(k), 0
 
 
@@ -867,8 +886,9 @@ def learning_bytes(problem: Problem, method: str, n_actions: int) -> int:
     n, states, total = len(problem.agents), problem.states, sum(sizes) * (n_actions + 1) * 8
     if method == "q-table":
         total += states * n_actions * 8
-    elif method == "w-learning-full":
-        total += states * n * 8 + problem.full * (400 + 100 * n)
+    elif method == "w-learning-full":  # its W nets, and the steps it remembers (their targets in float32)
+        inputs = sum(int(c) for c in problem.components)
+        total += n * problem.net_hidden * (inputs + 2) * 4 + problem.full * (400 + 100 * n + 4 * n)
     elif method in ("q", "hierarchical"):
         outputs = n_actions if method == "q" else len(problem.switch)
         inputs = sum(int(c) for c in problem.components)
