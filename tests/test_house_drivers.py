@@ -43,17 +43,7 @@ STRENGTHS = np.random.default_rng(36).uniform(0.2, 1.0, 8)
 
 
 def _problem():
-    lc = LEARNING
-    return dataclasses.replace(
-        house_problem(strengths=STRENGTHS),
-        q_steps=lc.q_steps,
-        w_steps=lc.w_steps,
-        alpha=lc.alpha,
-        beta=lc.beta,
-        gamma=lc.gamma,
-        q_init=lc.q_init,
-        w_init=lc.w_init,
-    )
+    return house_problem(strengths=STRENGTHS, learning=LEARNING)
 
 
 def test_the_env_on_the_engines_houses_steps_the_engines_world():

@@ -61,10 +61,11 @@ def agent_order(x: tuple[int, ...]) -> int:
     return int(agent_hierarchy.winner(np.asarray(x, dtype=np.int64)[None], 0))
 
 
-def house_problem(strengths=None, world=None) -> Problem:
+def house_problem(strengths=None, world=None, learning=None) -> Problem:
     """The house robot as a Problem: `strengths` r_1..r_8 (default: W-learning's as this project knows
     it, `wl evaluate --method w-learning`'s collection) and the world of `WorldConfig` `world` (default:
-    the calibrated default world).
+    the calibrated default world). `learning`, a `LearnConfig`, gives the Q and W phases, rates and
+    starting values instead of W-learning's recipe (as the engine would learn with it).
 
     Its learning is the project's tuned one where the interface has the same knob: the Q and W phases,
     rates and starting values of W-learning's recipe (recipes/found/w-learning.toml), the nets of q's
@@ -82,7 +83,7 @@ def house_problem(strengths=None, world=None) -> Problem:
         Agent(name, senses=tuple(index[c] for c in senses), reward=CONDITIONS[name], strength=float(r[i]))
         for i, (name, senses) in enumerate(zip(AGENT_NAMES, SENSES, strict=True))
     )
-    lc = plan.learn
+    lc = plan.learn if learning is None else learning
     return Problem(
         name="house",
         make_env=lambda: gym.make("wl/HouseRobot-v0", config=world),
