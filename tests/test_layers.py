@@ -125,7 +125,8 @@ def _reached(module: str) -> set[str]:
     return seen
 
 
-@pytest.mark.parametrize("module", ["wlcli.problems", "wlcli.selection.arbiters", "wlcli.agents.tables"]
+@pytest.mark.parametrize("module", ["wlcli.problems", "wlcli.selection.arbiters", "wlcli.agents.tables",
+                                    "wlcli.agents.layout", "wlcli.agents.nets", "wlcli.selection.memory"]
                          + sorted(m for m in MODULES if m.startswith("wlcli.problems.")))  # fmt: skip
 def test_the_methods_and_the_problem_interface_reach_nothing_of_the_house(module):
     # Issue 36: a method's rules and the problem interface take their sizes from a problem's layout, so
