@@ -90,10 +90,9 @@ def test_both_drivers_learn_the_same_tables_and_score_the_same_episodes(house_na
         wins += w
         rounds += made
     assert np.array(returns).sum() / SCORING.steps * 100.0 == scored.scores[0, 0]
-    if name == "program":  # a problem's program gives an action alone; the house's also names the goal it served
-        assert wins.sum() == 0 and 0 < scored.wins[0].sum() <= SCORING.steps  # its random moves serve none
-    else:
-        assert np.array_equal(wins, scored.wins[0])
+    assert np.array_equal(wins, scored.wins[0])  # the plain program's too: it names the goal each move serves
+    if name == "program":
+        assert 0 < wins.sum() < SCORING.steps  # its moves when nothing is sensed serve no agent
     assert rounds == int((scored.comp_hist[0] * np.arange(scored.comp_hist.shape[1])).sum())
     if house_name == "negotiated":
         assert rounds > 0

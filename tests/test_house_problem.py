@@ -99,9 +99,9 @@ def test_the_program_and_the_fixed_switch_are_the_compiled_ones(trajectory):
     checked = 0
     for x, _a, _y, _info in trajectory:
         assert agent_order(x) == agent_hierarchy.winner(np.array([x], dtype=np.int64), 0)
-        want, _goal = compiled.choose(np.array([x], dtype=np.int64), 0, np.zeros(1, dtype=np.uint64))
+        want, goal = compiled.choose(np.array([x], dtype=np.int64), 0, np.zeros(1, dtype=np.uint64))
         if not draws(x):
-            assert hand_coded(x, NoDraw()) == want, x
+            assert hand_coded(x, NoDraw()) == (want, goal), x
             checked += 1
     assert checked > STEPS // 2
 

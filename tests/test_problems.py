@@ -88,6 +88,18 @@ def test_w_learning_learns_what_the_loser_loses():
     assert (learnt.w[0][1:4] > learnt.w[1][1:4]).all()
 
 
+def test_a_program_may_name_the_agent_it_serves():
+    # A program that returns (action, agent) has its steps counted as that agent's, as the house robot's
+    # plain program's are; a bad agent or action is one error naming what is allowed
+    p = corridor(program=lambda x: (LEFT, 0) if x[0] < 3 else (LEFT, -1))
+    ev = evaluate(p, learn(p, "program", seed=1), seed=2, episodes=5)
+    assert 0 < ev["win_share"]["left"] < 1 and ev["win_share"]["right"] == 0
+    with pytest.raises(ProblemError, match=r"named agent 2; allowed are 0-1, or -1 for none"):
+        evaluate(corridor(program=lambda x: (LEFT, 2)), learn(p, "program", seed=1), seed=2, episodes=2)
+    with pytest.raises(ProblemError, match=r"its program chose \(7, 0\); allowed is an action 0-2"):
+        evaluate(corridor(program=lambda x: (7, 0)), learn(p, "program", seed=1), seed=2, episodes=2)
+
+
 def test_w_learning_full_learns_what_the_loser_loses_in_its_w_nets():
     # The same over the whole observation: w-learning-full's W is a net per agent (the house robot's W
     # nets), and the left agent's W net ends above the right's in every inner cell

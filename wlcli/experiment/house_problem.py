@@ -46,12 +46,13 @@ CONDITIONS = {
 that event's absence for A_m), the compiled loops' own: its reward is r_i when it holds, else 0."""
 
 
-def hand_coded(x: tuple[int, ...], rng: np.random.Generator) -> int:
+def hand_coded(x: tuple[int, ...], rng: np.random.Generator) -> tuple[int, int]:
     """The paper's strict hierarchy (§3.2, SPEC §8): fire, then humans (away from family), then the plug
-    with a full bag, then dirt; else a uniform move, drawn from the evaluation's `rng`. The rule is the
-    compiled loops' own (`wlcli.selection.hand_coded.rule`), written once."""
-    action, _ = _hand_coded.rule(np.asarray(x, dtype=np.int64)[None], 0)
-    return int(rng.integers(8)) if action == _hand_coded.UNIFORM else int(action)
+    with a full bag, then dirt; else a uniform move, drawn from the evaluation's `rng`. Returns (action,
+    the agent whose goal it serves, or -1), as the compiled loops count the program's wins. The rule is
+    the compiled loops' own (`wlcli.selection.hand_coded.rule`), written once."""
+    action, goal = _hand_coded.rule(np.asarray(x, dtype=np.int64)[None], 0)
+    return (int(rng.integers(8)) if action == _hand_coded.UNIFORM else int(action)), int(goal)
 
 
 def agent_order(x: tuple[int, ...]) -> int:

@@ -214,7 +214,10 @@ class Problem:
     w_init: float = D.W_INIT
     program: Callable[..., int] | None = None
     """A fixed program that calibrates the problem, if it has one: components -> action, or
-    (components, rng) -> action for one that draws at random (the evaluation's numpy Generator)."""
+    (components, rng) -> action for one that draws at random (the evaluation's numpy Generator). It may
+    also name whose goal the action serves, returning (action, agent index or -1): a held-out episode
+    then counts that agent's share of the steps, as the house robot's plain program does (the Python
+    driver; a compiled `kernels.program` gives the action alone)."""
     hierarchy: Callable[[tuple[int, ...]], int] | None = None
     """A fixed switch (components -> the index of the agent to obey): `agent-hierarchy`, the learnt
     agents obeyed in the order of the problem's program (the house robot's issue-21 probe)."""
@@ -849,10 +852,20 @@ class _Chooser:
             return int(rng.integers(A)), -1, 0
         if m == "program":
             args = (tuple(x), rng) if learnt.program_rng else (tuple(x),)
-            action = _call(problem.name, "its program", problem.program, *args)
+            out = _call(problem.name, "its program", problem.program, *args)
+            action, k = out if isinstance(out, tuple) and len(out) == 2 else (out, -1)
             if not isinstance(action, int | np.integer) or not 0 <= action < A:
-                raise ProblemError(f"problem {problem.name}: its program chose {action}; allowed are 0-{A - 1}")
-            return int(action), -1, 0
+                shown = repr(out) if len(repr(out)) <= 40 else _shown(out)
+                raise ProblemError(
+                    f"problem {problem.name}: its program chose {shown}; allowed is an action 0-{A - 1}, or "
+                    f"(action, the agent it serves: 0-{len(agents) - 1} or -1)"
+                )
+            if not isinstance(k, int | np.integer) or not -1 <= k < len(agents):
+                raise ProblemError(
+                    f"problem {problem.name}: its program named agent {_shown(k)}; allowed are 0-{len(agents) - 1}, "
+                    "or -1 for none"
+                )
+            return int(action), int(k), 0
         if m == "q-table":
             return int(np.argmax(learnt.table[states_of(self.whole, x)[0]])), -1, 0
         if m == "q":
