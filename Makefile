@@ -209,7 +209,7 @@ map-inferred: install map-fit map-fine-fit
 # README's headline (issue 37): the paper's table beside ours in the default world (results/tables, `make runs`)
 # and in the inferred world and its runner-up (their tables made again from the runs landed in
 # results/inferred), each across its runs, and each claim's verdict in each: results/tables/headline.{md,csv},
-# headline_claims.csv. Tables only: nothing is run.
+# headline_claims.csv, and docs/results.md made again with it. Tables only: nothing is run.
 INFERRED_CELLS = $(foreach w,$(INFERRED),$(notdir $(patsubst %/,%,$(dir $(w)))))
 headline: install
 	@[ -n "$(INFERRED)" ] || { echo "make headline: no inferred world yet (make map-runs, make map-fit)"; exit 2; }
@@ -219,6 +219,9 @@ headline: install
 		worlds = {'default': ('results/tables', 'default'), **{l: ('results/tables/inferred', w) for l, w in zip(labels, c)}}; \
 		titles = {'default': 'default world', **{l: f'{l} ({w})' for l, w in zip(labels, c)}}; \
 		print(*write(worlds, titles, 'results/tables'), sep=', ')" $(INFERRED_CELLS)
+	$(BIN)/python -c "from pathlib import Path; from wlcli.results.document import results_document; \
+		from wlcli.results.store import write_text_atomic; \
+		write_text_atomic(Path('docs/results.md'), results_document(Path('results/tables'))); print('docs/results.md')"
 
 # Hierarchical's probes in the inferred world (issue 37, docs/map.md): its agents' greedy moves (`wl probe
 # agents`) and its switch four ways over the same agents (`wl probe switch`, seeds 1-5, 20 repetitions), as

@@ -13,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 SECTIONS: tuple[tuple[str, str, str], ...] = (
+    ("headline", "The headline: the paper beside the default world and the inferred world", "make headline"),
     ("across_runs", "The house robot table across independent runs", "make runs"),
     ("claims", "The paper's claims across independent runs", "make runs"),
     ("house_robot", "The house robot table, one run (seed 1)", "make reproduce"),
